@@ -1,0 +1,52 @@
+//! # hydrac (command line)
+//!
+//! The library behind the `hydrac` binary: clap commands, the Rhai scenario engine, the
+//! runner loop, plots and summaries. Each subcommand lives in its own module under
+//! [`cmd`]; this file only dispatches.
+//!
+//! **Architecture invariant:** the CLI knows nothing of the insides of any algorithm; it
+//! composes plants, estimators and controllers through their public APIs.
+
+pub mod cmd;
+
+use clap::{Parser, Subcommand};
+
+/// hydrac: adaptive position and force control of hydraulic robots.
+#[derive(Debug, Parser)]
+#[command(name = "hydrac", version, about, long_about = None)]
+pub struct Cli {
+    /// The command to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands of `hydrac`.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Linearize a plant at an operating point; print its transfer function and ARX model as JSON.
+    Linearize(cmd::linearize::Args),
+    /// Identify an ARX model from a logged signal pair (MCAP or CSV); print JSON.
+    Identify(cmd::identify::Args),
+    /// Replay a log through a recursive estimator; write estimates, a plot and final values.
+    Replay(cmd::replay::Args),
+    /// Time the algorithms in-process; print medians and p99 per operation.
+    Bench(cmd::bench::Args),
+}
+
+/// Parses the command line, runs the command, and maps errors to a non-zero exit code.
+pub fn cli_main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Linearize(a) => cmd::linearize::run(a),
+        Command::Identify(a) => cmd::identify::run(a),
+        Command::Replay(a) => cmd::replay::run(a),
+        Command::Bench(a) => cmd::bench::run(a),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,98 @@
+//! # hydrac-plant
+//!
+//! Continuous-time physics of the hydraulic manipulators studied in G. Wu's thesis, and
+//! nothing else. This crate owns:
+//!
+//! - the servovalve orifice flows (2-4), the line compliance dynamics (2-5), the cylinder
+//!   forces (2-7) with viscous and smooth Coulomb friction, and the cylinder geometry (2-6);
+//! - the two-link arm's Lagrange dynamics (2-1)/(2-2) with gravity, coupling and a tip
+//!   payload, its forward kinematics and Jacobian (2-26);
+//! - unilateral mass-damper-spring contact environments (2-18), (2-44), fed back through Jᵀ;
+//! - the chapter-6 single-cylinder test station with its load, springs and sensors;
+//! - a deterministic fixed-step RK4 integrator with the command held over each period (ZOH);
+//! - linearization at an operating point (closed forms and finite differences) and ZOH
+//!   discretization to ARX polynomials in the thesis' convention.
+//!
+//! **Architecture invariant:** this crate knows nothing about estimators, controllers,
+//! files, logs, scripts or the time of day. It does no I/O, and [`Plant::advance`]
+//! allocates nothing.
+
+/// Errors of the plant crate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlantError {
+    /// A name (plant, signal, parameter) that this plant does not know.
+    #[error("unknown {kind} `{name}`; valid names: {valid}")]
+    UnknownName {
+        /// What kind of name: "plant", "signal", "parameter", "input".
+        kind: &'static str,
+        /// The name given.
+        name: String,
+        /// The valid names, comma separated.
+        valid: String,
+    },
+    /// A value outside its valid range.
+    #[error("{name} = {value} is out of range; valid: {valid}")]
+    OutOfRange {
+        /// The parameter or state name.
+        name: String,
+        /// The value given.
+        value: f64,
+        /// The valid range, in words, with units.
+        valid: String,
+    },
+    /// The state became non-finite during integration.
+    #[error("state `{variable}` became non-finite ({value}) at t = {time_s} s")]
+    NonFinite {
+        /// The state variable's name.
+        variable: &'static str,
+        /// The offending value.
+        value: f64,
+        /// The simulation time at which it was detected, in seconds.
+        time_s: f64,
+    },
+    /// The number of inputs or outputs does not match the plant.
+    #[error("expected {expected} {what}, got {got}")]
+    Dimension {
+        /// What was counted.
+        what: &'static str,
+        /// How many the plant has.
+        expected: usize,
+        /// How many were given.
+        got: usize,
+    },
+}
+
+/// Result alias of this crate.
+pub type Result<T, E = PlantError> = std::result::Result<T, E>;
+
+/// A simulated plant, as the runner sees it.
+///
+/// Signals are in the units of the log contract: angles in degrees, positions in metres,
+/// forces in newtons, pressures in pascals. Inputs are in the plant's command unit
+/// ([`Plant::input_unit`]): spool displacement in metres for the arm (as in the thesis'
+/// simulations) or volts for the rig.
+pub trait Plant: Send {
+    /// Names of the measured signals, fixed at construction (e.g. `theta1`, `x`, `fx`, `p_i2`).
+    fn signal_names(&self) -> &[&'static str];
+    /// Names of the valve inputs, fixed at construction (e.g. `u1`, `u2`).
+    fn input_names(&self) -> &[&'static str];
+    /// The unit of the inputs: `"spool_m"` or `"volt"`.
+    fn input_unit(&self) -> &'static str;
+    /// The valid range of each command, in the input unit (commands outside are saturated).
+    fn input_limits(&self) -> (f64, f64);
+    /// Writes the measured signals, in the order of [`Plant::signal_names`], into `out`.
+    /// Takes `&mut self` because sensors may draw seeded noise. Allocation-free.
+    fn measure(&mut self, out: &mut [f64]);
+    /// Advances one control period of `dt_s` seconds with `u` held (ZOH), using the
+    /// plant's RK4 sub-steps. Allocation-free. Never leaves a non-finite state: it returns
+    /// [`PlantError::NonFinite`] instead.
+    fn advance(&mut self, u: &[f64], dt_s: f64) -> Result<()>;
+    /// Simulation time in seconds since the start.
+    fn time_s(&self) -> f64;
+    /// Names of the parameters that [`Plant::set_param`] accepts mid-run.
+    fn param_names(&self) -> &[&'static str];
+    /// Reads a parameter by name.
+    fn param(&self, name: &str) -> Result<f64>;
+    /// Changes a parameter by name, mid-run (payload, compliance, environment, supply...).
+    fn set_param(&mut self, name: &str, value: f64) -> Result<()>;
+}
