@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# The project's test command (README, first screen; .ci/run calls it).
+#
+# Installs what the tests need from the project's own files, then runs every test:
+# - a Python virtual environment in .venv with the `mcap` package, because the MCAP
+#   interoperability tests check logs against the reference Python reader and identify
+#   logs that Python wrote;
+# - `cargo test --workspace`, with HYDRAC_PYTHON pointing at that interpreter.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+venv=.venv
+if [[ ! -x $venv/bin/python ]]; then
+  python3 -m venv "$venv"
+fi
+if ! "$venv/bin/python" -c 'import mcap' 2>/dev/null; then
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check 'mcap>=1.1,<2'
+fi
+export HYDRAC_PYTHON="$PWD/$venv/bin/python"
+
+cargo test --workspace "$@"
