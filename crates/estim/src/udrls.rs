@@ -1,0 +1,448 @@
+//! Bierman's U-D factorized RLS (3-21) with the regularization of the thesis — the
+//! per-element cap (3-22) and the chapter-6 bounds on the sums of D and U — gating, and a
+//! windup guard from the literature.
+
+use crate::{check_finite, check_lambda, check_p0, EstimError, Estimator, Result};
+
+/// Smallest value a D element may take. Exact arithmetic keeps D positive; this floor
+/// only catches round-off or underflow to zero, far below any meaningful variance.
+pub const D_FLOOR: f64 = 1e-100;
+/// Largest value a D element may take, so that an unbounded, unexcited U-D RLS saturates
+/// instead of overflowing to infinity. Configure `d_cap` or `d_sum_bounds` for real use.
+pub const D_CEIL: f64 = 1e100;
+
+/// A guard against covariance windup (P growing as `lambda^-t` when the data are not
+/// exciting), beyond the thesis.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum WindupGuard {
+    /// No guard (the thesis' regularization, if configured, still applies).
+    #[default]
+    Off,
+    /// Constant-trace bound: after each update, if `tr P > max_trace`, P is scaled by
+    /// `max_trace / tr P` (all of D scaled uniformly, U untouched, so the shape of P is
+    /// kept and P stays positive definite). This is the bounded form of the constant-trace
+    /// algorithm of G. C. Goodwin and K. S. Sin, *Adaptive Filtering, Prediction and
+    /// Control*, Prentice-Hall, 1984 (see also K. J. Åström and B. Wittenmark, *Adaptive
+    /// Control*, 2nd ed., 1995, on covariance resetting and trace bounds). With exciting
+    /// data the trace is small and the guard is inactive, so tracking with forgetting is
+    /// unaffected; without excitation the trace cannot exceed `max_trace`.
+    ConstantTrace {
+        /// The largest allowed trace of P.
+        max_trace: f64,
+    },
+}
+
+/// Settings of [`UdRls`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct UdRlsConfig {
+    /// Forgetting factor lambda in (0, 1], applied inside the update as `D /= lambda`.
+    pub lambda: f64,
+    /// Initial covariance `P(0) = p0_diag * I` (U = I, D = p0_diag).
+    pub p0_diag: f64,
+    /// Initial estimate; its length sets the number of parameters.
+    pub theta0: Vec<f64>,
+    /// R in (3-21): the variance of the equation error. With R = 1 the update equals
+    /// (3-19) exactly; in general it minimises `sum lambda^(N-t) e(t)^2 / R` + prior.
+    pub noise_variance: f64,
+    /// (3-22): per-element caps c_i, `d_i = min(c_i, d_i)` after each update.
+    pub d_cap: Option<Vec<f64>>,
+    /// Chapter 6: the sum of the D elements is kept in `[lo, hi]`.
+    pub d_sum_bounds: Option<(f64, f64)>,
+    /// Chapter 6: the (signed) sum of the strictly-upper elements of U is kept in `[lo, hi]`.
+    pub u_sum_bounds: Option<(f64, f64)>,
+    /// Windup guard beyond the thesis.
+    pub windup: WindupGuard,
+}
+
+impl UdRlsConfig {
+    /// Settings with R = 1, no bounds and the guard off.
+    pub fn new(lambda: f64, p0_diag: f64, theta0: Vec<f64>) -> Self {
+        Self {
+            lambda,
+            p0_diag,
+            theta0,
+            noise_variance: 1.0,
+            d_cap: None,
+            d_sum_bounds: None,
+            u_sum_bounds: None,
+            windup: WindupGuard::Off,
+        }
+    }
+
+    /// The thesis' bounds for position GPC (section 6.1.3): D sum in [10, 100], U sum in [0, 1.2].
+    pub fn with_thesis_gpc_bounds(mut self) -> Self {
+        self.d_sum_bounds = Some((10.0, 100.0));
+        self.u_sum_bounds = Some((0.0, 1.2));
+        self
+    }
+
+    /// The thesis' bounds for MVC (section 6.1.3): D sum in [10, 18], U sum in [9, 100].
+    pub fn with_thesis_mvc_bounds(mut self) -> Self {
+        self.d_sum_bounds = Some((10.0, 18.0));
+        self.u_sum_bounds = Some((9.0, 100.0));
+        self
+    }
+
+    /// The thesis' bounds for force GPC (chapter 6): D sum in [0.04, 1], U sum in [-1, 2].
+    pub fn with_thesis_force_bounds(mut self) -> Self {
+        self.d_sum_bounds = Some((0.04, 1.0));
+        self.u_sum_bounds = Some((-1.0, 2.0));
+        self
+    }
+}
+
+/// Bierman U-D RLS (3-21): `P = U D U^T` with U unit upper triangular and D diagonal.
+///
+/// One update, in order:
+/// 1. Bierman's rank-one update (3-21a..g) with `alpha_0 = lambda * R`, giving the gain
+///    `K = P phi / (lambda R + phi^T P phi)`; then forgetting `D /= lambda`.
+///    With R = 1 this is algebraically identical to (3-19).
+/// 2. Windup guard ([`WindupGuard`]): scale D uniformly if the trace is too large.
+/// 3. Cap (3-22): `d_i = min(c_i, d_i)`.
+/// 4. D-sum bounds: if `sum d_i` is outside `[lo, hi]`, all of D is scaled by
+///    `target / sum` (target = the violated bound). A positive scale keeps every `d_i > 0`,
+///    so P stays positive definite. The sum bounds are applied after the caps and win over
+///    them: raising the sum to `lo` may lift an element above its cap.
+/// 5. U-sum bounds: if the sum s of the strictly-upper U elements is outside `[lo, hi]`,
+///    those elements are scaled by `target / s` when that factor is positive; otherwise
+///    (s = 0 or the bound has the other sign) `(target - s)/m` is added to each of the
+///    m = n(n-1)/2 elements. Either way U stays unit upper triangular, hence non-singular,
+///    and `P = U D U^T` stays positive definite for any off-diagonal values.
+/// 6. Health: each `d_i` is clamped to `[D_FLOOR, D_CEIL]` (a NaN becomes `D_FLOOR`).
+///
+/// Steps 2–6 change P, so with any of them active the estimate is no longer the exact
+/// least-squares solution; they trade optimality for boundedness, as the thesis does.
+/// Gating ([`Estimator::set_enabled`]) skips all of it: theta, U and D stay unchanged.
+#[derive(Debug, Clone)]
+pub struct UdRls {
+    n: usize,
+    lambda: f64,
+    r: f64,
+    enabled: bool,
+    theta: Vec<f64>,
+    /// Column-major n×n unit upper triangular: `u[j*n + i] = U_ij` (i < j used).
+    u: Vec<f64>,
+    d: Vec<f64>,
+    d_cap: Option<Vec<f64>>,
+    d_sum_bounds: Option<(f64, f64)>,
+    u_sum_bounds: Option<(f64, f64)>,
+    windup: WindupGuard,
+    f: Vec<f64>,
+    g: Vec<f64>,
+    k: Vec<f64>,
+}
+
+fn check_bounds(field: &'static str, b: Option<(f64, f64)>, positive: bool) -> Result<()> {
+    if let Some((lo, hi)) = b {
+        let ok =
+            lo.is_finite() && hi.is_finite() && lo <= hi && (!positive || (lo >= 0.0 && hi > 0.0));
+        if !ok {
+            return Err(EstimError::InvalidBounds {
+                field,
+                lo,
+                hi,
+                extra: if positive {
+                    ", lo >= 0 and hi > 0 for the sum of D"
+                } else {
+                    ""
+                },
+            });
+        }
+    }
+    Ok(())
+}
+
+impl UdRls {
+    /// Validates the settings and allocates U, D and the scratch vectors.
+    pub fn new(cfg: UdRlsConfig) -> Result<Self> {
+        check_lambda(cfg.lambda)?;
+        check_p0(cfg.p0_diag)?;
+        let n = cfg.theta0.len();
+        if n == 0 {
+            return Err(EstimError::LengthMismatch {
+                what: "theta0".into(),
+                expected: 1,
+                got: 0,
+            });
+        }
+        check_finite("theta0", &cfg.theta0)?;
+        if !(cfg.noise_variance.is_finite() && cfg.noise_variance > 0.0) {
+            return Err(EstimError::InvalidConfig {
+                field: "noise_variance".into(),
+                value: cfg.noise_variance,
+                expected: "a finite positive number",
+            });
+        }
+        if let Some(c) = &cfg.d_cap {
+            if c.len() != n {
+                return Err(EstimError::LengthMismatch {
+                    what: "d_cap".into(),
+                    expected: n,
+                    got: c.len(),
+                });
+            }
+            if let Some(i) = c.iter().position(|&v| !(v.is_finite() && v > 0.0)) {
+                return Err(EstimError::InvalidConfig {
+                    field: format!("d_cap[{i}]"),
+                    value: c[i],
+                    expected: "a finite positive cap c_i",
+                });
+            }
+        }
+        check_bounds("d_sum_bounds", cfg.d_sum_bounds, true)?;
+        check_bounds("u_sum_bounds", cfg.u_sum_bounds, false)?;
+        if let WindupGuard::ConstantTrace { max_trace } = cfg.windup {
+            if !(max_trace.is_finite() && max_trace > 0.0) {
+                return Err(EstimError::InvalidConfig {
+                    field: "windup.max_trace".into(),
+                    value: max_trace,
+                    expected: "a finite positive trace",
+                });
+            }
+        }
+        let mut s = Self {
+            n,
+            lambda: cfg.lambda,
+            r: cfg.noise_variance,
+            enabled: true,
+            theta: cfg.theta0,
+            u: vec![0.0; n * n],
+            d: vec![cfg.p0_diag; n],
+            d_cap: cfg.d_cap,
+            d_sum_bounds: cfg.d_sum_bounds,
+            u_sum_bounds: cfg.u_sum_bounds,
+            windup: cfg.windup,
+            f: vec![0.0; n],
+            g: vec![0.0; n],
+            k: vec![0.0; n],
+        };
+        for i in 0..n {
+            s.u[i * n + i] = 1.0;
+        }
+        Ok(s)
+    }
+
+    /// The diagonal factor D of `P = U D U^T`.
+    pub fn d(&self) -> &[f64] {
+        &self.d
+    }
+
+    /// Writes U (unit upper triangular) as a dense row-major n×n matrix into `out`.
+    /// Panics if `out.len() != n*n`.
+    pub fn u_upper(&self, out: &mut [f64]) {
+        let n = self.n;
+        assert_eq!(out.len(), n * n, "u_upper: out must have n*n elements");
+        for i in 0..n {
+            for j in 0..n {
+                out[i * n + j] = match i.cmp(&j) {
+                    std::cmp::Ordering::Less => self.u[j * n + i],
+                    std::cmp::Ordering::Equal => 1.0,
+                    std::cmp::Ordering::Greater => 0.0,
+                };
+            }
+        }
+    }
+
+    /// Sum of the D elements (what the chapter-6 D bound limits).
+    pub fn d_sum(&self) -> f64 {
+        self.d.iter().sum()
+    }
+
+    /// Signed sum of the strictly-upper U elements (what the chapter-6 U bound limits).
+    pub fn u_sum(&self) -> f64 {
+        let n = self.n;
+        (1..n)
+            .map(|j| self.u[j * n..j * n + j].iter().sum::<f64>())
+            .sum()
+    }
+
+    /// The noise variance R of (3-21).
+    pub fn noise_variance(&self) -> f64 {
+        self.r
+    }
+
+    /// The windup guard in use.
+    pub fn windup(&self) -> &WindupGuard {
+        &self.windup
+    }
+
+    /// `tr P = sum_j d_j * sum_{i<=j} U_ij^2`, O(n²).
+    fn trace(&self) -> f64 {
+        let n = self.n;
+        (0..n)
+            .map(|j| {
+                let col = &self.u[j * n..j * n + j];
+                self.d[j] * (1.0 + col.iter().map(|v| v * v).sum::<f64>())
+            })
+            .sum()
+    }
+
+    fn regularize(&mut self) {
+        let n = self.n;
+        if let WindupGuard::ConstantTrace { max_trace } = self.windup {
+            let tr = self.trace();
+            if tr > max_trace {
+                let s = max_trace / tr;
+                self.d.iter_mut().for_each(|d| *d *= s);
+            }
+        }
+        if let Some(c) = &self.d_cap {
+            for (d, &ci) in self.d.iter_mut().zip(c) {
+                *d = d.min(ci);
+            }
+        }
+        if let Some((lo, hi)) = self.d_sum_bounds {
+            let s = self.d_sum();
+            let target = s.clamp(lo, hi);
+            if target != s && s > 0.0 && s.is_finite() {
+                let f = target / s;
+                self.d.iter_mut().for_each(|d| *d *= f);
+            }
+        }
+        if let (Some((lo, hi)), true) = (self.u_sum_bounds, n >= 2) {
+            let s = self.u_sum();
+            let target = s.clamp(lo, hi);
+            if target != s && s.is_finite() {
+                let f = target / s;
+                if f > 0.0 && f.is_finite() {
+                    for j in 1..n {
+                        self.u[j * n..j * n + j].iter_mut().for_each(|v| *v *= f);
+                    }
+                } else {
+                    let m = (n * (n - 1) / 2) as f64;
+                    let add = (target - s) / m;
+                    for j in 1..n {
+                        self.u[j * n..j * n + j].iter_mut().for_each(|v| *v += add);
+                    }
+                }
+            }
+        }
+        for d in self.d.iter_mut() {
+            *d = if d.is_nan() {
+                D_FLOOR
+            } else {
+                d.clamp(D_FLOOR, D_CEIL)
+            };
+        }
+    }
+}
+
+impl Estimator for UdRls {
+    fn n_params(&self) -> usize {
+        self.n
+    }
+
+    fn theta(&self) -> &[f64] {
+        &self.theta
+    }
+
+    /// Bierman's update (3-21) followed by the regularization steps listed on [`UdRls`].
+    fn update(&mut self, phi: &[f64], y: f64) -> f64 {
+        let n = self.n;
+        if phi.len() != n || !y.is_finite() || phi.iter().any(|v| !v.is_finite()) {
+            return f64::NAN;
+        }
+        let yhat: f64 = phi.iter().zip(&self.theta).map(|(a, b)| a * b).sum();
+        let err = y - yhat;
+        if !err.is_finite() {
+            return f64::NAN;
+        }
+        if !self.enabled {
+            return err;
+        }
+        // (3-21a, b): f = U^T phi, g = v = D f.
+        for j in 0..n {
+            let col = &self.u[j * n..j * n + j];
+            let fj = phi[j] + col.iter().zip(&phi[..j]).map(|(a, b)| a * b).sum::<f64>();
+            self.f[j] = fj;
+            self.g[j] = self.d[j] * fj;
+        }
+        // (3-21c..g) with alpha_0 = lambda R.
+        let mut alpha = self.lambda * self.r;
+        for j in 0..n {
+            let a_old = alpha;
+            let fj = self.f[j];
+            let gj = self.g[j];
+            alpha = a_old + fj * gj;
+            self.d[j] *= a_old / alpha;
+            let mu = -fj / a_old;
+            let col = &mut self.u[j * n..j * n + j];
+            for (uij, ki) in col.iter_mut().zip(self.k[..j].iter_mut()) {
+                let old = *uij;
+                *uij = old + mu * *ki;
+                *ki += old * gj;
+            }
+            self.k[j] = gj;
+        }
+        let gain = err / alpha;
+        if gain.is_finite() && self.k.iter().all(|k| (k * gain).is_finite()) {
+            for (t, k) in self.theta.iter_mut().zip(&self.k) {
+                *t += k * gain;
+            }
+        }
+        let inv_l = 1.0 / self.lambda;
+        self.d.iter_mut().for_each(|d| *d *= inv_l);
+        self.regularize();
+        debug_assert!(self.d.iter().all(|&d| d > 0.0), "UdRls: D lost positivity");
+        err
+    }
+
+    fn set_enabled(&mut self, enabled: bool) {
+        self.enabled = enabled;
+    }
+
+    fn enabled(&self) -> bool {
+        self.enabled
+    }
+
+    fn forgetting(&self) -> f64 {
+        self.lambda
+    }
+
+    fn set_forgetting(&mut self, lambda: f64) -> Result<()> {
+        check_lambda(lambda)?;
+        self.lambda = lambda;
+        Ok(())
+    }
+
+    fn covariance_into(&self, out: &mut [f64]) {
+        let n = self.n;
+        assert_eq!(
+            out.len(),
+            n * n,
+            "covariance_into: out must have n*n elements"
+        );
+        // P_ij = sum_{k >= max(i,j)} U_ik d_k U_jk.
+        let uu = |i: usize, k: usize| if i == k { 1.0 } else { self.u[k * n + i] };
+        for i in 0..n {
+            for j in i..n {
+                let v: f64 = (j..n).map(|k| uu(i, k) * self.d[k] * uu(j, k)).sum();
+                out[i * n + j] = v;
+                out[j * n + i] = v;
+            }
+        }
+    }
+
+    fn covariance_trace(&self) -> f64 {
+        self.trace()
+    }
+
+    fn reset(&mut self, theta0: &[f64], p0_diag: f64) -> Result<()> {
+        if theta0.len() != self.n {
+            return Err(EstimError::LengthMismatch {
+                what: "theta0".into(),
+                expected: self.n,
+                got: theta0.len(),
+            });
+        }
+        check_finite("theta0", theta0)?;
+        check_p0(p0_diag)?;
+        self.theta.copy_from_slice(theta0);
+        self.u.fill(0.0);
+        for i in 0..self.n {
+            self.u[i * self.n + i] = 1.0;
+        }
+        self.d.fill(p0_diag);
+        Ok(())
+    }
+}
