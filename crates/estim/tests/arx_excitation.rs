@@ -1,16 +1,27 @@
 //! ARX regressor layout and labels, and the excitation signals (PRBS period and balance,
 //! determinism for a seed, multi-sine values).
 
-use hydrac_estim::{ArxRegressor, ArxSpec, MultiSine, MultiSineConfig, MultiSinePhases, Prbs, PrbsConfig};
+use hydrac_estim::{
+    ArxRegressor, ArxSpec, MultiSine, MultiSineConfig, MultiSinePhases, Prbs, PrbsConfig,
+};
 
 #[test]
 fn thesis_structure_labels_and_indices() {
     let s = ArxSpec::siso(3, 2);
     assert_eq!(s.n_params(), 7);
     assert_eq!(s.labels(), ["a1", "a2", "a3", "b0", "b1", "b2", "h"]);
-    assert_eq!((s.index_a(1), s.index_b(0, 0), s.index_b(0, 2), s.index_h()), (0, 3, 5, Some(6)));
+    assert_eq!(
+        (s.index_a(1), s.index_b(0, 0), s.index_b(0, 2), s.index_h()),
+        (0, 3, 5, Some(6))
+    );
     // The 19-parameter MIMO channel of the benchmark: na = nb = 6, two inputs, h.
-    let m = ArxSpec { na: 6, nb: 5, delay: 1, n_inputs: 2, offset: true };
+    let m = ArxSpec {
+        na: 6,
+        nb: 5,
+        delay: 1,
+        n_inputs: 2,
+        offset: true,
+    };
     assert_eq!(m.n_params(), 6 + 2 * 6 + 1);
     let l = m.labels();
     assert_eq!(l[6], "b0");
@@ -18,7 +29,10 @@ fn thesis_structure_labels_and_indices() {
     assert_eq!(l[13], "b1_u2");
     assert_eq!(l[18], "h");
     assert_eq!(m.index_b(1, 1), 13);
-    let no_h = ArxSpec { offset: false, ..ArxSpec::siso(2, 1) };
+    let no_h = ArxSpec {
+        offset: false,
+        ..ArxSpec::siso(2, 1)
+    };
     assert_eq!(no_h.index_h(), None);
     assert_eq!(no_h.labels(), ["a1", "a2", "b0", "b1"]);
     let p = no_h.polynomials(&[1.0, 2.0, 3.0, 4.0]).unwrap();
@@ -28,7 +42,13 @@ fn thesis_structure_labels_and_indices() {
 #[test]
 fn regressor_matches_the_difference_equation() {
     // Delay 2 with two inputs: phi = [-y(t-1), -y(t-2), u1(t-2), u1(t-3), u2(t-2), u2(t-3), 1].
-    let spec = ArxSpec { na: 2, nb: 1, delay: 2, n_inputs: 2, offset: true };
+    let spec = ArxSpec {
+        na: 2,
+        nb: 1,
+        delay: 2,
+        n_inputs: 2,
+        offset: true,
+    };
     let mut reg = ArxRegressor::new(spec).unwrap();
     let y = |t: usize| 10.0 + t as f64;
     let u1 = |t: usize| 100.0 + t as f64;
@@ -51,7 +71,14 @@ fn prbs_has_maximum_length_period_for_every_register() {
     // 2^n - 1 (an odd number), and the count of ones would be a multiple of the odd
     // factor (2^n - 1)/d > 1, which cannot equal the power of two 2^(n-1).
     for n in 2..=24u32 {
-        let mut p = Prbs::new(PrbsConfig { register_len: n, clock_divider: 1, amplitude: 1.0, offset: 0.0, seed: n as u64 }).unwrap();
+        let mut p = Prbs::new(PrbsConfig {
+            register_len: n,
+            clock_divider: 1,
+            amplitude: 1.0,
+            offset: 0.0,
+            seed: n as u64,
+        })
+        .unwrap();
         let period = (1u64 << n) - 1;
         assert_eq!(p.period(), period);
         let m = (2 * n as u64).min(period) as usize;
@@ -60,26 +87,55 @@ fn prbs_has_maximum_length_period_for_every_register() {
         for _ in m as u64..period {
             ones += (p.next_value() > 0.0) as u64;
         }
-        assert_eq!(ones, 1u64 << (n - 1), "register {n}: {ones} ones in a period");
+        assert_eq!(
+            ones,
+            1u64 << (n - 1),
+            "register {n}: {ones} ones in a period"
+        );
         let again: Vec<f64> = (0..m).map(|_| p.next_value()).collect();
-        assert_eq!(again, first, "register {n}: sequence did not repeat after 2^n - 1");
+        assert_eq!(
+            again, first,
+            "register {n}: sequence did not repeat after 2^n - 1"
+        );
     }
 }
 
 #[test]
 fn prbs_divider_amplitude_offset_and_seed() {
-    let cfg = PrbsConfig { register_len: 7, clock_divider: 4, amplitude: 0.25, offset: 1.0, seed: 9 };
+    let cfg = PrbsConfig {
+        register_len: 7,
+        clock_divider: 4,
+        amplitude: 0.25,
+        offset: 1.0,
+        seed: 9,
+    };
     let a = Prbs::new(cfg.clone()).unwrap().generate(1000);
     let b = Prbs::new(cfg.clone()).unwrap().generate(1000);
     assert_eq!(a, b, "same seed, same sequence");
-    let c = Prbs::new(PrbsConfig { seed: 10, ..cfg.clone() }).unwrap().generate(1000);
+    let c = Prbs::new(PrbsConfig {
+        seed: 10,
+        ..cfg.clone()
+    })
+    .unwrap()
+    .generate(1000);
     assert_ne!(a, c);
     assert!(a.iter().all(|&v| v == 1.25 || v == 0.75));
     for chunk in a.chunks(4) {
-        assert!(chunk.iter().all(|&v| v == chunk[0]), "each bit is held 4 samples");
+        assert!(
+            chunk.iter().all(|&v| v == chunk[0]),
+            "each bit is held 4 samples"
+        );
     }
-    assert!(Prbs::new(PrbsConfig { register_len: 25, ..cfg.clone() }).is_err());
-    assert!(Prbs::new(PrbsConfig { clock_divider: 0, ..cfg }).is_err());
+    assert!(Prbs::new(PrbsConfig {
+        register_len: 25,
+        ..cfg.clone()
+    })
+    .is_err());
+    assert!(Prbs::new(PrbsConfig {
+        clock_divider: 0,
+        ..cfg
+    })
+    .is_err());
 }
 
 #[test]
@@ -92,7 +148,11 @@ fn multisine_values_and_phases() {
         phases: MultiSinePhases::Schroeder,
     };
     let mut m = MultiSine::new(cfg.clone()).unwrap();
-    let want_phases = [0.0, -2.0 * std::f64::consts::PI / 3.0, -2.0 * std::f64::consts::PI];
+    let want_phases = [
+        0.0,
+        -2.0 * std::f64::consts::PI / 3.0,
+        -2.0 * std::f64::consts::PI,
+    ];
     for (p, w) in m.phases().iter().zip(want_phases) {
         assert!((p - w).abs() < 1e-15);
     }
@@ -105,12 +165,35 @@ fn multisine_values_and_phases() {
             + 0.25 * (std::f64::consts::TAU * 3.0 * tt + want_phases[2]).sin();
         assert!((x - want).abs() < 1e-12, "t = {t}: {x} vs {want}");
     }
-    let r1 = MultiSine::new(MultiSineConfig { phases: MultiSinePhases::Random { seed: 3 }, ..cfg.clone() }).unwrap();
-    let r2 = MultiSine::new(MultiSineConfig { phases: MultiSinePhases::Random { seed: 3 }, ..cfg.clone() }).unwrap();
-    let r3 = MultiSine::new(MultiSineConfig { phases: MultiSinePhases::Random { seed: 4 }, ..cfg.clone() }).unwrap();
+    let r1 = MultiSine::new(MultiSineConfig {
+        phases: MultiSinePhases::Random { seed: 3 },
+        ..cfg.clone()
+    })
+    .unwrap();
+    let r2 = MultiSine::new(MultiSineConfig {
+        phases: MultiSinePhases::Random { seed: 3 },
+        ..cfg.clone()
+    })
+    .unwrap();
+    let r3 = MultiSine::new(MultiSineConfig {
+        phases: MultiSinePhases::Random { seed: 4 },
+        ..cfg.clone()
+    })
+    .unwrap();
     assert_eq!(r1.phases(), r2.phases());
     assert_ne!(r1.phases(), r3.phases());
-    assert!(r1.phases().iter().all(|p| (0.0..std::f64::consts::TAU).contains(p)));
-    assert!(MultiSine::new(MultiSineConfig { freqs_hz: vec![1.0, 2.0, 50.0], ..cfg.clone() }).is_err());
-    assert!(MultiSine::new(MultiSineConfig { amplitudes: vec![1.0], ..cfg }).is_err());
+    assert!(r1
+        .phases()
+        .iter()
+        .all(|p| (0.0..std::f64::consts::TAU).contains(p)));
+    assert!(MultiSine::new(MultiSineConfig {
+        freqs_hz: vec![1.0, 2.0, 50.0],
+        ..cfg.clone()
+    })
+    .is_err());
+    assert!(MultiSine::new(MultiSineConfig {
+        amplitudes: vec![1.0],
+        ..cfg
+    })
+    .is_err());
 }

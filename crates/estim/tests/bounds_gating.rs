@@ -13,12 +13,17 @@ fn noisy_stream(seed: u64) -> impl FnMut() -> ([f64; N], f64) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     move || {
         let mut phi = [0.0; N];
-        phi.iter_mut().for_each(|v| *v = rng.sample::<f64, _>(StandardNormal));
+        phi.iter_mut()
+            .for_each(|v| *v = rng.sample::<f64, _>(StandardNormal));
         // Every other sample nearly unexcited, so both bounds get exercised.
         if rng.gen_bool(0.5) {
             phi.iter_mut().skip(1).for_each(|v| *v *= 1e-3);
         }
-        let y = phi.iter().enumerate().map(|(i, v)| v * (i as f64 - 3.0)).sum::<f64>()
+        let y = phi
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v * (i as f64 - 3.0))
+            .sum::<f64>()
             + 0.1 * rng.sample::<f64, _>(StandardNormal);
         (phi, y)
     }
@@ -28,7 +33,10 @@ fn assert_pd(est: &UdRls) {
     let mut p = vec![0.0; N * N];
     est.covariance_into(&mut p);
     let m = DMatrix::from_row_slice(N, N, &p);
-    assert!(m.clone().cholesky().is_some(), "P not positive definite: {m}");
+    assert!(
+        m.clone().cholesky().is_some(),
+        "P not positive definite: {m}"
+    );
     assert!((0..N).all(|i| (0..N).all(|j| m[(i, j)] == m[(j, i)])));
 }
 
@@ -41,10 +49,16 @@ fn check_sum_bounds(cfg: UdRlsConfig, d_b: (f64, f64), u_b: (f64, f64)) {
         est.update(&phi, y);
         let ds = est.d_sum();
         let us = est.u_sum();
-        assert!(ds >= d_b.0 * (1.0 - tol) && ds <= d_b.1 * (1.0 + tol), "step {t}: D sum {ds} outside {d_b:?}");
+        assert!(
+            ds >= d_b.0 * (1.0 - tol) && ds <= d_b.1 * (1.0 + tol),
+            "step {t}: D sum {ds} outside {d_b:?}"
+        );
         // The U sum adds 21 elements of mixed sign; allow its round-off (≈ 1e-11 seen).
         let utol = 1e-10;
-        assert!(us >= u_b.0 - utol * u_b.0.abs().max(1.0) && us <= u_b.1 + utol * u_b.1.abs().max(1.0), "step {t}: U sum {us} outside {u_b:?}");
+        assert!(
+            us >= u_b.0 - utol * u_b.0.abs().max(1.0) && us <= u_b.1 + utol * u_b.1.abs().max(1.0),
+            "step {t}: U sum {us} outside {u_b:?}"
+        );
         assert!(est.d().iter().all(|&d| d > 0.0));
         if t % 500 == 0 {
             assert_pd(&est);
@@ -74,7 +88,11 @@ fn thesis_force_bounds_hold_after_every_update() {
 #[test]
 fn per_element_cap_holds() {
     let caps: Vec<f64> = (0..N).map(|i| 0.5 + i as f64).collect();
-    let mut est = UdRls::new(UdRlsConfig { d_cap: Some(caps.clone()), ..UdRlsConfig::new(0.9, 1.0, vec![0.0; N]) }).unwrap();
+    let mut est = UdRls::new(UdRlsConfig {
+        d_cap: Some(caps.clone()),
+        ..UdRlsConfig::new(0.9, 1.0, vec![0.0; N])
+    })
+    .unwrap();
     let mut next = noisy_stream(4);
     let mut hit = false;
     for _ in 0..3000 {
@@ -91,7 +109,8 @@ fn per_element_cap_holds() {
 
 #[test]
 fn gating_leaves_state_unchanged() {
-    let mut est = UdRls::new(UdRlsConfig::new(0.98, 10.0, vec![0.0; N]).with_thesis_gpc_bounds()).unwrap();
+    let mut est =
+        UdRls::new(UdRlsConfig::new(0.98, 10.0, vec![0.0; N]).with_thesis_gpc_bounds()).unwrap();
     let mut next = noisy_stream(5);
     for _ in 0..200 {
         let (phi, y) = next();
@@ -107,7 +126,10 @@ fn gating_leaves_state_unchanged() {
         let (phi, y) = next();
         let e = est.update(&phi, y);
         let expected = y - phi.iter().zip(&theta).map(|(a, b)| a * b).sum::<f64>();
-        assert_eq!(e, expected, "gated update must still return the prediction error");
+        assert_eq!(
+            e, expected,
+            "gated update must still return the prediction error"
+        );
     }
     let mut u1 = vec![0.0; N * N];
     est.u_upper(&mut u1);
@@ -117,13 +139,22 @@ fn gating_leaves_state_unchanged() {
     est.set_enabled(true);
     let (phi, y) = next();
     est.update(&phi, y);
-    assert_ne!(est.theta(), &theta[..], "re-enabled estimator must move again");
+    assert_ne!(
+        est.theta(),
+        &theta[..],
+        "re-enabled estimator must move again"
+    );
 }
 
 #[test]
 fn rls_gating_and_reset() {
     use hydrac_estim::{Rls, RlsConfig};
-    let mut est = Rls::new(RlsConfig { lambda: 0.99, p0_diag: 10.0, theta0: vec![1.0; 3] }).unwrap();
+    let mut est = Rls::new(RlsConfig {
+        lambda: 0.99,
+        p0_diag: 10.0,
+        theta0: vec![1.0; 3],
+    })
+    .unwrap();
     est.set_enabled(false);
     let e = est.update(&[1.0, 2.0, 3.0], 10.0);
     assert_eq!(e, 4.0);

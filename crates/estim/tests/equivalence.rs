@@ -11,12 +11,17 @@ use rand_distr::StandardNormal;
 /// Random regression data: N×n standard-normal regressors, y = phi^T theta_true + 0.1 e.
 fn data(seed: u64, rows: usize, n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let theta: Vec<f64> = (0..n).map(|_| rng.sample::<f64, _>(StandardNormal)).collect();
+    let theta: Vec<f64> = (0..n)
+        .map(|_| rng.sample::<f64, _>(StandardNormal))
+        .collect();
     let mut phis = Vec::with_capacity(rows * n);
     let mut ys = Vec::with_capacity(rows);
     for _ in 0..rows {
-        let row: Vec<f64> = (0..n).map(|_| rng.sample::<f64, _>(StandardNormal)).collect();
-        let y = row.iter().zip(&theta).map(|(a, b)| a * b).sum::<f64>() + 0.1 * rng.sample::<f64, _>(StandardNormal);
+        let row: Vec<f64> = (0..n)
+            .map(|_| rng.sample::<f64, _>(StandardNormal))
+            .collect();
+        let y = row.iter().zip(&theta).map(|(a, b)| a * b).sum::<f64>()
+            + 0.1 * rng.sample::<f64, _>(StandardNormal);
         phis.extend_from_slice(&row);
         ys.push(y);
     }
@@ -25,7 +30,11 @@ fn data(seed: u64, rows: usize, n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
 
 fn max_rel(a: &[f64], b: &[f64]) -> f64 {
     let scale = b.iter().map(|v| v.abs()).fold(0.0, f64::max).max(1e-300);
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) / scale
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+        / scale
 }
 
 proptest! {
@@ -57,7 +66,12 @@ fn ud_equals_plain_rls_over_1e4_steps() {
         let n = 7;
         let rows = 10_000;
         let (phis, ys, _) = data(7, rows, n);
-        let mut rls = Rls::new(RlsConfig { lambda, p0_diag: 100.0, theta0: vec![0.5; n] }).unwrap();
+        let mut rls = Rls::new(RlsConfig {
+            lambda,
+            p0_diag: 100.0,
+            theta0: vec![0.5; n],
+        })
+        .unwrap();
         let mut ud = UdRls::new(UdRlsConfig::new(lambda, 100.0, vec![0.5; n])).unwrap();
         let mut worst_err = 0.0f64;
         for t in 0..rows {
@@ -67,15 +81,26 @@ fn ud_equals_plain_rls_over_1e4_steps() {
             worst_err = worst_err.max((e1 - e2).abs());
         }
         let rel = max_rel(ud.theta(), rls.theta());
-        assert!(rel < 1e-9, "lambda {lambda}: theta relative difference {rel:e}");
-        assert!(worst_err < 1e-9, "lambda {lambda}: prediction errors differ by {worst_err:e}");
+        assert!(
+            rel < 1e-9,
+            "lambda {lambda}: theta relative difference {rel:e}"
+        );
+        assert!(
+            worst_err < 1e-9,
+            "lambda {lambda}: prediction errors differ by {worst_err:e}"
+        );
         let mut p1 = vec![0.0; n * n];
         let mut p2 = vec![0.0; n * n];
         rls.covariance_into(&mut p1);
         ud.covariance_into(&mut p2);
         let relp = max_rel(&p2, &p1);
-        assert!(relp < 1e-9, "lambda {lambda}: P relative difference {relp:e}");
-        assert!((ud.covariance_trace() - rls.covariance_trace()).abs() < 1e-9 * rls.covariance_trace());
+        assert!(
+            relp < 1e-9,
+            "lambda {lambda}: P relative difference {relp:e}"
+        );
+        assert!(
+            (ud.covariance_trace() - rls.covariance_trace()).abs() < 1e-9 * rls.covariance_trace()
+        );
     }
 }
 
@@ -88,7 +113,12 @@ fn weighted_batch_equals_rls_with_forgetting() {
     let lambda = 0.99;
     let (phis, ys, _) = data(11, rows, n);
     let fit = batch_least_squares(&phis, &ys, n, lambda).unwrap();
-    let mut rls = Rls::new(RlsConfig { lambda, p0_diag: 1e8, theta0: vec![0.0; n] }).unwrap();
+    let mut rls = Rls::new(RlsConfig {
+        lambda,
+        p0_diag: 1e8,
+        theta0: vec![0.0; n],
+    })
+    .unwrap();
     for t in 0..rows {
         rls.update(&phis[t * n..(t + 1) * n], ys[t]);
     }

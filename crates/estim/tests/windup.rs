@@ -8,7 +8,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 const N: usize = 7;
-const THETA_TRUE: [f64; N] = [-2.965052, 2.938502, -0.973449, 0.0029540, 0.0117321, 0.0029146, 0.01];
+const THETA_TRUE: [f64; N] = [
+    -2.965052, 2.938502, -0.973449, 0.0029540, 0.0117321, 0.0029146, 0.01,
+];
 
 /// The regressor of a rig at rest: y = 1 rad, u = 0.5 (constant), forcing term 1.
 const PHI_REST: [f64; N] = [-1.0, -1.0, -1.0, 0.5, 0.5, 0.5, 1.0];
@@ -26,7 +28,11 @@ fn excite(est: &mut dyn Estimator, theta: &[f64], steps: usize, seed: u64) -> f6
         phi.iter_mut().for_each(|v| *v = rng.sample(StandardNormal));
         est.update(&phi, dot(&phi, theta));
     }
-    est.theta().iter().zip(theta).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+    est.theta()
+        .iter()
+        .zip(theta)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
 }
 
 #[test]
@@ -36,23 +42,43 @@ fn ten_million_unexcited_steps() {
     let steps = 10_000_000;
 
     // Plain RLS: the directions orthogonal to PHI_REST grow as lambda^-t and overflow.
-    let mut rls = Rls::new(RlsConfig { lambda, p0_diag: 10.0, theta0: THETA_TRUE.to_vec() }).unwrap();
+    let mut rls = Rls::new(RlsConfig {
+        lambda,
+        p0_diag: 10.0,
+        theta0: THETA_TRUE.to_vec(),
+    })
+    .unwrap();
+    // Round-off also destroys positive definiteness: the trace turns negative within a
+    // few thousand steps (observed: ≈ -3e39 at step 4000), then |trace| passes 1e100 and
+    // finally P overflows to NaN (≈ step 31 000).
     let mut first_huge = None;
+    let mut negative_trace_seen = false;
     for t in 0..steps {
         rls.update(&PHI_REST, y_rest);
         if t % 1000 == 0 && first_huge.is_none() {
             let tr = rls.covariance_trace();
-            if !tr.is_finite() || tr > 1e100 {
+            negative_trace_seen |= tr < 0.0;
+            if !tr.is_finite() || tr.abs() > 1e100 {
                 first_huge = Some(t);
             }
         }
     }
     let tr = rls.covariance_trace();
-    assert!(!tr.is_finite() || tr > 1e100, "plain RLS trace stayed at {tr:e}");
-    let t_huge = first_huge.expect("plain RLS trace never exceeded 1e100");
-    // 10 * 0.98^-t reaches 1e100 after about 11 300 steps.
+    assert!(
+        !tr.is_finite() || tr.abs() > 1e100,
+        "plain RLS trace stayed at {tr:e}"
+    );
+    let t_huge = first_huge.expect("plain RLS |trace| never exceeded 1e100");
+    // The unexcited directions grow as 0.98^-t: 1e100 is reached after about 11 400 steps.
     assert!(t_huge < 20_000, "exploded only after {t_huge} steps");
-    assert!(rls.theta().iter().all(|v| v.is_finite()), "theta must stay finite");
+    assert!(
+        negative_trace_seen,
+        "expected plain RLS to lose positive definiteness"
+    );
+    assert!(
+        rls.theta().iter().all(|v| v.is_finite()),
+        "theta must stay finite"
+    );
 
     // U-D RLS with the thesis' position-GPC bounds (section 6.1.3).
     let cfg = UdRlsConfig::new(lambda, 10.0, vec![0.0; N]).with_thesis_gpc_bounds();
@@ -61,8 +87,15 @@ fn ten_million_unexcited_steps() {
         ud.update(&PHI_REST, y_rest);
         if t % 10_000 == 0 {
             let s = ud.d_sum();
-            assert!((10.0 * (1.0 - 1e-12)..=100.0 * (1.0 + 1e-12)).contains(&s), "step {t}: D sum {s}");
-            assert!(ud.d().iter().all(|&d| d > 0.0 && d.is_finite()), "step {t}: D = {:?}", ud.d());
+            assert!(
+                (10.0 * (1.0 - 1e-12)..=100.0 * (1.0 + 1e-12)).contains(&s),
+                "step {t}: D sum {s}"
+            );
+            assert!(
+                ud.d().iter().all(|&d| d > 0.0 && d.is_finite()),
+                "step {t}: D = {:?}",
+                ud.d()
+            );
         }
     }
     let tr = ud.covariance_trace();
@@ -94,9 +127,16 @@ fn constant_trace_guard_limits_growth_and_tracks() {
         free.update(&PHI_REST, y_rest);
         max_seen = max_seen.max(guarded.covariance_trace());
     }
-    assert!(max_seen <= max_trace * (1.0 + 1e-9), "guarded trace reached {max_seen:e}");
+    assert!(
+        max_seen <= max_trace * (1.0 + 1e-9),
+        "guarded trace reached {max_seen:e}"
+    );
     // Without the guard the U-D factors saturate at the health ceiling D_CEIL.
-    assert!(free.covariance_trace() > 1e90, "unguarded trace {:e}", free.covariance_trace());
+    assert!(
+        free.covariance_trace() > 1e90,
+        "unguarded trace {:e}",
+        free.covariance_trace()
+    );
 
     // Tracking: converge to THETA_TRUE, then follow a change of the plant.
     let e1 = excite(&mut guarded, &THETA_TRUE, 2000, 1);
