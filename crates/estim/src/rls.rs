@@ -1,6 +1,6 @@
 //! Plain recursive least squares with a forgetting factor, eq. (3-19), on a dense P.
 
-use crate::{check_finite, check_lambda, check_p0, EstimError, Estimator, Result};
+use crate::{check_finite, check_lambda, check_p0, dot, EstimError, Estimator, Result};
 
 /// Settings of [`Rls`].
 #[derive(Debug, Clone, PartialEq)]
@@ -20,8 +20,9 @@ pub struct RlsConfig {
 ///
 /// It minimises (3-20) plus the prior term `lambda^N (theta - theta0)^T P0^-1 (theta - theta0)`.
 ///
-/// Covariance health: P is kept exactly symmetric by computing the upper triangle and
-/// mirroring it (symmetry is `debug_assert`ed at the start of each update). There is no
+/// Covariance health: P stays bitwise symmetric because the rank-one term is formed as
+/// `((P phi)_i (P phi)_j) / denom`, which is the same number for (i, j) and (j, i);
+/// symmetry is `debug_assert`ed at the start of each update. There is no
 /// protection against windup: without excitation the unexcited directions of P grow as
 /// `lambda^-t` and eventually overflow (this is what [`crate::UdRls`] with bounds fixes).
 /// Theta is protected: an update whose gain is not finite leaves theta unchanged.
@@ -77,13 +78,16 @@ impl Estimator for Rls {
 
     fn update(&mut self, phi: &[f64], y: f64) -> f64 {
         let n = self.n;
-        if phi.len() != n || !y.is_finite() || phi.iter().any(|v| !v.is_finite()) {
+        if phi.len() != n {
             return f64::NAN;
         }
-        let yhat: f64 = phi.iter().zip(&self.theta).map(|(a, b)| a * b).sum();
-        let err = y - yhat;
-        if !self.enabled || !err.is_finite() {
-            return if err.is_finite() { err } else { f64::NAN };
+        // A NaN or infinite phi_i or y always makes the error non-finite (0 * inf = NaN).
+        let err = y - dot(phi, &self.theta);
+        if !err.is_finite() {
+            return f64::NAN;
+        }
+        if !self.enabled {
+            return err;
         }
         debug_assert!(
             (0..n).all(|i| (0..i).all(|j| {
@@ -92,28 +96,30 @@ impl Estimator for Rls {
             })),
             "Rls: P lost symmetry"
         );
+        // (3-19b): P phi and phi^T P phi.
         let mut r = 0.0;
         for i in 0..n {
-            let row = &self.p[i * n..(i + 1) * n];
-            let v: f64 = row.iter().zip(phi).map(|(a, b)| a * b).sum();
+            let v = dot(&self.p[i * n..(i + 1) * n], phi);
             self.pphi[i] = v;
             r += phi[i] * v;
         }
         let denom = self.lambda + r;
+        // (3-19a), applied only if every increment is finite.
         let g = err / denom;
-        if self.pphi.iter().all(|v| (v * g).is_finite()) {
-            for i in 0..n {
-                self.theta[i] += self.pphi[i] * g;
+        if self.pphi.iter().map(|v| v * g).sum::<f64>().is_finite() {
+            for (t, v) in self.theta.iter_mut().zip(&self.pphi) {
+                *t += v * g;
             }
         }
+        // (3-19c). (P phi)_i (P phi)_j is commutative in floating point and P is updated
+        // element-wise, so P stays bitwise symmetric without a separate symmetrization.
         let inv_l = 1.0 / self.lambda;
         let inv_d = 1.0 / denom;
         for i in 0..n {
-            let pi = self.pphi[i] * inv_d;
-            for j in i..n {
-                let v = (self.p[i * n + j] - pi * self.pphi[j]) * inv_l;
-                self.p[i * n + j] = v;
-                self.p[j * n + i] = v;
+            let pi = self.pphi[i];
+            let row = &mut self.p[i * n..(i + 1) * n];
+            for (pij, pj) in row.iter_mut().zip(&self.pphi) {
+                *pij = (*pij - (pi * pj) * inv_d) * inv_l;
             }
         }
         err

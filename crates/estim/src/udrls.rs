@@ -2,7 +2,7 @@
 //! per-element cap (3-22) and the chapter-6 bounds on the sums of D and U — gating, and a
 //! windup guard from the literature.
 
-use crate::{check_finite, check_lambda, check_p0, EstimError, Estimator, Result};
+use crate::{check_finite, check_lambda, check_p0, dot, EstimError, Estimator, Result};
 
 /// Smallest value a D element may take. Exact arithmetic keeps D positive; this floor
 /// only catches round-off or underflow to zero, far below any meaningful variance.
@@ -130,6 +130,7 @@ pub struct UdRls {
     f: Vec<f64>,
     g: Vec<f64>,
     k: Vec<f64>,
+    row_sum: Vec<f64>,
 }
 
 fn check_bounds(field: &'static str, b: Option<(f64, f64)>, positive: bool) -> Result<()> {
@@ -215,6 +216,7 @@ impl UdRls {
             f: vec![0.0; n],
             g: vec![0.0; n],
             k: vec![0.0; n],
+            row_sum: vec![0.0; n],
         };
         for i in 0..n {
             s.u[i * n + i] = 1.0;
@@ -277,7 +279,8 @@ impl UdRls {
             .sum()
     }
 
-    fn regularize(&mut self) {
+    /// Steps 2–6 of the update; `u_sum` is the current sum of the strictly-upper U.
+    fn regularize(&mut self, u_sum: f64) {
         let n = self.n;
         if let WindupGuard::ConstantTrace { max_trace } = self.windup {
             let tr = self.trace();
@@ -300,7 +303,7 @@ impl UdRls {
             }
         }
         if let (Some((lo, hi)), true) = (self.u_sum_bounds, n >= 2) {
-            let s = self.u_sum();
+            let s = u_sum;
             let target = s.clamp(lo, hi);
             if target != s && s.is_finite() {
                 let f = target / s;
@@ -339,11 +342,12 @@ impl Estimator for UdRls {
     /// Bierman's update (3-21) followed by the regularization steps listed on [`UdRls`].
     fn update(&mut self, phi: &[f64], y: f64) -> f64 {
         let n = self.n;
-        if phi.len() != n || !y.is_finite() || phi.iter().any(|v| !v.is_finite()) {
+        if phi.len() != n {
             return f64::NAN;
         }
-        let yhat: f64 = phi.iter().zip(&self.theta).map(|(a, b)| a * b).sum();
-        let err = y - yhat;
+        // A NaN or infinite phi_i or y always makes the error non-finite (0 * inf = NaN),
+        // so this one check rejects every non-finite sample.
+        let err = y - dot(phi, &self.theta);
         if !err.is_finite() {
             return f64::NAN;
         }
@@ -352,37 +356,68 @@ impl Estimator for UdRls {
         }
         // (3-21a, b): f = U^T phi, g = v = D f.
         for j in 0..n {
-            let col = &self.u[j * n..j * n + j];
-            let fj = phi[j] + col.iter().zip(&phi[..j]).map(|(a, b)| a * b).sum::<f64>();
+            let fj = phi[j] + dot(&self.u[j * n..j * n + j], &phi[..j]);
             self.f[j] = fj;
             self.g[j] = self.d[j] * fj;
         }
-        // (3-21c..g) with alpha_0 = lambda R.
+        // (3-21c..g) with alpha_0 = lambda R; one division per column. The row sums of the
+        // new strictly-upper U are accumulated on the way for the chapter-6 U bound.
+        let track_u = self.u_sum_bounds.is_some();
+        self.row_sum.fill(0.0);
         let mut alpha = self.lambda * self.r;
+        let mut inv_old = 1.0 / alpha;
         for j in 0..n {
-            let a_old = alpha;
             let fj = self.f[j];
             let gj = self.g[j];
+            let a_old = alpha;
             alpha = a_old + fj * gj;
-            self.d[j] *= a_old / alpha;
-            let mu = -fj / a_old;
+            let inv = 1.0 / alpha;
+            self.d[j] *= a_old * inv;
+            let mu = -fj * inv_old;
+            inv_old = inv;
             let col = &mut self.u[j * n..j * n + j];
-            for (uij, ki) in col.iter_mut().zip(self.k[..j].iter_mut()) {
-                let old = *uij;
-                *uij = old + mu * *ki;
-                *ki += old * gj;
+            let k = &mut self.k[..j];
+            if track_u {
+                for ((uij, ki), si) in col
+                    .iter_mut()
+                    .zip(k.iter_mut())
+                    .zip(self.row_sum[..j].iter_mut())
+                {
+                    let old = *uij;
+                    let new = old + mu * *ki;
+                    *uij = new;
+                    *si += new;
+                    *ki += old * gj;
+                }
+            } else {
+                for (uij, ki) in col.iter_mut().zip(k.iter_mut()) {
+                    let old = *uij;
+                    *uij = old + mu * *ki;
+                    *ki += old * gj;
+                }
             }
             self.k[j] = gj;
         }
-        let gain = err / alpha;
-        if gain.is_finite() && self.k.iter().all(|k| (k * gain).is_finite()) {
+        // theta += K e / alpha_n, applied only if every increment is finite.
+        let gain = err * inv_old;
+        let mut check = 0.0;
+        for k in self.k.iter_mut() {
+            *k *= gain;
+            check += *k;
+        }
+        if check.is_finite() {
             for (t, k) in self.theta.iter_mut().zip(&self.k) {
-                *t += k * gain;
+                *t += k;
             }
         }
         let inv_l = 1.0 / self.lambda;
         self.d.iter_mut().for_each(|d| *d *= inv_l);
-        self.regularize();
+        let u_sum = if track_u {
+            self.row_sum.iter().sum()
+        } else {
+            0.0
+        };
+        self.regularize(u_sum);
         debug_assert!(self.d.iter().all(|&d| d > 0.0), "UdRls: D lost positivity");
         err
     }

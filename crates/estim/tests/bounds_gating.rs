@@ -126,8 +126,15 @@ fn gating_leaves_state_unchanged() {
         let (phi, y) = next();
         let e = est.update(&phi, y);
         let expected = y - phi.iter().zip(&theta).map(|(a, b)| a * b).sum::<f64>();
-        assert_eq!(
-            e, expected,
+        // Same sum in a different order: round-off only.
+        let scale = y.abs()
+            + phi
+                .iter()
+                .zip(&theta)
+                .map(|(a, b)| (a * b).abs())
+                .sum::<f64>();
+        assert!(
+            (e - expected).abs() <= 1e-14 * scale,
             "gated update must still return the prediction error"
         );
     }
