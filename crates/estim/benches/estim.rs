@@ -99,3 +99,23 @@ fn batch_ls_1e5x7(bencher: Bencher) {
     bencher
         .bench_local(|| batch_least_squares(black_box(&phis), black_box(&ys), n, 0.9999).unwrap());
 }
+
+/// U-D RLS, 7 parameters, only the D-sum bound of the thesis.
+#[divan::bench(sample_count = 200, sample_size = 2000)]
+fn ud_rls_7_d_bound_only(bencher: Bencher) {
+    let cfg = UdRlsConfig {
+        d_sum_bounds: Some((10.0, 100.0)),
+        ..UdRlsConfig::new(0.99, 10.0, vec![0.0; 7])
+    };
+    run_updates(bencher, UdRls::new(cfg).unwrap(), 7);
+}
+
+/// U-D RLS, 7 parameters, only the U-sum bound of the thesis.
+#[divan::bench(sample_count = 200, sample_size = 2000)]
+fn ud_rls_7_u_bound_only(bencher: Bencher) {
+    let cfg = UdRlsConfig {
+        u_sum_bounds: Some((0.0, 1.2)),
+        ..UdRlsConfig::new(0.99, 10.0, vec![0.0; 7])
+    };
+    run_updates(bencher, UdRls::new(cfg).unwrap(), 7);
+}

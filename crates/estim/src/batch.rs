@@ -88,7 +88,8 @@ pub fn batch_least_squares(phis: &[f64], ys: &[f64], n: usize, lambda: f64) -> R
     } else {
         f64::INFINITY
     };
-    if !(condition <= BATCH_MAX_CONDITION) {
+    // `condition` is never NaN here (smin > 0 or INFINITY), so `>` also catches infinity.
+    if condition > BATCH_MAX_CONDITION {
         return Err(EstimError::Singular {
             condition,
             max_condition: BATCH_MAX_CONDITION,

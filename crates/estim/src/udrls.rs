@@ -279,6 +279,7 @@ impl UdRls {
             .sum()
     }
 
+    #[inline]
     /// Steps 2–6 of the update; `u_sum` is the current sum of the strictly-upper U.
     fn regularize(&mut self, u_sum: f64) {
         let n = self.n;
@@ -321,11 +322,11 @@ impl UdRls {
             }
         }
         for d in self.d.iter_mut() {
-            *d = if d.is_nan() {
-                D_FLOOR
-            } else {
-                d.clamp(D_FLOOR, D_CEIL)
-            };
+            // f64::max returns the non-NaN operand, so a NaN becomes D_FLOOR; `clamp`
+            // would propagate the NaN.
+            #[allow(clippy::manual_clamp)]
+            let v = d.max(D_FLOOR).min(D_CEIL);
+            *d = v;
         }
     }
 }
