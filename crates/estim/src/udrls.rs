@@ -131,8 +131,6 @@ pub struct UdRls {
     g: Vec<f64>,
     k: Vec<f64>,
     row_sum: Vec<f64>,
-    alpha: Vec<f64>,
-    inv_alpha: Vec<f64>,
 }
 
 fn check_bounds(field: &'static str, b: Option<(f64, f64)>, positive: bool) -> Result<()> {
@@ -219,8 +217,6 @@ impl UdRls {
             g: vec![0.0; n],
             k: vec![0.0; n],
             row_sum: vec![0.0; n],
-            alpha: vec![0.0; n + 1],
-            inv_alpha: vec![0.0; n + 1],
         };
         for i in 0..n {
             s.u[i * n + i] = 1.0;
@@ -369,23 +365,17 @@ impl Estimator for UdRls {
         // new strictly-upper U are accumulated on the way for the chapter-6 U bound.
         let track_u = self.u_sum_bounds.is_some();
         self.row_sum.fill(0.0);
-        // alpha_j = lambda R + sum_{i<=j} f_i g_i is a prefix sum known before the U sweep,
-        // so all divisions are done up front, off the sweep's dependency chain.
-        // alpha[j] holds alpha_{j-1} (alpha[0] = lambda R); inv[j] = 1 / alpha[j].
         let mut alpha = self.lambda * self.r;
-        for j in 0..n {
-            self.alpha[j] = alpha;
-            alpha += self.f[j] * self.g[j];
-        }
-        self.alpha[n] = alpha;
-        for (inv, a) in self.inv_alpha.iter_mut().zip(&self.alpha) {
-            *inv = 1.0 / a;
-        }
+        let mut inv_old = 1.0 / alpha;
         for j in 0..n {
             let fj = self.f[j];
             let gj = self.g[j];
-            self.d[j] *= self.alpha[j] * self.inv_alpha[j + 1];
-            let mu = -fj * self.inv_alpha[j];
+            let a_old = alpha;
+            alpha = a_old + fj * gj;
+            let inv = 1.0 / alpha;
+            self.d[j] *= a_old * inv;
+            let mu = -fj * inv_old;
+            inv_old = inv;
             let col = &mut self.u[j * n..j * n + j];
             let k = &mut self.k[..j];
             if track_u {
@@ -410,7 +400,7 @@ impl Estimator for UdRls {
             self.k[j] = gj;
         }
         // theta += K e / alpha_n, applied only if every increment is finite.
-        let gain = err * self.inv_alpha[n];
+        let gain = err * inv_old;
         let mut check = 0.0;
         for k in self.k.iter_mut() {
             *k *= gain;
