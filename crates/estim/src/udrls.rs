@@ -49,6 +49,8 @@ pub struct UdRlsConfig {
     /// Chapter 6: the sum of the D elements is kept in `[lo, hi]`.
     pub d_sum_bounds: Option<(f64, f64)>,
     /// Chapter 6: the (signed) sum of the strictly-upper elements of U is kept in `[lo, hi]`.
+    /// (Section 6.1.3 counts 42 elements of U for 7 parameters, i.e. all off-diagonal
+    /// entries; the ones below the diagonal are zero, so the sum is the same.)
     pub u_sum_bounds: Option<(f64, f64)>,
     /// Windup guard beyond the thesis.
     pub windup: WindupGuard,

@@ -197,3 +197,27 @@ fn multisine_values_and_phases() {
     })
     .is_err());
 }
+
+proptest::proptest! {
+    /// For any orders, delay and input count, phi after a run of pushes equals the
+    /// regressor written out from the recorded series.
+    #[test]
+    fn regressor_equals_direct_indexing(na in 0usize..5, nb in 0usize..4, delay in 1usize..4, n_inputs in 1usize..4, offset: bool, len in 12usize..40) {
+        let spec = ArxSpec { na, nb, delay, n_inputs, offset };
+        let mut reg = ArxRegressor::new(spec.clone()).unwrap();
+        let y = |t: usize| (t as f64 * 0.7).sin();
+        let u = |k: usize, t: usize| (t as f64 * 0.3 + k as f64).cos();
+        for t in 0..len {
+            let ut: Vec<f64> = (0..n_inputs).map(|k| u(k, t)).collect();
+            reg.push(y(t), &ut);
+        }
+        // Predicting y(len): phi = [-y(len-1)..-y(len-na), u_k(len-delay-i), 1].
+        let mut want = Vec::new();
+        for i in 1..=na { want.push(-y(len - i)); }
+        for k in 0..n_inputs { for i in 0..=nb { want.push(u(k, len - delay - i)); } }
+        if offset { want.push(1.0); }
+        proptest::prop_assert_eq!(reg.phi(), &want[..]);
+        proptest::prop_assert_eq!(reg.phi().len(), spec.n_params());
+        proptest::prop_assert_eq!(spec.labels().len(), spec.n_params());
+    }
+}

@@ -92,6 +92,11 @@ fn ud_equals_plain_rls_over_1e4_steps() {
         let mut p1 = vec![0.0; n * n];
         let mut p2 = vec![0.0; n * n];
         rls.covariance_into(&mut p1);
+        // Plain RLS keeps P bitwise symmetric.
+        assert!(
+            (0..n).all(|i| (0..n).all(|j| p1[i * n + j] == p1[j * n + i])),
+            "P not symmetric"
+        );
         ud.covariance_into(&mut p2);
         let relp = max_rel(&p2, &p1);
         assert!(
