@@ -30,6 +30,22 @@ pub enum WindupGuard {
         /// The largest allowed trace of P.
         max_trace: f64,
     },
+    /// Variable forgetting factor that keeps the information content of the estimator
+    /// constant: `lambda(t) = 1 - e(t)^2 / (sigma0 (1 + phi^T P phi))`, clamped to
+    /// `[lambda_min, 1]` (T. R. Fortescue, L. S. Kershenbaum and B. E. Ydstie,
+    /// "Implementation of self-tuning regulators with variable forgetting factors",
+    /// Automatica 17(6), 1981). When the data bring no new information (small prediction
+    /// errors, e.g. a rig at rest) lambda goes to 1 and P stops growing; a plant change
+    /// raises the errors, lowers lambda and lets the estimate track. While this guard is
+    /// active the configured `lambda` is not used; [`UdRls::last_forgetting`] reports the
+    /// value of the last update. `sigma0` is the expected error variance times the
+    /// asymptotic memory length (e.g. `noise variance × 1000`).
+    VariableForgetting {
+        /// Information constant Σ0 (> 0).
+        sigma0: f64,
+        /// Smallest forgetting factor allowed, in (0, 1].
+        lambda_min: f64,
+    },
 }
 
 /// Settings of [`UdRls`].
@@ -98,8 +114,9 @@ impl UdRlsConfig {
 /// One update, in order:
 /// 1. Bierman's rank-one update (3-21a..g) with `alpha_0 = lambda * R`, giving the gain
 ///    `K = P phi / (lambda R + phi^T P phi)`; then forgetting `D /= lambda`.
+///    (With [`WindupGuard::VariableForgetting`], lambda is that guard's lambda(t).)
 ///    With R = 1 this is algebraically identical to (3-19).
-/// 2. Windup guard ([`WindupGuard`]): scale D uniformly if the trace is too large.
+/// 2. Windup guard [`WindupGuard::ConstantTrace`]: scale D uniformly if the trace is too large.
 /// 3. Cap (3-22): `d_i = min(c_i, d_i)`.
 /// 4. D-sum bounds: if `sum d_i` is outside `[lo, hi]`, all of D is scaled by
 ///    `target / sum` (target = the violated bound). A positive scale keeps every `d_i > 0`,
@@ -133,6 +150,7 @@ pub struct UdRls {
     g: Vec<f64>,
     k: Vec<f64>,
     row_sum: Vec<f64>,
+    last_lambda: f64,
 }
 
 fn check_bounds(field: &'static str, b: Option<(f64, f64)>, positive: bool) -> Result<()> {
@@ -194,6 +212,16 @@ impl UdRls {
         }
         check_bounds("d_sum_bounds", cfg.d_sum_bounds, true)?;
         check_bounds("u_sum_bounds", cfg.u_sum_bounds, false)?;
+        if let WindupGuard::VariableForgetting { sigma0, lambda_min } = cfg.windup {
+            if !(sigma0.is_finite() && sigma0 > 0.0) {
+                return Err(EstimError::InvalidConfig {
+                    field: "windup.sigma0".into(),
+                    value: sigma0,
+                    expected: "a finite positive information constant",
+                });
+            }
+            check_lambda(lambda_min)?;
+        }
         if let WindupGuard::ConstantTrace { max_trace } = cfg.windup {
             if !(max_trace.is_finite() && max_trace > 0.0) {
                 return Err(EstimError::InvalidConfig {
@@ -219,6 +247,7 @@ impl UdRls {
             g: vec![0.0; n],
             k: vec![0.0; n],
             row_sum: vec![0.0; n],
+            last_lambda: cfg.lambda,
         };
         for i in 0..n {
             s.u[i * n + i] = 1.0;
@@ -263,6 +292,12 @@ impl UdRls {
     /// The noise variance R of (3-21).
     pub fn noise_variance(&self) -> f64 {
         self.r
+    }
+
+    /// The forgetting factor used by the last (enabled) update: the configured lambda,
+    /// or the variable one of [`WindupGuard::VariableForgetting`].
+    pub fn last_forgetting(&self) -> f64 {
+        self.last_lambda
     }
 
     /// The windup guard in use.
@@ -363,11 +398,20 @@ impl Estimator for UdRls {
             self.f[j] = fj;
             self.g[j] = self.d[j] * fj;
         }
+        let lam = match self.windup {
+            WindupGuard::VariableForgetting { sigma0, lambda_min } => {
+                // phi^T P phi = sum_j f_j d_j f_j.
+                let r: f64 = self.f.iter().zip(&self.g).map(|(f, g)| f * g).sum();
+                (1.0 - err * err / (sigma0 * (1.0 + r))).clamp(lambda_min, 1.0)
+            }
+            _ => self.lambda,
+        };
+        self.last_lambda = lam;
         // (3-21c..g) with alpha_0 = lambda R; one division per column. The row sums of the
         // new strictly-upper U are accumulated on the way for the chapter-6 U bound.
         let track_u = self.u_sum_bounds.is_some();
         self.row_sum.fill(0.0);
-        let mut alpha = self.lambda * self.r;
+        let mut alpha = lam * self.r;
         let mut inv_old = 1.0 / alpha;
         for j in 0..n {
             let fj = self.f[j];
@@ -413,7 +457,7 @@ impl Estimator for UdRls {
                 *t += k;
             }
         }
-        let inv_l = 1.0 / self.lambda;
+        let inv_l = 1.0 / lam;
         self.d.iter_mut().for_each(|d| *d *= inv_l);
         let u_sum = if track_u {
             self.row_sum.iter().sum()

@@ -147,3 +147,53 @@ fn constant_trace_guard_limits_growth_and_tracks() {
     let e2 = excite(&mut guarded, &changed, 2000, 2);
     assert!(e2 < 1e-8, "tracking error after the change {e2:e}");
 }
+
+#[test]
+fn variable_forgetting_stops_windup_and_tracks() {
+    let y_rest = dot(&PHI_REST, &THETA_TRUE);
+    let mut est = UdRls::new(UdRlsConfig {
+        windup: WindupGuard::VariableForgetting {
+            sigma0: 1e-4,
+            lambda_min: 0.95,
+        },
+        ..UdRlsConfig::new(0.98, 10.0, vec![0.0; N])
+    })
+    .unwrap();
+    // At rest: the error along PHI_REST vanishes, lambda -> 1, and P stops growing.
+    let mut max_trace = 0.0f64;
+    for _ in 0..100_000 {
+        est.update(&PHI_REST, y_rest);
+        max_trace = max_trace.max(est.covariance_trace());
+    }
+    assert!(
+        max_trace.is_finite() && max_trace < 1e3,
+        "trace reached {max_trace:e}"
+    );
+    assert!(
+        est.last_forgetting() > 1.0 - 1e-9,
+        "lambda at rest {}",
+        est.last_forgetting()
+    );
+    // Once the errors are small, lambda is close to 1 and the estimator converges like
+    // RLS without forgetting (error ~ 1/t, observed 8.5e-6 after 2000 samples), slower
+    // than the fixed lambda = 0.98 of the other tests: the tolerance is 3e-5, against a
+    // plant change of 0.03 in h below.
+    let e1 = excite(&mut est, &THETA_TRUE, 2000, 1);
+    assert!(e1 < 3e-5, "first phase error {e1:e}");
+    // A plant change: the errors lower lambda, and the estimate follows.
+    let mut changed = THETA_TRUE;
+    changed[3] *= 1.5;
+    changed[6] = -0.02;
+    let mut rng_phi = ChaCha8Rng::seed_from_u64(9);
+    let mut phi = [0.0; N];
+    let mut min_lambda = 1.0f64;
+    for _ in 0..50 {
+        phi.iter_mut()
+            .for_each(|v| *v = rng_phi.sample(StandardNormal));
+        est.update(&phi, dot(&phi, &changed));
+        min_lambda = min_lambda.min(est.last_forgetting());
+    }
+    assert!(min_lambda < 0.99, "lambda never dropped: {min_lambda}");
+    let e2 = excite(&mut est, &changed, 2000, 2);
+    assert!(e2 < 3e-5, "tracking error after the change {e2:e}");
+}
