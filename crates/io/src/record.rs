@@ -1,0 +1,254 @@
+//! [`McapRecorder`]: writes JSON messages to an MCAP file, one channel per topic, each with
+//! a JSON-schema schema (`message_encoding` `json`, `schema_encoding` `jsonschema`), and
+//! `log_time` in nanoseconds from the start of the scenario.
+//!
+//! Chunks are closed and flushed to the file every [`RecorderConfig::flush_every_ns`] of log
+//! time (and on [`McapRecorder::flush`]), so a crash leaves a readable prefix that
+//! [`crate::read::SignalReader`] reads up to the last flushed chunk. [`McapRecorder::finish`]
+//! writes the summary and footer; dropping an unfinished recorder finishes it too (ignoring
+//! errors: call `finish` to see them).
+
+use std::collections::HashMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use mcap::records::MessageHeader;
+
+use crate::{Error, Result};
+
+/// Chunk compression of a recording.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RecordCompression {
+    /// No compression.
+    None,
+    /// Zstandard (what Foxglove and the Python `mcap` package use by default).
+    #[default]
+    Zstd,
+    /// LZ4.
+    Lz4,
+}
+
+/// How to write a recording.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RecorderConfig {
+    /// Chunk compression.
+    pub compression: RecordCompression,
+    /// Target uncompressed chunk size in bytes; a chunk closes when it grows past this.
+    pub chunk_size_bytes: u64,
+    /// Close the chunk and flush to disk when log time has advanced this much since the last
+    /// flush; `None` flushes only when a chunk is full or on [`McapRecorder::flush`].
+    pub flush_every_ns: Option<u64>,
+}
+
+impl Default for RecorderConfig {
+    /// Zstd, 1 MiB chunks, a flush every second of log time.
+    fn default() -> Self {
+        Self {
+            compression: RecordCompression::Zstd,
+            chunk_size_bytes: 1 << 20,
+            flush_every_ns: Some(1_000_000_000),
+        }
+    }
+}
+
+/// A channel handed out by [`McapRecorder::add_channel`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ChannelId(u16);
+
+struct ChannelState {
+    mcap_id: u16,
+    topic: String,
+    sequence: u32,
+}
+
+/// Writes JSON messages to an MCAP file. See the module docs.
+pub struct McapRecorder {
+    path: PathBuf,
+    writer: Option<mcap::Writer<BufWriter<File>>>,
+    channels: Vec<ChannelState>,
+    by_topic: HashMap<String, ChannelId>,
+    buf: Vec<u8>,
+    flush_every_ns: Option<u64>,
+    last_flush_ns: u64,
+}
+
+impl McapRecorder {
+    /// Creates (truncates) the file at `path`.
+    pub fn create(path: &Path, config: &RecorderConfig) -> Result<Self> {
+        let file = File::create(path).map_err(|source| Error::Open {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let compression = match config.compression {
+            RecordCompression::None => None,
+            RecordCompression::Zstd => Some(mcap::Compression::Zstd),
+            RecordCompression::Lz4 => Some(mcap::Compression::Lz4),
+        };
+        let writer = mcap::WriteOptions::new()
+            .compression(compression)
+            .chunk_size(Some(config.chunk_size_bytes))
+            // Compress on the writing thread: the machine's cores belong to the control loop.
+            .compression_threads(0)
+            .library(concat!("hydrac/", env!("CARGO_PKG_VERSION")))
+            .create(BufWriter::with_capacity(1 << 16, file))
+            .map_err(|source| Error::Record {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            writer: Some(writer),
+            channels: Vec::new(),
+            by_topic: HashMap::new(),
+            buf: Vec::with_capacity(256),
+            flush_every_ns: config.flush_every_ns,
+            last_flush_ns: 0,
+        })
+    }
+
+    /// The file being written.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn writer(&mut self) -> Result<&mut mcap::Writer<BufWriter<File>>> {
+        let path = &self.path;
+        self.writer.as_mut().ok_or_else(|| Error::Record {
+            path: path.clone(),
+            source: mcap::McapError::AttemptedWriteAfterFailure,
+        })
+    }
+
+    /// Registers `topic` with a JSON schema (named `schema_name`) and returns its channel.
+    /// Registering a topic again returns the channel it already has.
+    pub fn add_channel(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        json_schema: &serde_json::Value,
+    ) -> Result<ChannelId> {
+        if let Some(&id) = self.by_topic.get(topic) {
+            return Ok(id);
+        }
+        let schema = serde_json::to_vec(json_schema).map_err(|e| Error::Serialize {
+            path: self.path.clone(),
+            topic: topic.to_string(),
+            reason: e.to_string(),
+        })?;
+        let path = self.path.clone();
+        let w = self.writer()?;
+        let wrap = |source| Error::Record {
+            path: path.clone(),
+            source,
+        };
+        let schema_id = w
+            .add_schema(schema_name, "jsonschema", &schema)
+            .map_err(wrap)?;
+        let mcap_id = w
+            .add_channel(schema_id, topic, "json", &Default::default())
+            .map_err(wrap)?;
+        let id = ChannelId(self.channels.len() as u16);
+        self.channels.push(ChannelState {
+            mcap_id,
+            topic: topic.to_string(),
+            sequence: 0,
+        });
+        self.by_topic.insert(topic.to_string(), id);
+        Ok(id)
+    }
+
+    /// The channel of a registered topic.
+    pub fn channel(&self, topic: &str) -> Option<ChannelId> {
+        self.by_topic.get(topic).copied()
+    }
+
+    /// Writes one message whose JSON is already serialized, stamped `log_time_ns`.
+    pub fn write_bytes(&mut self, channel: ChannelId, log_time_ns: u64, json: &[u8]) -> Result<()> {
+        let path = self.path.clone();
+        let Some(state) = self.channels.get_mut(channel.0 as usize) else {
+            return Err(Error::UnknownChannel {
+                path,
+                channel: channel.0,
+            });
+        };
+        let header = MessageHeader {
+            channel_id: state.mcap_id,
+            sequence: state.sequence,
+            log_time: log_time_ns,
+            publish_time: log_time_ns,
+        };
+        state.sequence = state.sequence.wrapping_add(1);
+        let w = self.writer.as_mut().ok_or_else(|| Error::Record {
+            path: path.clone(),
+            source: mcap::McapError::AttemptedWriteAfterFailure,
+        })?;
+        w.write_to_known_channel(&header, json)
+            .map_err(|source| Error::Record { path, source })?;
+        if let Some(every) = self.flush_every_ns {
+            if log_time_ns >= self.last_flush_ns.saturating_add(every) {
+                self.flush()?;
+                self.last_flush_ns = log_time_ns;
+            }
+        }
+        Ok(())
+    }
+
+    /// Serializes `message` to JSON (into a reused buffer) and writes it.
+    pub fn write<T: serde::Serialize + ?Sized>(
+        &mut self,
+        channel: ChannelId,
+        log_time_ns: u64,
+        message: &T,
+    ) -> Result<()> {
+        let mut buf = std::mem::take(&mut self.buf);
+        buf.clear();
+        let ser = serde_json::to_writer(&mut buf, message);
+        let result = match ser {
+            Ok(()) => self.write_bytes(channel, log_time_ns, &buf),
+            Err(e) => Err(Error::Serialize {
+                path: self.path.clone(),
+                topic: self
+                    .channels
+                    .get(channel.0 as usize)
+                    .map(|c| c.topic.clone())
+                    .unwrap_or_default(),
+                reason: e.to_string(),
+            }),
+        };
+        self.buf = buf;
+        result
+    }
+
+    /// Closes the current chunk and flushes everything written so far to the file.
+    pub fn flush(&mut self) -> Result<()> {
+        let path = self.path.clone();
+        self.writer()?
+            .flush()
+            .map_err(|source| Error::Record { path, source })
+    }
+
+    /// Writes the summary and footer and closes the file.
+    pub fn finish(mut self) -> Result<()> {
+        self.finish_inner()
+    }
+
+    fn finish_inner(&mut self) -> Result<()> {
+        let Some(mut w) = self.writer.take() else {
+            return Ok(());
+        };
+        let path = self.path.clone();
+        w.finish().map_err(|source| Error::Record {
+            path: path.clone(),
+            source,
+        })?;
+        let mut inner = w.into_inner();
+        std::io::Write::flush(&mut inner).map_err(|source| Error::Io { path, source })
+    }
+}
+
+impl Drop for McapRecorder {
+    fn drop(&mut self) {
+        let _ = self.finish_inner();
+    }
+}
