@@ -8,6 +8,7 @@
 //! composes plants, estimators and controllers through their public APIs.
 
 pub mod cmd;
+pub mod plot;
 
 use clap::{Parser, Subcommand};
 
