@@ -11,7 +11,8 @@ Topics (JSON messages, jsonschema schemas; log_time = k * dt in ns):
     /actuator  {"u": [u, 0.0]}                       written second
     /timing    {"controller_ns": 1000}               never read by the tests
 
-Exit status 3 with a message if the `mcap` package is missing.
+--compression none|zstd|lz4 (default zstd, the package's default) and --chunk-size set
+the chunking. Exit status 3 with a message if the `mcap` package is missing.
 """
 
 import argparse
@@ -20,7 +21,7 @@ import random
 import sys
 
 try:
-    from mcap.writer import Writer
+    from mcap.writer import CompressionType, Writer
 except ImportError:
     sys.stderr.write(
         "the Python package `mcap` is not installed for this interpreter "
@@ -60,6 +61,8 @@ def main():
     p.add_argument("--amp", type=float, default=5.0)
     p.add_argument("--hold", type=int, default=3)
     p.add_argument("--integrate", action="store_true")
+    p.add_argument("--compression", choices=["zstd", "lz4", "none"], default="zstd")
+    p.add_argument("--chunk-size", type=int, default=1024 * 1024)
     args = p.parse_args()
 
     rng = random.Random(args.seed)
@@ -85,7 +88,8 @@ def main():
 
     dt_ns = round(args.dt * 1e9)
     with open(args.out, "wb") as f:
-        w = Writer(f)
+        w = Writer(f, chunk_size=args.chunk_size,
+                   compression=CompressionType[args.compression.upper()])
         w.start(profile="", library="hydrac-tests-python")
         obj = json.dumps({"type": "object"}).encode()
         plant = w.register_channel(
