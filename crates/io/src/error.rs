@@ -50,6 +50,13 @@ fn describe_last_good(at: &Option<Location>) -> String {
     }
 }
 
+/// The field path of an MCAP signal name (after the topic), for messages.
+fn field_of(signal: &str) -> String {
+    crate::read::field::split_topic(signal)
+        .map(|(_, p)| p.as_str().to_string())
+        .unwrap_or_else(|_| signal.to_string())
+}
+
 /// Everything that can go wrong while reading or recording a log.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -102,16 +109,14 @@ pub enum Error {
         available: String,
     },
     /// A message of the signal's topic has no such field.
-    #[error("{path}: at {at}: signal `{signal}`: the message has no field `{field}`; fields there: {available}")]
+    #[error("{path}: at {at}: signal `{signal}`: the message has no field `{}`; fields there: {available}", field_of(.signal))]
     MissingField {
         /// The file.
         path: PathBuf,
         /// The message.
         at: Location,
-        /// The requested signal.
+        /// The requested signal (its field path, after the topic, is what is missing).
         signal: String,
-        /// The field path that is missing (the part of the signal after the topic).
-        field: String,
         /// The fields that exist in that message, comma separated.
         available: String,
     },

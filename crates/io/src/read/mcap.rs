@@ -360,7 +360,6 @@ impl<R: Read> McapSignalReader<R> {
                         path: self.path.clone(),
                         at: self.location_of(msg),
                         signal: self.signals[i].clone(),
-                        field: path.as_str().to_string(),
                         available: field::list_fields(value),
                     })
                 }

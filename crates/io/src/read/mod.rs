@@ -107,10 +107,10 @@ impl Sample<'_> {
 /// # Ok::<(), hydrac_io::Error>(())
 /// ```
 pub enum SignalReader<R: Read = BufReader<File>> {
-    /// An MCAP log.
-    Mcap(McapSignalReader<R>),
+    /// An MCAP log (boxed, as both readers hold hundreds of bytes of state).
+    Mcap(Box<McapSignalReader<R>>),
     /// A CSV log.
-    Csv(CsvSignalReader<R>),
+    Csv(Box<CsvSignalReader<R>>),
 }
 
 impl SignalReader<BufReader<File>> {
@@ -160,8 +160,12 @@ impl<R: Read> SignalReader<R> {
             return Err(Error::NoSignals);
         }
         Ok(match format {
-            Format::Mcap => SignalReader::Mcap(McapSignalReader::new(source, path, names, config)?),
-            Format::Csv => SignalReader::Csv(CsvSignalReader::new(source, path, names, config)?),
+            Format::Mcap => SignalReader::Mcap(Box::new(McapSignalReader::new(
+                source, path, names, config,
+            )?)),
+            Format::Csv => {
+                SignalReader::Csv(Box::new(CsvSignalReader::new(source, path, names, config)?))
+            }
         })
     }
 
