@@ -208,8 +208,28 @@ impl<R: Read> McapSignalReader<R> {
         Ok(None)
     }
 
-    fn failure(&self, raw: Raw) -> Error {
+    /// True when the source has no more bytes (probes one byte; only on error paths).
+    fn source_exhausted(&mut self) -> bool {
+        let mut probe = [0u8; 1];
+        loop {
+            match self.source.read(&mut probe) {
+                Ok(n) => return n == 0,
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+                Err(_) => return false,
+            }
+        }
+    }
+
+    fn failure(&mut self, raw: Raw) -> Error {
         let last_good = self.location();
+        // A chunk cut short at the very end of the file is what an interrupted writer leaves
+        // (the mcap writer puts a chunk's header on disk before its records): truncation.
+        let raw = match raw {
+            Raw::Mcap(McapError::UnexpectedEoc) if self.source_exhausted() => {
+                Raw::Mcap(McapError::UnexpectedEof)
+            }
+            other => other,
+        };
         match raw {
             Raw::Io(source) => Error::Io {
                 path: self.path.clone(),

@@ -29,7 +29,9 @@
 //! file. CRC checks are on: chunk CRCs are checked before any message of the chunk is used,
 //! and the data and summary section CRCs when reached. A truncated MCAP yields every sample
 //! of the complete chunks before the cut, then [`Error::McapTruncated`] saying where it
-//! ended ([`Error::is_truncation`]); damage yields the samples before it, then
+//! ended ([`Error::is_truncation`]); a chunk cut short at the very end of the file (what
+//! an interrupted [`crate::record::McapRecorder`] leaves after its last flush) counts as
+//! truncation too. Damage yields the samples before it, then
 //! [`Error::McapCorrupt`]. After any error the reader yields nothing more.
 //!
 //! # Non-finite values

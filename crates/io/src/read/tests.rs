@@ -408,3 +408,35 @@ fn csv_reads_columns_and_reports_lines() {
         "{err}"
     );
 }
+
+#[test]
+fn an_unfinished_recording_reads_up_to_its_last_periodic_flush() {
+    let (_d, p) = tmp("live.mcap");
+    let config = RecorderConfig {
+        compression: RecordCompression::Zstd,
+        chunk_size_bytes: 1 << 20,
+        flush_every_ns: Some(100 * DT_NS),
+    };
+    let mut rec = McapRecorder::create(&p, &config).unwrap();
+    let ch = rec
+        .add_channel("/plant", "Plant", &json!({"type": "object"}))
+        .unwrap();
+    for k in 0..450u64 {
+        rec.write(ch, k * DT_NS, &json!({"x": x_of(k)})).unwrap();
+    }
+    // A crash now: copy what is on disk while the recorder is still open.
+    let (_d2, q) = tmp("crash.mcap");
+    std::fs::copy(&p, &q).unwrap();
+    drop(rec);
+    let (samples, err) = read_all(&q, &["/plant.x"]);
+    let err = err.expect("no summary yet");
+    assert!(err.is_truncation(), "{err}");
+    // Flushes happened at t = 100, 200, 300, 400 ms, each after writing that message, so
+    // 401 messages are on disk; the last one waits for a later message to be a sample.
+    assert_eq!(samples.len(), 401);
+    for (k, (_, v)) in samples.iter().enumerate() {
+        assert_eq!(v[0], x_of(k as u64));
+    }
+    // The finished file has everything.
+    assert_eq!(read_all(&p, &["/plant.x"]).0.len(), 450);
+}
