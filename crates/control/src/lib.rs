@@ -4,8 +4,38 @@
 //! Generalized Predictive Control (thesis 3.1), Minimum Variance Control (3.2), a PID
 //! baseline, constrained GPC, hybrid task mapping, and the plugin ABI with its loader.
 //!
+//! | item | thesis |
+//! |---|---|
+//! | [`GpcSiso`] | 3.1.1, (3-4)–(3-9), tuning (4-8) |
+//! | [`GpcMimo`] | 3.1.2, (3-11)–(3-13), models (4-16)/(5-11)/(5-12) |
+//! | [`Mvc`] | 3.2, (3-18); position (4-12)/(4-13), force (5-2)/(5-8) |
+//! | [`Pid`] | baseline, not in the thesis |
+//! | [`gpc::ChannelDesign`] | the Diophantine recursion and free response |
+//!
+//! **Units.** The laws are unit-agnostic; the runner scales signals. The thesis' (4-7)
+//! model maps spool metres to radians; its GPC tuning λc = 1000 (4-8b) is meant for the
+//! output in **degrees** (see `tests/gpc_closed_loop.rs`, which measures both).
+//!
 //! **Architecture invariant:** this crate knows nothing about plants or files. Control
-//! laws do no I/O and allocate nothing per step after construction.
+//! laws do no I/O and allocate nothing per step after construction (the constrained GPC
+//! path, which calls clarabel, is the documented exception).
+
+pub mod config;
+mod controller;
+pub mod gpc;
+pub mod model;
+pub mod mvc;
+pub mod pid;
+
+pub use config::{
+    EstimatorKind, GpcConfig, GpcConstraints, MimoChannelConfig, MimoGpcConfig, ModelConfig,
+    MvcConfig, MvcMode, PidConfig,
+};
+pub use controller::Controller;
+pub use gpc::{GpcMimo, GpcSiso};
+pub use model::OnlineModel;
+pub use mvc::Mvc;
+pub use pid::Pid;
 
 /// Errors of the control crate.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -70,65 +100,4 @@ pub struct ModelView<'a> {
     pub labels: &'a [String],
     /// The current parameter estimates, in the order of `labels`.
     pub theta: &'a [f64],
-}
-
-/// A discrete-time controller with p measured outputs and m commands.
-///
-/// Lifecycle, in the order the runner calls it:
-/// 1. construction (may allocate; validates settings);
-/// 2. [`Controller::start`] once, before the first sample;
-/// 3. every sample: [`Controller::set_estimation_enabled`] if the runner gates estimation
-///    (e.g. the last command was inside the valve dead-band), then [`Controller::step`];
-///    [`Controller::set_param`] may be called between samples by scenario events;
-/// 4. [`Controller::stop`] once, at the end (also after a fault).
-///
-/// `step` runs in the hard real-time path: it must not allocate, lock, or do I/O, and at
-/// 1 kHz its budget is a few microseconds (see BENCHMARKS.md for the measured medians).
-pub trait Controller: Send {
-    /// Number of measured outputs p (length of `y` in [`Controller::step`]).
-    fn n_outputs(&self) -> usize;
-    /// Number of commands m (length of `u` in [`Controller::step`]).
-    fn n_inputs(&self) -> usize;
-    /// Number of future set-point samples the law needs (N2 for GPC, 1 for MVC/PID).
-    fn horizon(&self) -> usize;
-    /// Called once before the first sample with the initial outputs and commands.
-    /// Not time-critical.
-    fn start(&mut self, _y0: &[f64], _u0: &[f64]) {}
-    /// One control step at sample t.
-    ///
-    /// - `y`: the outputs y(t), length p;
-    /// - `w`: the future set-points w(t+1) .. w(t+horizon), time-major:
-    ///   `w[(j - 1) * p + i]` is w_i(t + j);
-    /// - `u`: written with the commands u(t), length m.
-    ///
-    /// Never writes a non-finite command. Allocation-free; hard real-time budget.
-    fn step(&mut self, y: &[f64], w: &[f64], u: &mut [f64]) -> StepStatus;
-    /// Switches on-line estimation on or off (the dead-band gate). Default: ignored.
-    fn set_estimation_enabled(&mut self, _enabled: bool) {}
-    /// Whether the runner should gate estimation when a command lies in `|u| < band`.
-    /// Returns the band in command units, or `None` for no gating. Default: `None`.
-    fn estimation_gate_band(&self) -> Option<f64> {
-        None
-    }
-    /// Number of on-line models exposed by [`Controller::model`].
-    fn model_count(&self) -> usize {
-        0
-    }
-    /// The k-th on-line model, if any.
-    fn model(&self, _k: usize) -> Option<ModelView<'_>> {
-        None
-    }
-    /// Names of the parameters that [`Controller::set_param`] accepts.
-    fn param_names(&self) -> Vec<String> {
-        Vec::new()
-    }
-    /// Changes a tuning parameter between samples (e.g. `lambda_c`, `n2`). Not real-time.
-    fn set_param(&mut self, name: &str, _value: f64) -> Result<()> {
-        Err(ControlError::UnknownParam {
-            name: name.to_string(),
-            valid: self.param_names().join(", "),
-        })
-    }
-    /// Called once at the end of a run, also after a fault. Not time-critical.
-    fn stop(&mut self) {}
 }

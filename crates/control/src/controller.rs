@@ -1,0 +1,65 @@
+//! The [`Controller`] trait: the one interface the runner, plugins and benchmarks use for
+//! every control law, SISO or MIMO, with its lifecycle and time budget.
+
+use crate::{ControlError, ModelView, Result, StepStatus};
+
+/// A discrete-time controller with p measured outputs and m commands.
+///
+/// Lifecycle, in the order the runner calls it:
+/// 1. construction (may allocate; validates settings);
+/// 2. [`Controller::start`] once, before the first sample;
+/// 3. every sample: [`Controller::set_estimation_enabled`] if the runner gates estimation
+///    (e.g. the last command was inside the valve dead-band), then [`Controller::step`];
+///    [`Controller::set_param`] may be called between samples by scenario events;
+/// 4. [`Controller::stop`] once, at the end (also after a fault).
+///
+/// `step` runs in the hard real-time path: it must not allocate, lock, or do I/O, and at
+/// 1 kHz its budget is a few microseconds (see BENCHMARKS.md for the measured medians).
+pub trait Controller: Send {
+    /// Number of measured outputs p (length of `y` in [`Controller::step`]).
+    fn n_outputs(&self) -> usize;
+    /// Number of commands m (length of `u` in [`Controller::step`]).
+    fn n_inputs(&self) -> usize;
+    /// Number of future set-point samples the law needs (N2 for GPC, 1 for MVC/PID).
+    fn horizon(&self) -> usize;
+    /// Called once before the first sample with the initial outputs and commands.
+    /// Not time-critical.
+    fn start(&mut self, _y0: &[f64], _u0: &[f64]) {}
+    /// One control step at sample t.
+    ///
+    /// - `y`: the outputs y(t), length p;
+    /// - `w`: the future set-points w(t+1) .. w(t+horizon), time-major:
+    ///   `w[(j - 1) * p + i]` is w_i(t + j);
+    /// - `u`: written with the commands u(t), length m.
+    ///
+    /// Never writes a non-finite command. Allocation-free; hard real-time budget.
+    fn step(&mut self, y: &[f64], w: &[f64], u: &mut [f64]) -> StepStatus;
+    /// Switches on-line estimation on or off (the dead-band gate). Default: ignored.
+    fn set_estimation_enabled(&mut self, _enabled: bool) {}
+    /// Whether the runner should gate estimation when a command lies in `|u| < band`.
+    /// Returns the band in command units, or `None` for no gating. Default: `None`.
+    fn estimation_gate_band(&self) -> Option<f64> {
+        None
+    }
+    /// Number of on-line models exposed by [`Controller::model`].
+    fn model_count(&self) -> usize {
+        0
+    }
+    /// The k-th on-line model, if any.
+    fn model(&self, _k: usize) -> Option<ModelView<'_>> {
+        None
+    }
+    /// Names of the parameters that [`Controller::set_param`] accepts.
+    fn param_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// Changes a tuning parameter between samples (e.g. `lambda_c`, `n2`). Not real-time.
+    fn set_param(&mut self, name: &str, _value: f64) -> Result<()> {
+        Err(ControlError::UnknownParam {
+            name: name.to_string(),
+            valid: self.param_names().join(", "),
+        })
+    }
+    /// Called once at the end of a run, also after a fault. Not time-critical.
+    fn stop(&mut self) {}
+}

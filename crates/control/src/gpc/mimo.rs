@@ -1,0 +1,276 @@
+//! MIMO adaptive GPC (thesis 3.1.2): p outputs, p inputs, one ARX model per output on all
+//! inputs ((4-16), (5-11), (5-12)), the stacked predictor (3-11) and the law (3-13).
+//! Which plant signals form the output vector (x, y; fx, fy; fx, y) is configuration.
+
+use super::design::ChannelDesign;
+use super::law::{cholesky_solve, normal_equations, ChannelHorizon};
+use super::siso::clamp_command;
+use crate::config::{
+    check_forgetting, check_horizons, check_limits, check_nonneg, invalid, MimoGpcConfig,
+};
+use crate::model::OnlineModel;
+use crate::{Controller, ModelView, Result, StepStatus};
+
+/// MIMO adaptive Generalized Predictive Control.
+///
+/// Per sample: each channel's estimator is updated; each channel's Diophantine recursion
+/// (3-4) is solved on its own Ã_i = A_i Δ, giving the step-response coefficient matrices
+/// G_j (entry (i, k) = g^{ik}_j) and the stacked free response; then
+/// (gᵀg + Λ) Δu = gᵀ(w − f) of (3-13) is solved by Cholesky (a p×p system for Nu = 1)
+/// and u_k(t) = u_k(t−1) + λr_k Δu_k(t).
+///
+/// Output channel i's horizons N1_i..N2_i select its rows (the μ_i(j) of (3-12)); channel
+/// i's λc and λr apply to input i. Degenerate cases (non-finite estimate, a normal matrix
+/// that is not positive definite, a non-finite command) hold the last commands and
+/// return [`StepStatus::Held`]. There is no sign check on b0: cross-coupled gains of a
+/// MIMO plant have no fixed sign, and the law never divides by a single b0.
+pub struct GpcMimo {
+    cfg: MimoGpcConfig,
+    p: usize,
+    n2max: usize,
+    models: Vec<OnlineModel>,
+    designs: Vec<ChannelDesign>,
+    horizons: Vec<ChannelHorizon>,
+    lambda_c: Vec<f64>,
+    u_prev: Vec<f64>,
+    u_buf: Vec<f64>,
+    du_buf: Vec<f64>,
+    h: Vec<f64>,
+    r: Vec<f64>,
+}
+
+impl std::fmt::Debug for GpcMimo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GpcMimo").field("cfg", &self.cfg).finish()
+    }
+}
+
+impl GpcMimo {
+    /// Builds the controller, validating every channel's settings.
+    pub fn new(cfg: MimoGpcConfig) -> Result<Self> {
+        let p = cfg.channels.len();
+        if p == 0 {
+            return Err(invalid("channels", 0, "at least one channel"));
+        }
+        if cfg.nu < 1 {
+            return Err(invalid("nu", cfg.nu, "Nu >= 1"));
+        }
+        check_limits("u_limits", cfg.u_limits)?;
+        let mut models = Vec::with_capacity(p);
+        let mut designs = Vec::with_capacity(p);
+        let mut horizons = Vec::with_capacity(p);
+        for (i, ch) in cfg.channels.iter().enumerate() {
+            let pre = format!("channels[{i}].");
+            check_horizons(&pre, ch.n1, ch.n2, cfg.nu)?;
+            check_nonneg(&format!("{pre}lambda_c"), ch.lambda_c)?;
+            check_nonneg(&format!("{pre}lambda_r"), ch.lambda_r)?;
+            check_forgetting(&format!("{pre}model.lambda_f"), ch.model.lambda_f)?;
+            models.push(OnlineModel::new(
+                &ch.name,
+                &ch.model,
+                p,
+                &format!("{pre}model."),
+            )?);
+            designs.push(ChannelDesign::new(
+                ch.model.na,
+                ch.model.nb,
+                ch.model.delay,
+                p,
+                ch.n2,
+                &ch.t_filter,
+            ));
+            horizons.push(ChannelHorizon {
+                n1: ch.n1,
+                n2: ch.n2,
+            });
+        }
+        let n = p * cfg.nu;
+        Ok(Self {
+            p,
+            n2max: cfg.channels.iter().map(|c| c.n2).max().unwrap_or(1),
+            lambda_c: cfg.channels.iter().map(|c| c.lambda_c).collect(),
+            models,
+            designs,
+            horizons,
+            u_prev: vec![0.0; p],
+            u_buf: vec![0.0; p],
+            du_buf: vec![0.0; p],
+            h: vec![0.0; n * n],
+            r: vec![0.0; n],
+            cfg,
+        })
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &MimoGpcConfig {
+        &self.cfg
+    }
+
+    /// The on-line model of output channel `i`.
+    pub fn online_model(&self, i: usize) -> &OnlineModel {
+        &self.models[i]
+    }
+
+    /// The design of output channel `i` (its step responses to every input and its free
+    /// response), valid after a step.
+    pub fn design(&self, i: usize) -> &ChannelDesign {
+        &self.designs[i]
+    }
+
+    fn hold(&mut self, y: &[f64], u: &mut [f64], why: &'static str) -> StepStatus {
+        u[..self.p].copy_from_slice(&self.u_prev);
+        self.du_buf.fill(0.0);
+        for i in 0..self.p {
+            self.designs[i].record_increments(&self.du_buf);
+            self.models[i].push(y[i], &self.u_prev);
+        }
+        StepStatus::Held(why)
+    }
+}
+
+impl Controller for GpcMimo {
+    fn n_outputs(&self) -> usize {
+        self.p
+    }
+    fn n_inputs(&self) -> usize {
+        self.p
+    }
+    fn horizon(&self) -> usize {
+        self.n2max
+    }
+    fn start(&mut self, y0: &[f64], u0: &[f64]) {
+        for i in 0..self.p {
+            let yi = y0.get(i).copied().unwrap_or(0.0);
+            self.u_prev[i] = u0.get(i).copied().unwrap_or(0.0);
+            self.designs[i].reset(yi);
+        }
+        for i in 0..self.p {
+            let yi = y0.get(i).copied().unwrap_or(0.0);
+            self.models[i].start(yi, &self.u_prev);
+        }
+    }
+
+    fn step(&mut self, y: &[f64], w: &[f64], u: &mut [f64]) -> StepStatus {
+        let p = self.p;
+        if y[..p].iter().any(|v| !v.is_finite()) {
+            for i in 0..p {
+                self.u_buf[i] = self.models[i].past_y(0);
+                self.designs[i].observe(self.u_buf[i]);
+            }
+            let last = std::mem::take(&mut self.u_buf);
+            let st = self.hold(&last, u, "non-finite measurement");
+            self.u_buf = last;
+            return st;
+        }
+        for i in 0..p {
+            self.models[i].update(y[i]);
+            self.designs[i].observe(y[i]);
+        }
+        if self
+            .models
+            .iter()
+            .any(|m| m.theta().iter().any(|v| !v.is_finite()))
+        {
+            return self.hold(y, u, "non-finite model estimate");
+        }
+        for i in 0..p {
+            let m = &self.models[i];
+            self.designs[i].set_model(|a| m.a(a), |k, b| m.b(k, b));
+            self.designs[i].design();
+        }
+        let nu = self.cfg.nu;
+        normal_equations(
+            &self.designs,
+            &self.horizons,
+            nu,
+            &self.lambda_c,
+            w,
+            &mut self.h,
+            &mut self.r,
+        );
+        if !cholesky_solve(&mut self.h, &mut self.r, p * nu) {
+            return self.hold(y, u, "normal equations not positive definite");
+        }
+        for k in 0..p {
+            let lr = self.cfg.channels[k].lambda_r;
+            let target = self.u_prev[k] + lr * self.r[k];
+            let uk = clamp_command(target, self.u_prev[k], self.cfg.u_limits, None);
+            if !uk.is_finite() {
+                return self.hold(y, u, "non-finite command");
+            }
+            self.u_buf[k] = uk;
+        }
+        for k in 0..p {
+            self.du_buf[k] = self.u_buf[k] - self.u_prev[k];
+        }
+        for i in 0..p {
+            self.designs[i].record_increments(&self.du_buf);
+            self.models[i].push(y[i], &self.u_buf);
+        }
+        self.u_prev.copy_from_slice(&self.u_buf);
+        u[..p].copy_from_slice(&self.u_buf);
+        StepStatus::Ok
+    }
+
+    fn set_estimation_enabled(&mut self, enabled: bool) {
+        for m in &mut self.models {
+            m.set_enabled(enabled);
+        }
+    }
+    fn estimation_gate_band(&self) -> Option<f64> {
+        self.cfg.gate_band
+    }
+    fn model_count(&self) -> usize {
+        self.p
+    }
+    fn model(&self, k: usize) -> Option<ModelView<'_>> {
+        self.models.get(k).map(|m| ModelView {
+            name: m.name(),
+            labels: m.labels(),
+            theta: m.theta(),
+        })
+    }
+    fn param_names(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        for i in 0..self.p {
+            for n in ["lambda_c", "lambda_r", "lambda_f"] {
+                v.push(format!("{n}[{i}]"));
+            }
+        }
+        v.push("adapt".into());
+        v
+    }
+    /// Names are `lambda_c[i]`, `lambda_r[i]`, `lambda_f[i]` (channel i) and `adapt`.
+    fn set_param(&mut self, name: &str, value: f64) -> Result<()> {
+        if name == "adapt" {
+            for m in &mut self.models {
+                m.set_adapt(value != 0.0);
+            }
+            return Ok(());
+        }
+        let parsed = name.split_once('[').and_then(|(n, rest)| {
+            rest.strip_suffix(']')
+                .and_then(|i| i.parse::<usize>().ok())
+                .map(|i| (n, i))
+        });
+        match parsed {
+            Some(("lambda_c", i)) if i < self.p => {
+                check_nonneg(name, value)?;
+                self.lambda_c[i] = value;
+                self.cfg.channels[i].lambda_c = value;
+            }
+            Some(("lambda_r", i)) if i < self.p => {
+                check_nonneg(name, value)?;
+                self.cfg.channels[i].lambda_r = value;
+            }
+            Some(("lambda_f", i)) if i < self.p => self.models[i].set_forgetting(value)?,
+            _ => {
+                return Err(crate::ControlError::UnknownParam {
+                    name: name.to_string(),
+                    valid: self.param_names().join(", "),
+                })
+            }
+        }
+        Ok(())
+    }
+}

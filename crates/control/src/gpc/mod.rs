@@ -1,0 +1,12 @@
+//! Generalized Predictive Control (thesis 3.1): the per-channel design ([`design`]), the
+//! control law ([`law`]), constrained GPC ([`qp`]), and the SISO and MIMO controllers.
+
+pub mod design;
+pub mod law;
+mod mimo;
+mod qp;
+mod siso;
+
+pub use design::ChannelDesign;
+pub use mimo::GpcMimo;
+pub use siso::GpcSiso;

@@ -1,0 +1,423 @@
+//! SISO adaptive GPC (thesis 3.1.1, implemented as in 4.2.1): every sample the on-line ARX
+//! model (4-4) is updated, the Diophantine recursion (3-4) is solved again from the new
+//! estimate, and the control increment (3-8) is applied relaxed by λr (3-9).
+
+use super::design::ChannelDesign;
+use super::law::{cholesky_solve, normal_equations, ChannelHorizon};
+use super::qp::{self, Limits};
+use crate::config::{
+    check_forgetting, check_horizons, check_limits, check_nonneg, invalid, GpcConfig,
+    GpcConstraints,
+};
+use crate::model::OnlineModel;
+use crate::{Controller, ModelView, Result, StepStatus};
+
+/// SISO adaptive Generalized Predictive Control.
+///
+/// Per sample t (`step`): (1) the estimator is updated with φ(t−1) and y(t); (2) the model
+/// is loaded into the design and (3-4) is solved for j = 1..N2, giving the step response
+/// g and the free response f; (3) Δu = (GᵀG + λc I)⁻¹Gᵀ(w − f), eq. (3-8) (a scalar
+/// division when Nu = 1); (4) u(t) = u(t−1) + λr·Δu(t), eq. (3-9) with the relaxing
+/// factor; (5) constraints, if configured and broken, re-solve (4) as a QP.
+///
+/// Degenerate model: if b0 is zero, not finite, or of the opposite sign to b0 of `theta0`,
+/// or if the law yields a non-finite value, the last command is held and
+/// [`StepStatus::Held`] returned.
+pub struct GpcSiso {
+    cfg: GpcConfig,
+    model: OnlineModel,
+    design: ChannelDesign,
+    horizon: [ChannelHorizon; 1],
+    b0_sign: f64,
+    u_prev: f64,
+    last_du: f64,
+    hbuf: Vec<f64>,
+    rbuf: Vec<f64>,
+    hfac: Vec<f64>,
+    rfac: Vec<f64>,
+    qp_solves: u64,
+}
+
+impl std::fmt::Debug for GpcSiso {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GpcSiso")
+            .field("cfg", &self.cfg)
+            .field("model", &self.model)
+            .finish()
+    }
+}
+
+pub(crate) fn check_constraints(name: &str, c: &GpcConstraints) -> Result<()> {
+    if let (Some(lo), Some(hi)) = (c.u_min, c.u_max) {
+        if !(lo < hi) {
+            return Err(invalid(
+                &format!("{name}.u_min/u_max"),
+                format!("[{lo}, {hi}]"),
+                "u_min < u_max",
+            ));
+        }
+    }
+    if let (Some(lo), Some(hi)) = (c.y_min, c.y_max) {
+        if !(lo < hi) {
+            return Err(invalid(
+                &format!("{name}.y_min/y_max"),
+                format!("[{lo}, {hi}]"),
+                "y_min < y_max",
+            ));
+        }
+    }
+    if let Some(d) = c.du_max {
+        if !(d > 0.0) {
+            return Err(invalid(&format!("{name}.du_max"), d, "du_max > 0"));
+        }
+    }
+    Ok(())
+}
+
+impl GpcSiso {
+    /// Builds the controller, validating every setting.
+    pub fn new(cfg: GpcConfig) -> Result<Self> {
+        check_horizons("", cfg.n1, cfg.n2, cfg.nu)?;
+        check_nonneg("lambda_c", cfg.lambda_c)?;
+        check_nonneg("lambda_r", cfg.lambda_r)?;
+        check_forgetting("model.lambda_f", cfg.model.lambda_f)?;
+        check_limits("u_limits", cfg.u_limits)?;
+        if cfg.t_filter.iter().any(|c| !c.is_finite()) {
+            return Err(invalid(
+                "t_filter",
+                format!("{:?}", cfg.t_filter),
+                "finite coefficients",
+            ));
+        }
+        if let Some(c) = &cfg.constraints {
+            check_constraints("constraints", c)?;
+        }
+        let model = OnlineModel::new(&cfg.name, &cfg.model, 1, "model.")?;
+        let design = ChannelDesign::new(
+            cfg.model.na,
+            cfg.model.nb,
+            cfg.model.delay,
+            1,
+            cfg.n2,
+            &cfg.t_filter,
+        );
+        let b0 = model.b(0, 0);
+        let nu = cfg.nu;
+        Ok(Self {
+            horizon: [ChannelHorizon {
+                n1: cfg.n1,
+                n2: cfg.n2,
+            }],
+            b0_sign: if b0 > 0.0 {
+                1.0
+            } else if b0 < 0.0 {
+                -1.0
+            } else {
+                0.0
+            },
+            cfg,
+            model,
+            design,
+            u_prev: 0.0,
+            last_du: 0.0,
+            hbuf: vec![0.0; nu * nu],
+            rbuf: vec![0.0; nu],
+            hfac: vec![0.0; nu * nu],
+            rfac: vec![0.0; nu],
+            qp_solves: 0,
+        })
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &GpcConfig {
+        &self.cfg
+    }
+
+    /// The on-line model (estimates, labels, estimator).
+    pub fn online_model(&self) -> &OnlineModel {
+        &self.model
+    }
+
+    /// The design of the last step: step response g and free response f.
+    pub fn design(&self) -> &ChannelDesign {
+        &self.design
+    }
+
+    /// The unrelaxed increment Δu(t) of the last step's plan (before λr).
+    pub fn last_increment(&self) -> f64 {
+        self.last_du
+    }
+
+    /// How many steps needed the constrained QP.
+    pub fn qp_solves(&self) -> u64 {
+        self.qp_solves
+    }
+
+    fn hold(&mut self, y: f64, u: &mut [f64], why: &'static str) -> StepStatus {
+        u[0] = self.u_prev;
+        self.last_du = 0.0;
+        self.design.record_increments(&[0.0]);
+        self.model.push(y, &[self.u_prev]);
+        StepStatus::Held(why)
+    }
+
+    fn model_degenerate(&self) -> Option<&'static str> {
+        let b0 = self.model.b(0, 0);
+        if self.model.theta().iter().any(|v| !v.is_finite()) {
+            return Some("non-finite model estimate");
+        }
+        if b0 == 0.0 || b0.abs() < 1e-300 {
+            return Some("b0 is zero");
+        }
+        if self.b0_sign * b0 < 0.0 {
+            return Some("b0 changed sign");
+        }
+        None
+    }
+
+    /// The closed-form plan (3-8): Δu(t) for Nu = 1, the first element otherwise.
+    /// Leaves the normal equations (unfactored) in `hbuf`/`rbuf` when Nu > 1.
+    fn unconstrained_plan(&mut self, w: &[f64]) -> f64 {
+        let n1 = self.cfg.n1;
+        let n2 = self.cfg.n2;
+        if self.cfg.nu == 1 {
+            let g = self.design.step_response(0);
+            let f = self.design.free_response();
+            let mut num = 0.0;
+            let mut den = self.cfg.lambda_c;
+            for j in n1..=n2 {
+                let gj = g[j - 1];
+                num += gj * (w[j - 1] - f[j - 1]);
+                den += gj * gj;
+            }
+            self.hbuf[0] = den;
+            self.rbuf[0] = num;
+            if den > 0.0 {
+                num / den
+            } else {
+                f64::NAN
+            }
+        } else {
+            normal_equations(
+                std::slice::from_ref(&self.design),
+                &self.horizon,
+                self.cfg.nu,
+                std::slice::from_ref(&self.cfg.lambda_c),
+                w,
+                &mut self.hbuf,
+                &mut self.rbuf,
+            );
+            f64::NAN
+        }
+    }
+
+    fn set_n(&mut self, n1: usize, n2: usize, nu: usize) -> Result<()> {
+        check_horizons("", n1, n2, nu)?;
+        self.cfg.n1 = n1;
+        self.cfg.n2 = n2;
+        self.cfg.nu = nu;
+        self.horizon = [ChannelHorizon { n1, n2 }];
+        self.design = self.design.with_horizon(n2);
+        self.hbuf = vec![0.0; nu * nu];
+        self.rbuf = vec![0.0; nu];
+        self.hfac = vec![0.0; nu * nu];
+        self.rfac = vec![0.0; nu];
+        Ok(())
+    }
+}
+
+/// Clamps the applied command to the configured saturation and hard limits.
+pub(crate) fn clamp_command(
+    u: f64,
+    u_prev: f64,
+    sat: Option<[f64; 2]>,
+    c: Option<&GpcConstraints>,
+) -> f64 {
+    let mut v = u;
+    if let Some(c) = c {
+        if let Some(d) = c.du_max {
+            v = v.clamp(u_prev - d, u_prev + d);
+        }
+        if let Some(hi) = c.u_max {
+            v = v.min(hi);
+        }
+        if let Some(lo) = c.u_min {
+            v = v.max(lo);
+        }
+    }
+    if let Some([lo, hi]) = sat {
+        v = v.clamp(lo, hi);
+    }
+    v
+}
+
+impl Controller for GpcSiso {
+    fn n_outputs(&self) -> usize {
+        1
+    }
+    fn n_inputs(&self) -> usize {
+        1
+    }
+    fn horizon(&self) -> usize {
+        self.cfg.n2
+    }
+    fn start(&mut self, y0: &[f64], u0: &[f64]) {
+        let y0 = y0.first().copied().unwrap_or(0.0);
+        let u0 = u0.first().copied().unwrap_or(0.0);
+        self.model.start(y0, &[u0]);
+        self.design.reset(y0);
+        self.u_prev = u0;
+        self.last_du = 0.0;
+    }
+
+    fn step(&mut self, y: &[f64], w: &[f64], u: &mut [f64]) -> StepStatus {
+        let yt = y[0];
+        if !yt.is_finite() {
+            // Keep the histories aligned with a repeated output; do not feed the estimator.
+            let last = self.model.past_y(0);
+            self.design.observe(last);
+            return self.hold(last, u, "non-finite measurement");
+        }
+        self.model.update(yt);
+        self.design.observe(yt);
+        if let Some(why) = self.model_degenerate() {
+            return self.hold(yt, u, why);
+        }
+        {
+            let m = &self.model;
+            self.design.set_model(|i| m.a(i), |k, i| m.b(k, i));
+        }
+        self.design.design();
+        let mut du = self.unconstrained_plan(w);
+        if self.cfg.nu > 1 {
+            let nu = self.cfg.nu;
+            self.hfac.copy_from_slice(&self.hbuf);
+            self.rfac.copy_from_slice(&self.rbuf);
+            du = if cholesky_solve(&mut self.hfac, &mut self.rfac, nu) {
+                self.rfac[0]
+            } else {
+                f64::NAN
+            };
+        }
+        if !du.is_finite() {
+            return self.hold(yt, u, "non-finite control increment");
+        }
+        if let Some(c) = self.cfg.constraints {
+            let nu = self.cfg.nu;
+            let plan: &[f64] = if nu == 1 {
+                std::slice::from_ref(&du)
+            } else {
+                &self.rfac
+            };
+            let needs_qp = qp::violates(
+                std::slice::from_ref(&self.design),
+                &self.horizon,
+                nu,
+                &[self.u_prev],
+                plan,
+                &Limits { u: &[c], y: &[c] },
+            );
+            if needs_qp {
+                self.qp_solves += 1;
+                let lim = Limits { u: &[c], y: &[c] };
+                let sol = qp::solve_constrained(
+                    std::slice::from_ref(&self.design),
+                    &self.horizon,
+                    nu,
+                    &[self.u_prev],
+                    &self.hbuf,
+                    &self.rbuf,
+                    &lim,
+                    true,
+                )
+                .or_else(|| {
+                    qp::solve_constrained(
+                        std::slice::from_ref(&self.design),
+                        &self.horizon,
+                        nu,
+                        &[self.u_prev],
+                        &self.hbuf,
+                        &self.rbuf,
+                        &lim,
+                        false,
+                    )
+                });
+                if let Some(x) = sol {
+                    du = x[0];
+                }
+            }
+        }
+        self.last_du = du;
+        let target = self.u_prev + self.cfg.lambda_r * du;
+        let ut = clamp_command(
+            target,
+            self.u_prev,
+            self.cfg.u_limits,
+            self.cfg.constraints.as_ref(),
+        );
+        if !ut.is_finite() {
+            return self.hold(yt, u, "non-finite command");
+        }
+        let applied = ut - self.u_prev;
+        self.design.record_increments(&[applied]);
+        self.model.push(yt, &[ut]);
+        self.u_prev = ut;
+        u[0] = ut;
+        StepStatus::Ok
+    }
+
+    fn set_estimation_enabled(&mut self, enabled: bool) {
+        self.model.set_enabled(enabled);
+    }
+    fn estimation_gate_band(&self) -> Option<f64> {
+        self.cfg.gate_band
+    }
+    fn model_count(&self) -> usize {
+        1
+    }
+    fn model(&self, k: usize) -> Option<ModelView<'_>> {
+        (k == 0).then(|| ModelView {
+            name: self.model.name(),
+            labels: self.model.labels(),
+            theta: self.model.theta(),
+        })
+    }
+    fn param_names(&self) -> Vec<String> {
+        [
+            "lambda_c", "lambda_r", "lambda_f", "adapt", "n1", "n2", "nu",
+        ]
+        .map(String::from)
+        .to_vec()
+    }
+    fn set_param(&mut self, name: &str, value: f64) -> Result<()> {
+        let as_n = |v: f64| -> Result<usize> {
+            if v.is_finite() && v >= 0.0 && v.fract() == 0.0 {
+                Ok(v as usize)
+            } else {
+                Err(invalid(name, v, "a non-negative integer"))
+            }
+        };
+        match name {
+            "lambda_c" => {
+                check_nonneg(name, value)?;
+                self.cfg.lambda_c = value;
+            }
+            "lambda_r" => {
+                check_nonneg(name, value)?;
+                self.cfg.lambda_r = value;
+            }
+            "lambda_f" => self.model.set_forgetting(value)?,
+            "adapt" => self.model.set_adapt(value != 0.0),
+            "n1" => self.set_n(as_n(value)?, self.cfg.n2, self.cfg.nu)?,
+            "n2" => self.set_n(self.cfg.n1, as_n(value)?, self.cfg.nu)?,
+            "nu" => self.set_n(self.cfg.n1, self.cfg.n2, as_n(value)?)?,
+            _ => {
+                return Err(crate::ControlError::UnknownParam {
+                    name: name.to_string(),
+                    valid: self.param_names().join(", "),
+                })
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,233 @@
+//! The on-line model a controller owns: an ARX regressor and a recursive estimator from
+//! `hydrac-estim`, with the per-sample order the estim API prescribes
+//! (update with φ(t−1) and y(t), then design, then push y(t), u(t)).
+
+use hydrac_estim::{ArxRegressor, ArxSpec, Estimator, Rls, RlsConfig, UdRls, UdRlsConfig};
+
+use crate::config::{check_forgetting, invalid, EstimatorKind, ModelConfig};
+use crate::Result;
+
+/// An ARX model of one output, estimated on-line (or fixed, in fixed-gain mode).
+pub struct OnlineModel {
+    name: String,
+    spec: ArxSpec,
+    labels: Vec<String>,
+    reg: ArxRegressor,
+    est: Box<dyn Estimator>,
+    adapt: bool,
+    last_error: f64,
+}
+
+impl std::fmt::Debug for OnlineModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("OnlineModel")
+            .field("name", &self.name)
+            .field("spec", &self.spec)
+            .field("theta", &self.est.theta())
+            .field("adapt", &self.adapt)
+            .finish()
+    }
+}
+
+impl OnlineModel {
+    /// Builds the model of output `name` on `n_inputs` inputs. `prefix` names the setting in
+    /// errors (e.g. `channels[1].model.`).
+    pub fn new(name: &str, cfg: &ModelConfig, n_inputs: usize, prefix: &str) -> Result<Self> {
+        if cfg.delay < 1 {
+            return Err(invalid(
+                &format!("{prefix}delay"),
+                cfg.delay,
+                "delay >= 1 sample",
+            ));
+        }
+        check_forgetting(&format!("{prefix}lambda_f"), cfg.lambda_f)?;
+        if !(cfg.p0_diag > 0.0) || !cfg.p0_diag.is_finite() {
+            return Err(invalid(
+                &format!("{prefix}p0_diag"),
+                cfg.p0_diag,
+                "a finite value > 0",
+            ));
+        }
+        let spec = ArxSpec {
+            na: cfg.na,
+            nb: cfg.nb,
+            delay: cfg.delay,
+            n_inputs,
+            offset: cfg.offset,
+        };
+        spec.validate()
+            .map_err(|e| invalid(&format!("{prefix}na/nb/delay"), e, "a valid ARX structure"))?;
+        let n = spec.n_params();
+        let theta0 = match &cfg.theta0 {
+            Some(t) => {
+                if t.len() != n {
+                    return Err(invalid(
+                        &format!("{prefix}theta0"),
+                        format!("{} values", t.len()),
+                        &format!("{n} values in the order {}", spec.labels().join(", ")),
+                    ));
+                }
+                if t.iter().any(|v| !v.is_finite()) {
+                    return Err(invalid(
+                        &format!("{prefix}theta0"),
+                        format!("{t:?}"),
+                        "finite values",
+                    ));
+                }
+                t.clone()
+            }
+            None => {
+                // (4-8a): a = 0, b0 = 1 for every input, the rest 0.
+                let mut t = vec![0.0; n];
+                for k in 0..n_inputs {
+                    t[spec.index_b(k, 0)] = 1.0;
+                }
+                t
+            }
+        };
+        if let Some(c) = &cfg.d_cap {
+            if c.len() != n || c.iter().any(|v| !(*v > 0.0)) {
+                return Err(invalid(
+                    &format!("{prefix}d_cap"),
+                    format!("{c:?}"),
+                    &format!("{n} positive values"),
+                ));
+            }
+        }
+        let map = |e: hydrac_estim::EstimError| {
+            invalid(&format!("{prefix}estimator"), e, "valid estimator settings")
+        };
+        let mut est: Box<dyn Estimator> = match cfg.estimator {
+            EstimatorKind::UdRls => {
+                let mut c = UdRlsConfig::new(cfg.lambda_f, cfg.p0_diag, theta0);
+                c.d_cap = cfg.d_cap.clone();
+                Box::new(UdRls::new(c).map_err(map)?)
+            }
+            EstimatorKind::Rls => Box::new(
+                Rls::new(RlsConfig {
+                    lambda: cfg.lambda_f,
+                    p0_diag: cfg.p0_diag,
+                    theta0,
+                })
+                .map_err(map)?,
+            ),
+        };
+        if !cfg.adapt {
+            est.set_enabled(false);
+        }
+        let labels = spec.labels();
+        let reg = ArxRegressor::new(spec.clone()).map_err(map)?;
+        Ok(Self {
+            name: name.to_string(),
+            spec,
+            labels,
+            reg,
+            est,
+            adapt: cfg.adapt,
+            last_error: 0.0,
+        })
+    }
+
+    /// The ARX structure.
+    pub fn spec(&self) -> &ArxSpec {
+        &self.spec
+    }
+
+    /// The current parameter estimates, in the order of [`OnlineModel::labels`].
+    pub fn theta(&self) -> &[f64] {
+        self.est.theta()
+    }
+
+    /// The parameter labels (`a1`, `b0`, `b0_u2`, `h`).
+    pub fn labels(&self) -> &[String] {
+        &self.labels
+    }
+
+    /// The model's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The a-priori prediction error of the last update.
+    pub fn last_error(&self) -> f64 {
+        self.last_error
+    }
+
+    /// The estimator, for inspection (covariance, forgetting).
+    pub fn estimator(&self) -> &dyn Estimator {
+        self.est.as_ref()
+    }
+
+    /// Whether the model adapts (false = fixed-gain mode).
+    pub fn adapts(&self) -> bool {
+        self.adapt
+    }
+
+    /// a_i, i = 1..=na.
+    #[inline]
+    pub fn a(&self, i: usize) -> f64 {
+        self.est.theta()[self.spec.index_a(i)]
+    }
+
+    /// b_i of input k.
+    #[inline]
+    pub fn b(&self, k: usize, i: usize) -> f64 {
+        self.est.theta()[self.spec.index_b(k, i)]
+    }
+
+    /// The forcing term h (0 without offset).
+    #[inline]
+    pub fn h(&self) -> f64 {
+        self.spec.index_h().map_or(0.0, |i| self.est.theta()[i])
+    }
+
+    /// Fills the regressor history with a plant at rest.
+    pub fn start(&mut self, y0: f64, u0: &[f64]) {
+        self.reg.fill(y0, u0);
+    }
+
+    /// One estimator update with φ(t−1) and y(t). Allocation-free.
+    #[inline]
+    pub fn update(&mut self, y: f64) {
+        self.last_error = self.est.update(self.reg.phi(), y);
+    }
+
+    /// Records y(t), u(t) at the end of the sample. Allocation-free.
+    #[inline]
+    pub fn push(&mut self, y: f64, u: &[f64]) {
+        self.reg.push(y, u);
+    }
+
+    /// Past output y(t−1−k) (before this sample's push).
+    #[inline]
+    pub fn past_y(&self, k: usize) -> f64 {
+        self.reg.past_y(k)
+    }
+
+    /// Past input u_input(t−1−k).
+    #[inline]
+    pub fn past_u(&self, input: usize, k: usize) -> f64 {
+        self.reg.past_u(input, k)
+    }
+
+    /// The dead-band gate; ignored in fixed-gain mode.
+    pub fn set_enabled(&mut self, on: bool) {
+        if self.adapt {
+            self.est.set_enabled(on);
+        }
+    }
+
+    /// Changes the forgetting factor.
+    pub fn set_forgetting(&mut self, lambda: f64) -> Result<()> {
+        check_forgetting("lambda_f", lambda)?;
+        self.est
+            .set_forgetting(lambda)
+            .map_err(|e| invalid("lambda_f", e, "a forgetting factor in (0, 1]"))
+    }
+
+    /// Switches adaptation on or off (fixed-gain mode).
+    pub fn set_adapt(&mut self, adapt: bool) {
+        self.adapt = adapt;
+        self.est.set_enabled(adapt);
+    }
+}
