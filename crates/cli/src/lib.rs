@@ -8,6 +8,12 @@
 //! composes plants, estimators and controllers through their public APIs.
 
 pub mod cmd;
+pub mod metrics;
+pub mod runlog;
+pub mod runner;
+pub mod runplot;
+pub mod scenario;
+pub mod traj;
 
 use clap::{Parser, Subcommand};
 
@@ -31,6 +37,10 @@ pub enum Command {
     Replay(cmd::replay::Args),
     /// Time the algorithms in-process; print medians and p99 per operation.
     Bench(cmd::bench::Args),
+    /// Run a Rhai scenario: write an MCAP log, summary.json and plots.
+    Run(cmd::run::Args),
+    /// Plot topics of an MCAP log (from any source) to PNG or SVG.
+    Plot(cmd::plot::Args),
 }
 
 /// Parses the command line, runs the command, and maps errors to a non-zero exit code.
@@ -41,6 +51,8 @@ pub fn cli_main() -> std::process::ExitCode {
         Command::Identify(a) => cmd::identify::run(a),
         Command::Replay(a) => cmd::replay::run(a),
         Command::Bench(a) => cmd::bench::run(a),
+        Command::Run(a) => cmd::run::run(a),
+        Command::Plot(a) => cmd::plot::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

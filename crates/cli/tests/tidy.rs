@@ -96,5 +96,8 @@ fn architecture_names_every_crate_and_plugin() {
             }
         }
     }
-    assert!(missing.is_empty(), "ARCHITECTURE.md does not mention: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "ARCHITECTURE.md does not mention: {missing:?}"
+    );
 }

@@ -4,4 +4,6 @@
 pub mod bench;
 pub mod identify;
 pub mod linearize;
+pub mod plot;
 pub mod replay;
+pub mod run;

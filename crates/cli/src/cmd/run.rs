@@ -1,0 +1,367 @@
+//! `hydrac run SCRIPT`: loads a Rhai scenario, runs it, and writes `DIR/run.mcap`,
+//! `DIR/summary.json` and PNG plots; prints a one-screen summary (and, with `--profile`,
+//! the per-sample time breakdown).
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::time::Instant;
+
+use anyhow::Context as _;
+use serde_json::{json, Value};
+
+use crate::metrics::{loop_metrics, timing_stats, Series};
+use crate::runlog::McapRecorder;
+use crate::runner::{self, EndReason, Outcome, RunConfig};
+use crate::scenario::{self, Limits, Registry, Window};
+
+/// Arguments of `hydrac run`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The scenario script (.rhai).
+    pub script: PathBuf,
+    /// Output directory (default: runs/<script stem>/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override a scenario parameter declared with param(): NAME=VALUE (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// No progress bar and no text summary.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Print the per-sample time breakdown (plant, controller, set-points, events, logging, script).
+    #[arg(long)]
+    pub profile: bool,
+    /// Do not write PNG plots.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// What the summary needs from the scenario besides the outcome.
+#[derive(Debug, Clone)]
+pub struct RunInfo {
+    /// Script path.
+    pub file: String,
+    /// Plant preset.
+    pub plant: String,
+    /// Seed.
+    pub seed: u64,
+    /// Duration, s.
+    pub duration_s: f64,
+    /// Windows.
+    pub windows: Vec<Window>,
+    /// Parameters used.
+    pub params: std::collections::BTreeMap<String, String>,
+    /// Controller kind per controlled signal.
+    pub kinds: Vec<(String, String)>,
+}
+
+fn parse_sets(sets: &[String]) -> anyhow::Result<Vec<(String, String)>> {
+    sets.iter()
+        .map(|s| match s.split_once('=') {
+            Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.to_string())),
+            _ => anyhow::bail!("--set {s}: expected NAME=VALUE, e.g. --set n2=60"),
+        })
+        .collect()
+}
+
+fn metrics_json(m: Option<crate::metrics::LoopMetrics>) -> Value {
+    match m {
+        Some(m) => serde_json::to_value(m).unwrap_or(Value::Null),
+        None => Value::Null,
+    }
+}
+
+/// Builds summary.json from a run.
+pub fn summary(info: &RunInfo, out: &Outcome) -> Value {
+    let mut loops = serde_json::Map::new();
+    let t_end = out.t_s.last().copied().unwrap_or(0.0) + out.dt_s;
+    for s in &out.series {
+        let series = Series {
+            t_s: &out.t_s,
+            setpoint: &s.setpoint,
+            measured: &s.measured,
+            dt_s: out.dt_s,
+        };
+        let mut windows = serde_json::Map::new();
+        for w in &info.windows {
+            windows.insert(w.name.clone(), {
+                let mut v = metrics_json(loop_metrics(series, w.t0_s, w.t1_s));
+                if let Some(o) = v.as_object_mut() {
+                    o.insert("t0_s".into(), json!(w.t0_s));
+                    o.insert("t1_s".into(), json!(w.t1_s));
+                }
+                v
+            });
+        }
+        let kind = info
+            .kinds
+            .iter()
+            .find(|(sig, _)| *sig == s.signal)
+            .map(|(_, k)| k.clone())
+            .unwrap_or_default();
+        let ctrl = out
+            .controller_ns
+            .iter()
+            .find(|(sigs, _)| sigs.split(',').any(|x| x == s.signal))
+            .map(|(_, ns)| serde_json::to_value(timing_stats(ns)).unwrap_or(Value::Null))
+            .unwrap_or(Value::Null);
+        loops.insert(
+            s.signal.clone(),
+            json!({
+                "controller": kind,
+                "whole_run": metrics_json(loop_metrics(series, 0.0, t_end)),
+                "windows": windows,
+                "controller_ns": ctrl,
+            }),
+        );
+    }
+    let all_ns: Vec<u64> = (0..out.samples as usize)
+        .map(|k| {
+            out.controller_ns
+                .iter()
+                .map(|(_, v)| v.get(k).copied().unwrap_or(0))
+                .sum()
+        })
+        .collect();
+    let (status, t_s, message) = match &out.end {
+        EndReason::Completed => ("completed", None, None),
+        EndReason::Interrupted { t_s } => ("interrupted", Some(*t_s), None),
+        EndReason::Fault { t_s, message } => ("fault", Some(*t_s), Some(message.clone())),
+    };
+    let mut estimates = serde_json::Map::new();
+    for e in &out.estimates {
+        estimates.insert(
+            e.name.clone(),
+            json!({"labels": e.labels, "theta": e.theta}),
+        );
+    }
+    json!({
+        "scenario": info.file,
+        "plant": info.plant,
+        "seed": info.seed,
+        "dt_s": out.dt_s,
+        "duration_s": info.duration_s,
+        "samples": out.samples,
+        "end": {"status": status, "t_s": t_s, "message": message},
+        "params": info.params,
+        "loops": loops,
+        "estimates": estimates,
+        "controller_ns": timing_stats(&all_ns),
+        "events": out.fired.iter().map(|(l, t)| json!({"t_s": t, "event": l})).collect::<Vec<_>>(),
+        "script": {"calls": out.profile.script_calls, "total_ns": out.profile.script_ns},
+        "wall_s": out.wall_s,
+        "realtime_factor": if out.wall_s > 0.0 { out.samples as f64 * out.dt_s / out.wall_s } else { 0.0 },
+    })
+}
+
+/// Prints the one-screen text summary.
+fn print_summary(info: &RunInfo, out: &Outcome, dir: &Path, sum: &Value) {
+    let sim_s = out.samples as f64 * out.dt_s;
+    println!(
+        "{}: {} samples ({sim_s:.3} s of scenario) in {:.3} s wall ({:.0}x real time)",
+        info.file,
+        out.samples,
+        out.wall_s,
+        if out.wall_s > 0.0 {
+            sim_s / out.wall_s
+        } else {
+            0.0
+        }
+    );
+    match &out.end {
+        EndReason::Completed => {}
+        EndReason::Interrupted { t_s } => {
+            println!("INTERRUPTED at t = {t_s:.3} s: valves nulled, log kept up to that point")
+        }
+        EndReason::Fault { t_s, message } => println!(
+            "FAULT at t = {t_s:.3} s: {message}\n  valves nulled (u = 0), log kept up to the fault"
+        ),
+    }
+    println!(
+        "{:<10} {:>11} {:>11} {:>10} {:>10} {:>12} {:>9}",
+        "loop", "iae", "max|e|", "overshoot%", "settle_s", "steady_err", "ctrl_us"
+    );
+    let f = |v: &Value| match v.as_f64() {
+        Some(x) => format!("{x:.4}"),
+        None => "-".to_string(),
+    };
+    if let Some(loops) = sum["loops"].as_object() {
+        for (name, l) in loops {
+            let m = &l["whole_run"];
+            println!(
+                "{:<10} {:>11} {:>11} {:>10} {:>10} {:>12} {:>9}",
+                name,
+                f(&m["iae"]),
+                f(&m["max_abs_error"]),
+                f(&m["overshoot_pct"]),
+                f(&m["settling_time_s"]),
+                f(&m["steady_state_error"]),
+                l["controller_ns"]["mean_ns"]
+                    .as_f64()
+                    .map(|v| format!("{:.2}", v / 1000.0))
+                    .unwrap_or_else(|| "-".into())
+            );
+            if let Some(ws) = l["windows"].as_object() {
+                for (wn, m) in ws {
+                    println!(
+                        "  {:<8} {:>11} {:>11} {:>10} {:>10} {:>12}",
+                        wn,
+                        f(&m["iae"]),
+                        f(&m["max_abs_error"]),
+                        f(&m["overshoot_pct"]),
+                        f(&m["settling_time_s"]),
+                        f(&m["steady_state_error"])
+                    );
+                }
+            }
+        }
+    }
+    for e in &out.estimates {
+        let pairs: Vec<String> = e
+            .labels
+            .iter()
+            .zip(&e.theta)
+            .take(8)
+            .map(|(l, v)| format!("{l}={v:.5}"))
+            .collect();
+        println!("estimates {}: {}", e.name, pairs.join(" "));
+    }
+    for (l, t) in &out.fired {
+        println!("event at {t:.3} s: {l}");
+    }
+    if out.profile.script_calls > 0 {
+        println!(
+            "script functions: {} calls, {:.3} ms total ({:.2} us/sample)",
+            out.profile.script_calls,
+            out.profile.script_ns as f64 / 1e6,
+            out.profile.script_ns as f64 / 1e3 / out.samples.max(1) as f64
+        );
+    }
+    println!("wrote {}/{{run.mcap, summary.json, *.png}}", dir.display());
+}
+
+fn print_profile(out: &Outcome) {
+    let p = &out.profile;
+    let n = p.samples.max(1) as f64;
+    let us = |ns: u64| ns as f64 / n / 1000.0;
+    let other = p
+        .total_ns
+        .saturating_sub(p.plant_ns + p.controller_ns + p.setpoints_ns + p.events_ns + p.logging_ns);
+    println!("profile: {} samples, per sample (us):", p.samples);
+    println!("  plant        {:8.3}", us(p.plant_ns));
+    println!("  controller   {:8.3}", us(p.controller_ns));
+    println!("  set-points   {:8.3}", us(p.setpoints_ns));
+    println!("  events       {:8.3}", us(p.events_ns));
+    println!("  logging      {:8.3}", us(p.logging_ns));
+    println!("  other        {:8.3}", us(other));
+    println!("  total        {:8.3}", us(p.total_ns));
+    println!(
+        "  (script functions, inside set-points/events: {:.3} us/sample, {} calls)",
+        us(p.script_ns),
+        p.script_calls
+    );
+}
+
+/// Runs `hydrac run`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let overrides = parse_sets(&args.set)?;
+    let file = args.script.display().to_string();
+    let source = std::fs::read_to_string(&args.script)
+        .with_context(|| format!("cannot read the scenario {file}"))?;
+    let registry = Registry::builtin();
+    let sc = scenario::load(&file, &source, &overrides, &registry, Limits::default())
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let stem = args
+        .script
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "run".into());
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(&stem));
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+
+    let info = RunInfo {
+        file: file.clone(),
+        plant: sc.plant_name.clone(),
+        seed: sc.seed,
+        duration_s: sc.duration_s,
+        windows: sc.windows.clone(),
+        params: sc.params.clone(),
+        kinds: sc
+            .loops
+            .iter()
+            .flat_map(|l| l.signals.iter().map(|s| (s.clone(), l.kind.clone())))
+            .collect(),
+    };
+
+    let cfg = RunConfig {
+        profile: args.profile,
+        ..RunConfig::default()
+    };
+    let stop = cfg.stop.clone();
+    // A second Ctrl-C while the first is handled falls through to the default action.
+    let _ = ctrlc::set_handler(move || {
+        if stop.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+
+    let mut rec = McapRecorder::create(&dir.join("run.mcap"))?;
+    let wall0 = Instant::now();
+    let mut bar: Option<indicatif::ProgressBar> = None;
+    let quiet = args.quiet;
+    let mut progress = |k: u64, n: u64| {
+        if quiet {
+            return;
+        }
+        if bar.is_none() && wall0.elapsed().as_secs_f64() > 1.0 {
+            let b = indicatif::ProgressBar::new(n);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {pos}/{len} samples  {elapsed_precise} (eta {eta})",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            bar = Some(b);
+        }
+        if let Some(b) = &bar {
+            b.set_position(k);
+        }
+    };
+    let out = runner::run(sc, &mut rec, &cfg, &mut progress)?;
+    drop(progress);
+    if let Some(b) = bar.take() {
+        b.finish_and_clear();
+    }
+
+    let sum = summary(&info, &out);
+    std::fs::write(
+        dir.join("summary.json"),
+        serde_json::to_string_pretty(&sum)? + "\n",
+    )
+    .with_context(|| format!("cannot write {}/summary.json", dir.display()))?;
+    if !args.no_plots {
+        if let Err(e) = crate::runplot::plot_run(&dir, &out) {
+            eprintln!("warning: plots not written: {e:#}");
+        }
+    }
+    if !args.quiet {
+        print_summary(&info, &out, &dir, &sum);
+    }
+    if args.profile {
+        print_profile(&out);
+    }
+    match out.end {
+        EndReason::Completed => Ok(()),
+        EndReason::Interrupted { t_s } => anyhow::bail!(
+            "run interrupted at t = {t_s:.3} s; the log {}/run.mcap is complete up to that point",
+            dir.display()
+        ),
+        EndReason::Fault { t_s, message } => anyhow::bail!(
+            "run stopped by a fault at t = {t_s:.3} s: {message}\nvalves nulled; the log {}/run.mcap is complete up to the fault",
+            dir.display()
+        ),
+    }
+}

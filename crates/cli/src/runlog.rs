@@ -1,0 +1,327 @@
+//! The run's MCAP log: a [`Recorder`] writing the topics of design.md as JSON messages.
+//!
+//! Topics (all `message_encoding = "json"`, `schema_encoding = "jsonschema"`,
+//! `log_time` = scenario time in ns): `/loop/<signal>` `{"setpoint","measured","error"}`,
+//! `/actuator` `{"u": [...]}`, `/plant` `{<signal>: value, ...}`, `/estimator/<name>`
+//! `{"theta": [...], "labels": [...]}`, `/timing` `{"controller_ns": u64}`.
+//!
+//! Per-message cost is kept small: each message is formatted by hand into one reused
+//! `String` (no `serde_json::Value` per message). Constants go in the schemas (the input
+//! names and unit of `/actuator`, the units of `/plant`, the labels of each estimator,
+//! also as a JSON-schema `const`) and the estimator labels are written in the *first*
+//! `/estimator/<name>` message only. Only `/timing` carries wall-clock measurements, so
+//! two runs with the same seed produce identical messages on every other topic.
+
+use std::fmt::Write as _;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+
+use anyhow::Context as _;
+
+use crate::runner::{Layout, Recorder, Sample};
+
+/// Writes a run to an MCAP file.
+pub struct McapRecorder {
+    writer: Option<mcap::Writer<BufWriter<File>>>,
+    buf: String,
+    seq: u32,
+    ch_loops: Vec<u16>,
+    ch_actuator: u16,
+    ch_plant: u16,
+    ch_estimators: Vec<u16>,
+    ch_timing: u16,
+    layout: Option<Layout>,
+    labels_json: Vec<String>,
+    plant_keys: Vec<String>,
+}
+
+fn json_str(out: &mut String, s: &str) {
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if (c as u32) < 0x20 => {
+                let _ = write!(out, "\\u{:04x}", c as u32);
+            }
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+}
+
+/// Appends a finite number, or `null`.
+fn json_num(out: &mut String, v: f64) {
+    if v.is_finite() {
+        let _ = write!(out, "{v}");
+    } else {
+        out.push_str("null");
+    }
+}
+
+fn unit_of(signal: &str) -> &'static str {
+    if signal.starts_with("theta") {
+        "deg"
+    } else if signal.starts_with('p') {
+        "Pa"
+    } else if signal.starts_with('f') {
+        "N"
+    } else if signal.starts_with('x') || signal.starts_with('y') {
+        "m"
+    } else {
+        ""
+    }
+}
+
+impl McapRecorder {
+    /// Creates the file (truncating it).
+    pub fn create(path: &Path) -> anyhow::Result<Self> {
+        let f = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+        let writer = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Lz4))
+            .library("hydrac")
+            .create(BufWriter::with_capacity(1 << 20, f))
+            .context("cannot start the MCAP log")?;
+        Ok(McapRecorder {
+            writer: Some(writer),
+            buf: String::with_capacity(4096),
+            seq: 0,
+            ch_loops: Vec::new(),
+            ch_actuator: 0,
+            ch_plant: 0,
+            ch_estimators: Vec::new(),
+            ch_timing: 0,
+            layout: None,
+            labels_json: Vec::new(),
+            plant_keys: Vec::new(),
+        })
+    }
+
+    fn w(&mut self) -> anyhow::Result<&mut mcap::Writer<BufWriter<File>>> {
+        self.writer
+            .as_mut()
+            .ok_or_else(|| anyhow::anyhow!("the MCAP log is already finished"))
+    }
+
+    fn channel(&mut self, topic: &str, schema_name: &str, schema: &str) -> anyhow::Result<u16> {
+        let w = self.w()?;
+        let sid = w.add_schema(schema_name, "jsonschema", schema.as_bytes())?;
+        Ok(w.add_channel(sid, topic, "json", &Default::default())?)
+    }
+
+    fn put(&mut self, channel: u16, t_ns: u64) -> anyhow::Result<()> {
+        self.seq = self.seq.wrapping_add(1);
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: self.seq,
+            log_time: t_ns,
+            publish_time: t_ns,
+        };
+        let w = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| anyhow::anyhow!("log finished"))?;
+        w.write_to_known_channel(&header, self.buf.as_bytes())?;
+        Ok(())
+    }
+}
+
+impl Recorder for McapRecorder {
+    fn start(&mut self, layout: &Layout) -> anyhow::Result<()> {
+        let num = r#"{"type":"number"}"#;
+        for s in &layout.loop_signals {
+            let schema = format!(
+                r#"{{"type":"object","title":"loop {s}","description":"set-point, measurement and error (set-point minus measurement) of the controlled signal {s}, in {}","properties":{{"setpoint":{num},"measured":{num},"error":{num}}},"required":["setpoint","measured","error"]}}"#,
+                match unit_of(s) {
+                    "" => "the plant's unit",
+                    u => u,
+                }
+            );
+            let c = self.channel(&format!("/loop/{s}"), "hydrac.Loop", &schema)?;
+            self.ch_loops.push(c);
+        }
+        let mut names = String::new();
+        for (i, n) in layout.input_names.iter().enumerate() {
+            if i > 0 {
+                names.push(',');
+            }
+            json_str(&mut names, n);
+        }
+        let schema = format!(
+            r#"{{"type":"object","title":"actuator","description":"valve commands applied, saturated, in {unit}; element i drives the input named in x-inputs[i]","x-inputs":[{names}],"x-unit":"{unit}","properties":{{"u":{{"type":"array","items":{num},"minItems":{n},"maxItems":{n}}}}},"required":["u"]}}"#,
+            unit = layout.input_unit,
+            n = layout.input_names.len()
+        );
+        self.ch_actuator = self.channel("/actuator", "hydrac.Actuator", &schema)?;
+        let mut props = String::new();
+        self.plant_keys.clear();
+        for (i, &si) in layout.record_signals.iter().enumerate() {
+            let name = layout.signal_names[si];
+            if i > 0 {
+                props.push(',');
+            }
+            json_str(&mut props, name);
+            let _ = write!(
+                props,
+                r#":{{"type":"number","x-unit":"{}"}}"#,
+                unit_of(name)
+            );
+            let mut key = String::new();
+            json_str(&mut key, name);
+            key.push(':');
+            self.plant_keys.push(key);
+        }
+        let schema = format!(
+            r#"{{"type":"object","title":"plant {}","description":"measured plant signals: angles in degrees, positions in metres, forces in newtons, pressures in pascals","properties":{{{props}}}}}"#,
+            layout.plant_name
+        );
+        self.ch_plant = self.channel("/plant", "hydrac.Plant", &schema)?;
+        for e in &layout.estimators {
+            let mut labels = String::from("[");
+            for (i, l) in e.labels.iter().enumerate() {
+                if i > 0 {
+                    labels.push(',');
+                }
+                json_str(&mut labels, l);
+            }
+            labels.push(']');
+            let schema = format!(
+                r#"{{"type":"object","title":"estimator {name}","description":"on-line model estimates; theta[i] is the parameter labels[i]; labels are written in the first message only and fixed by this schema","properties":{{"theta":{{"type":"array","items":{num}}},"labels":{{"type":"array","items":{{"type":"string"}},"const":{labels}}}}},"required":["theta"]}}"#,
+                name = e.name
+            );
+            let c = self.channel(
+                &format!("/estimator/{}", e.name),
+                "hydrac.Estimator",
+                &schema,
+            )?;
+            self.ch_estimators.push(c);
+            self.labels_json.push(labels);
+        }
+        let schema = r#"{"type":"object","title":"timing","description":"wall-clock compute time of the control steps of this sample, ns (the only non-deterministic topic)","properties":{"controller_ns":{"type":"integer","minimum":0}},"required":["controller_ns"]}"#;
+        self.ch_timing = self.channel("/timing", "hydrac.Timing", schema)?;
+        self.layout = Some(layout.clone());
+        Ok(())
+    }
+
+    fn record(&mut self, s: &Sample<'_>) -> anyhow::Result<()> {
+        let layout = self
+            .layout
+            .take()
+            .ok_or_else(|| anyhow::anyhow!("record before start"))?;
+        let r = (|| -> anyhow::Result<()> {
+            for (i, row) in s.loops.iter().enumerate() {
+                self.buf.clear();
+                self.buf.push_str("{\"setpoint\":");
+                json_num(&mut self.buf, row[0]);
+                self.buf.push_str(",\"measured\":");
+                json_num(&mut self.buf, row[1]);
+                self.buf.push_str(",\"error\":");
+                json_num(&mut self.buf, row[2]);
+                self.buf.push('}');
+                self.put(self.ch_loops[i], s.t_ns)?;
+            }
+            self.buf.clear();
+            self.buf.push_str("{\"u\":[");
+            for (i, &v) in s.u.iter().enumerate() {
+                if i > 0 {
+                    self.buf.push(',');
+                }
+                json_num(&mut self.buf, v);
+            }
+            self.buf.push_str("]}");
+            self.put(self.ch_actuator, s.t_ns)?;
+            self.buf.clear();
+            self.buf.push('{');
+            for (i, &si) in layout.record_signals.iter().enumerate() {
+                if i > 0 {
+                    self.buf.push(',');
+                }
+                self.buf.push_str(&self.plant_keys[i]);
+                json_num(&mut self.buf, s.plant[si]);
+            }
+            self.buf.push('}');
+            self.put(self.ch_plant, s.t_ns)?;
+            for (ei, e) in layout.estimators.iter().enumerate() {
+                self.buf.clear();
+                self.buf.push_str("{\"theta\":[");
+                for (i, &v) in s.theta[e.offset..e.offset + e.labels.len()]
+                    .iter()
+                    .enumerate()
+                {
+                    if i > 0 {
+                        self.buf.push(',');
+                    }
+                    json_num(&mut self.buf, v);
+                }
+                self.buf.push(']');
+                if s.k == 0 {
+                    self.buf.push_str(",\"labels\":");
+                    self.buf.push_str(&self.labels_json[ei]);
+                }
+                self.buf.push('}');
+                self.put(self.ch_estimators[ei], s.t_ns)?;
+            }
+            self.buf.clear();
+            let _ = write!(self.buf, "{{\"controller_ns\":{}}}", s.controller_ns);
+            self.put(self.ch_timing, s.t_ns)?;
+            Ok(())
+        })();
+        self.layout = Some(layout);
+        r
+    }
+
+    fn finish(&mut self) -> anyhow::Result<()> {
+        if let Some(mut w) = self.writer.take() {
+            w.finish().context("cannot finish the MCAP log")?;
+            let mut inner = w.into_inner();
+            std::io::Write::flush(&mut inner)?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for McapRecorder {
+    fn drop(&mut self) {
+        let _ = self.finish();
+    }
+}
+
+/// One message read back from an MCAP log.
+#[derive(Debug, Clone)]
+pub struct LogMessage {
+    /// Topic.
+    pub topic: String,
+    /// log_time, ns.
+    pub log_time_ns: u64,
+    /// The JSON payload.
+    pub data: serde_json::Value,
+}
+
+/// Reads every JSON message of an MCAP file (any source), in file order.
+pub fn read_json_messages(path: &Path) -> anyhow::Result<Vec<LogMessage>> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut out = Vec::new();
+    for m in mcap::MessageStream::new(&bytes)
+        .with_context(|| format!("{} is not an MCAP file", path.display()))?
+    {
+        let m = m.with_context(|| format!("{}: damaged MCAP record", path.display()))?;
+        if m.channel.message_encoding != "json" {
+            continue;
+        }
+        let data: serde_json::Value = serde_json::from_slice(&m.data).with_context(|| {
+            format!(
+                "{}: message on {} at {} ns is not JSON",
+                path.display(),
+                m.channel.topic,
+                m.log_time
+            )
+        })?;
+        out.push(LogMessage {
+            topic: m.channel.topic.clone(),
+            log_time_ns: m.log_time,
+            data,
+        });
+    }
+    Ok(out)
+}

@@ -1,0 +1,635 @@
+//! The runner loop: one sample is events → read → set-points → control → write → record
+//! (design.md, "One sample, the way data flows").
+//!
+//! Sample k is at t_k = k · dt_s (computed, never accumulated). Per sample, in order:
+//!
+//! 1. **events** due at t_k fire, once each: time events when t_k ≥ t − 1 ns; signal and
+//!    script conditions are tested on the measurement of the previous sample (the initial
+//!    measurement at k = 0);
+//! 2. **read**: `plant.measure` gives y(t_k) in log units;
+//! 3. **set-points**: each loop's trajectories give w(t_k) (logged) and the window
+//!    w(t_k+1) .. w(t_k+N) (given to the controller), scaled to controller units;
+//! 4. **control**: the dead-band gate switches estimation off when every command of the
+//!    loop's previous sample lay inside `estimation_gate_band()`; then `controller.step`,
+//!    timed alone with `Instant`;
+//! 5. **record**: the log gets y, the loops' set-point/measured/error, the commands, the
+//!    estimates and the compute time, all stamped t_k;
+//! 6. **write**: the commands, saturated to the plant's limits, are held over one period
+//!    (`plant.advance`).
+//!
+//! Faults (a non-finite plant state, a controller holding its command more than
+//! `held_limit` samples in a row, a failing script callback, a stop request such as
+//! Ctrl-C) null the valves (u = 0, logged), stop the run and leave the log finished and
+//! readable up to that point. Everything is deterministic for a given scenario and seed,
+//! except the measured compute times, which only go to `/timing` and the profile.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use hydrac_control::StepStatus;
+
+use crate::scenario::{Action, Event, Scenario, Trigger};
+use crate::traj::ScriptStats;
+
+/// Everything a recorder needs to know once, before the first sample.
+#[derive(Debug, Clone)]
+pub struct Layout {
+    /// The plant preset.
+    pub plant_name: String,
+    /// All plant signal names (the `plant` slice of [`Sample`] follows this order).
+    pub signal_names: Vec<&'static str>,
+    /// Indices of the signals logged on `/plant`.
+    pub record_signals: Vec<usize>,
+    /// Input names (order of [`Sample::u`]).
+    pub input_names: Vec<&'static str>,
+    /// The plant's input unit.
+    pub input_unit: &'static str,
+    /// Controlled signals in loop order (order of [`Sample::loops`]).
+    pub loop_signals: Vec<String>,
+    /// On-line models: topic name, parameter labels, offset and length in [`Sample::theta`].
+    pub estimators: Vec<EstimatorLayout>,
+    /// Sample time, s.
+    pub dt_s: f64,
+}
+
+/// One on-line model in the log.
+#[derive(Debug, Clone)]
+pub struct EstimatorLayout {
+    /// Name (`/estimator/<name>`).
+    pub name: String,
+    /// A label per parameter.
+    pub labels: Vec<String>,
+    /// Offset in [`Sample::theta`].
+    pub offset: usize,
+}
+
+/// One sample's data, borrowed from the runner's buffers.
+#[derive(Debug, Clone, Copy)]
+pub struct Sample<'a> {
+    /// Sample index.
+    pub k: u64,
+    /// Scenario time, ns.
+    pub t_ns: u64,
+    /// All plant signals, log units.
+    pub plant: &'a [f64],
+    /// Per controlled signal: (set-point, measured, error), log units.
+    pub loops: &'a [[f64; 3]],
+    /// Commands applied, plant input unit.
+    pub u: &'a [f64],
+    /// All estimates, concatenated (see [`Layout::estimators`]).
+    pub theta: &'a [f64],
+    /// Total compute time of the control steps of this sample, ns.
+    pub controller_ns: u64,
+}
+
+/// Receives the run, sample by sample. Implementations keep per-sample cost small.
+pub trait Recorder {
+    /// Called once before the first sample.
+    fn start(&mut self, layout: &Layout) -> anyhow::Result<()>;
+    /// Called for every recorded sample.
+    fn record(&mut self, s: &Sample<'_>) -> anyhow::Result<()>;
+    /// Called once at the end, also after a fault; must leave the log readable.
+    fn finish(&mut self) -> anyhow::Result<()>;
+}
+
+/// How the run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EndReason {
+    /// The scenario's duration elapsed.
+    Completed,
+    /// A stop request (Ctrl-C).
+    Interrupted {
+        /// Scenario time of the stop, s.
+        t_s: f64,
+    },
+    /// A fault; the valves were nulled.
+    Fault {
+        /// Scenario time of the fault, s.
+        t_s: f64,
+        /// What happened.
+        message: String,
+    },
+}
+
+/// Runner settings that are not part of the scenario.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    /// Measure the per-sample breakdown (plant, controller, set-points, events, logging).
+    pub profile: bool,
+    /// Consecutive held steps of one controller after which the run faults.
+    pub held_limit: u32,
+    /// Set to stop the run at the next sample (Ctrl-C).
+    pub stop: Arc<AtomicBool>,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig {
+            profile: false,
+            held_limit: 50,
+            stop: Arc::new(AtomicBool::new(false)),
+        }
+    }
+}
+
+/// Per-sample time breakdown, totals in ns (only with [`RunConfig::profile`]).
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct Profile {
+    /// Samples run.
+    pub samples: u64,
+    /// Plant measure + advance.
+    pub plant_ns: u64,
+    /// Controller steps.
+    pub controller_ns: u64,
+    /// Set-point windows (native and script trajectories).
+    pub setpoints_ns: u64,
+    /// Events (including script conditions).
+    pub events_ns: u64,
+    /// Recording.
+    pub logging_ns: u64,
+    /// The whole loop.
+    pub total_ns: u64,
+    /// Of the set-point and event time, time inside user script functions.
+    pub script_ns: u64,
+    /// Number of calls into user script functions.
+    pub script_calls: u64,
+}
+
+/// One controlled signal's recorded series (for metrics and plots).
+#[derive(Debug, Clone, Default)]
+pub struct LoopSeries {
+    /// Signal name.
+    pub signal: String,
+    /// Set-points, log units.
+    pub setpoint: Vec<f64>,
+    /// Measurements, log units.
+    pub measured: Vec<f64>,
+}
+
+/// Final estimates of one model.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct FinalEstimate {
+    /// Model name.
+    pub name: String,
+    /// Labels.
+    pub labels: Vec<String>,
+    /// Values.
+    pub theta: Vec<f64>,
+}
+
+/// What a run produced besides the log.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// How it ended.
+    pub end: EndReason,
+    /// Samples run.
+    pub samples: u64,
+    /// Sample time, s.
+    pub dt_s: f64,
+    /// Sample times, s.
+    pub t_s: Vec<f64>,
+    /// Per controlled signal.
+    pub series: Vec<LoopSeries>,
+    /// Per loop: its signals (joined with `,`) and its step compute times, ns.
+    pub controller_ns: Vec<(String, Vec<u64>)>,
+    /// Commands applied, per input: names and series.
+    pub inputs: Vec<(String, Vec<f64>)>,
+    /// Final estimates.
+    pub estimates: Vec<FinalEstimate>,
+    /// Every plant signal's series (log units), for plots.
+    pub plant_series: Vec<(String, Vec<f64>)>,
+    /// Per model: name, labels, and one series per parameter, for plots.
+    pub theta_series: Vec<(String, Vec<String>, Vec<Vec<f64>>)>,
+    /// Events that fired: (label, time s).
+    pub fired: Vec<(String, f64)>,
+    /// Held steps per loop.
+    pub held_steps: Vec<u64>,
+    /// Time breakdown (zeros unless profiling, except `samples`, `total_ns` and script).
+    pub profile: Profile,
+    /// Wall-clock duration of the loop, s.
+    pub wall_s: f64,
+}
+
+struct LoopState {
+    y: Vec<f64>,
+    w: Vec<f64>,
+    win: Vec<f64>,
+    u: Vec<f64>,
+    horizon: usize,
+    gate: Option<f64>,
+    estimating: bool,
+    held_run: u32,
+    held_total: u64,
+    ns: Vec<u64>,
+}
+
+fn ns_since(t: Instant) -> u64 {
+    t.elapsed().as_nanos() as u64
+}
+
+/// Runs `sc` to the end (or a fault/stop), recording into `rec`. `progress(k, n)` is
+/// called every 1000 samples.
+pub fn run(
+    mut sc: Scenario,
+    rec: &mut dyn Recorder,
+    cfg: &RunConfig,
+    progress: &mut dyn FnMut(u64, u64),
+) -> anyhow::Result<Outcome> {
+    let dt = sc.dt_s;
+    let n_samples = (sc.duration_s / dt + 1e-9).floor() as u64;
+    let signal_names: Vec<&'static str> = sc.plant.signal_names().to_vec();
+    let input_names: Vec<&'static str> = sc.plant.input_names().to_vec();
+    let (u_lo, u_hi) = sc.plant.input_limits();
+    let n_y = signal_names.len();
+
+    // Buffers, allocated once.
+    let mut y = vec![0.0; n_y];
+    let mut y_prev = vec![0.0; n_y];
+    let mut u = sc.held_inputs.clone();
+    let mut loop_rows: Vec<[f64; 3]> = Vec::new();
+    let mut states: Vec<LoopState> = Vec::new();
+    let mut estimators = Vec::new();
+    let mut theta_len = 0;
+    for l in &sc.loops {
+        let p = l.signals.len();
+        let h = l.controller.horizon().max(1);
+        states.push(LoopState {
+            y: vec![0.0; p],
+            w: vec![0.0; h * p],
+            win: vec![0.0; h],
+            u: vec![0.0; l.inputs.len()],
+            horizon: h,
+            gate: l.controller.estimation_gate_band(),
+            estimating: true,
+            held_run: 0,
+            held_total: 0,
+            ns: Vec::with_capacity(n_samples as usize),
+        });
+        loop_rows.extend(std::iter::repeat_n([0.0; 3], p));
+        for m in 0..l.controller.model_count() {
+            if let Some(v) = l.controller.model(m) {
+                let mut name = v.name.to_string();
+                if estimators.iter().any(|e: &EstimatorLayout| e.name == name) {
+                    name = format!("{name}_{}", estimators.len());
+                }
+                estimators.push(EstimatorLayout {
+                    name,
+                    labels: v.labels.to_vec(),
+                    offset: theta_len,
+                });
+                theta_len += v.theta.len();
+            }
+        }
+    }
+    let mut theta = vec![0.0; theta_len];
+    let layout = Layout {
+        plant_name: sc.plant_name.clone(),
+        signal_names: signal_names.clone(),
+        record_signals: sc.record_signals.clone(),
+        input_names: input_names.clone(),
+        input_unit: sc.plant.input_unit(),
+        loop_signals: sc.loops.iter().flat_map(|l| l.signals.clone()).collect(),
+        estimators: estimators.clone(),
+        dt_s: dt,
+    };
+    let mut t_series = Vec::with_capacity(n_samples as usize);
+    let mut series: Vec<LoopSeries> = layout
+        .loop_signals
+        .iter()
+        .map(|s| LoopSeries {
+            signal: s.clone(),
+            setpoint: Vec::with_capacity(n_samples as usize),
+            measured: Vec::with_capacity(n_samples as usize),
+        })
+        .collect();
+    let mut u_series: Vec<(String, Vec<f64>)> = input_names
+        .iter()
+        .map(|n| (n.to_string(), Vec::with_capacity(n_samples as usize)))
+        .collect();
+
+    let mut plant_series: Vec<(String, Vec<f64>)> = signal_names
+        .iter()
+        .map(|n| (n.to_string(), Vec::with_capacity(n_samples as usize)))
+        .collect();
+    let mut theta_series: Vec<(String, Vec<String>, Vec<Vec<f64>>)> = estimators
+        .iter()
+        .map(|e| {
+            (
+                e.name.clone(),
+                e.labels.clone(),
+                vec![Vec::with_capacity(n_samples as usize); e.labels.len()],
+            )
+        })
+        .collect();
+    rec.start(&layout)?;
+
+    // Start: initial measurement, controllers' start.
+    sc.plant.measure(&mut y);
+    y_prev.copy_from_slice(&y);
+    for (l, st) in sc.loops.iter_mut().zip(&mut states) {
+        for (i, &si) in l.signal_idx.iter().enumerate() {
+            st.y[i] = y[si] * l.scale[i];
+        }
+        l.controller.start(&st.y, &st.u);
+    }
+
+    let mut events: Vec<(Event, bool)> = sc.events.drain(..).map(|e| (e, false)).collect();
+    let mut fired = Vec::new();
+    let mut prof = Profile::default();
+    let mut script_event = ScriptStats::default();
+    let mut end = EndReason::Completed;
+    let wall0 = Instant::now();
+    let mut k: u64 = 0;
+    let profile = cfg.profile;
+
+    'run: while k < n_samples {
+        let t = k as f64 * dt;
+        if cfg.stop.load(Ordering::Relaxed) {
+            end = EndReason::Interrupted { t_s: t };
+            break;
+        }
+        // 1. events
+        let te = profile.then(Instant::now);
+        for (ev, done) in events.iter_mut() {
+            if *done {
+                continue;
+            }
+            let due = match &ev.trigger {
+                Trigger::At(at) => t >= at - 1e-9,
+                Trigger::Signal { signal, cmp, value } => cmp.holds(y_prev[*signal], *value),
+                Trigger::Script(f) => {
+                    let t0 = Instant::now();
+                    let r = f.eval(t, &signal_names, &y_prev);
+                    script_event.calls += 1;
+                    script_event.total_ns += ns_since(t0);
+                    match r {
+                        Ok(b) => b,
+                        Err(message) => {
+                            end = EndReason::Fault {
+                                t_s: t,
+                                message: format!("when() condition failed: {message}"),
+                            };
+                            break 'run;
+                        }
+                    }
+                }
+            };
+            if !due {
+                continue;
+            }
+            *done = true;
+            for a in &ev.actions {
+                let r = match a {
+                    Action::PlantParam { name, value } => {
+                        sc.plant.set_param(name, *value).map_err(|e| e.to_string())
+                    }
+                    Action::ControllerParam {
+                        loop_idx,
+                        name,
+                        value,
+                    } => sc.loops[*loop_idx]
+                        .controller
+                        .set_param(name, *value)
+                        .map_err(|e| e.to_string()),
+                    Action::Setpoint {
+                        loop_idx,
+                        channel,
+                        traj,
+                    } => {
+                        sc.loops[*loop_idx].trajs[*channel] = traj.clone();
+                        Ok(())
+                    }
+                };
+                if let Err(message) = r {
+                    end = EndReason::Fault {
+                        t_s: t,
+                        message: format!("event `{}` failed: {message}", ev.label),
+                    };
+                    break 'run;
+                }
+            }
+            fired.push((ev.label.clone(), t));
+        }
+        if let Some(te) = te {
+            prof.events_ns += ns_since(te);
+        }
+
+        // 2. read
+        let tp = profile.then(Instant::now);
+        sc.plant.measure(&mut y);
+        if let Some(tp) = tp {
+            prof.plant_ns += ns_since(tp);
+        }
+
+        // 3-4. set-points and control, loop by loop
+        let mut row = 0;
+        let mut step_ns_total = 0;
+        for (li, (l, st)) in sc.loops.iter_mut().zip(&mut states).enumerate() {
+            let p = l.signals.len();
+            let ts = profile.then(Instant::now);
+            for i in 0..p {
+                let traj = &mut l.trajs[i];
+                let r = traj.value(t, dt).and_then(|w_now| {
+                    traj.fill_window(t + dt, dt, &mut st.win)?;
+                    Ok(w_now)
+                });
+                let w_now = match r {
+                    Ok(v) => v,
+                    Err(e) => {
+                        end = EndReason::Fault {
+                            t_s: t,
+                            message: format!("set-point of `{}`: {e}", l.signals[i]),
+                        };
+                        break 'run;
+                    }
+                };
+                let s = l.scale[i];
+                for j in 0..st.horizon {
+                    st.w[j * p + i] = st.win[j] * s;
+                }
+                let ym = y[l.signal_idx[i]];
+                st.y[i] = ym * s;
+                loop_rows[row] = [w_now, ym, w_now - ym];
+                row += 1;
+            }
+            if let Some(ts) = ts {
+                prof.setpoints_ns += ns_since(ts);
+            }
+            if let Some(band) = st.gate {
+                let want = !st.u.iter().all(|v| v.abs() < band);
+                if want != st.estimating {
+                    l.controller.set_estimation_enabled(want);
+                    st.estimating = want;
+                }
+            }
+            let tc = Instant::now();
+            let status = l.controller.step(&st.y, &st.w, &mut st.u);
+            let step_ns = ns_since(tc);
+            st.ns.push(step_ns);
+            step_ns_total += step_ns;
+            match status {
+                StepStatus::Ok => st.held_run = 0,
+                StepStatus::Held(why) => {
+                    st.held_run += 1;
+                    st.held_total += 1;
+                    if st.held_run > cfg.held_limit {
+                        end = EndReason::Fault {
+                            t_s: t,
+                            message: format!(
+                                "the {} controller of loop {} ({}) held its command for {} samples in a row: {why}",
+                                l.kind,
+                                li,
+                                l.signals.join(", "),
+                                st.held_run
+                            ),
+                        };
+                        break 'run;
+                    }
+                }
+            }
+            for (j, &ii) in l.input_idx.iter().enumerate() {
+                u[ii] = st.u[j];
+            }
+        }
+        prof.controller_ns += step_ns_total;
+        for v in u.iter_mut() {
+            *v = if v.is_finite() {
+                v.clamp(u_lo, u_hi)
+            } else {
+                0.0
+            };
+        }
+
+        // 5. record
+        let tl = profile.then(Instant::now);
+        let mut off = 0;
+        for l in &sc.loops {
+            for m in 0..l.controller.model_count() {
+                if let Some(v) = l.controller.model(m) {
+                    let n = v.theta.len().min(theta_len - off);
+                    theta[off..off + n].copy_from_slice(&v.theta[..n]);
+                    off += n;
+                }
+            }
+        }
+        t_series.push(t);
+        for (sr, r) in series.iter_mut().zip(&loop_rows) {
+            sr.setpoint.push(r[0]);
+            sr.measured.push(r[1]);
+        }
+        for (us, &v) in u_series.iter_mut().zip(&u) {
+            us.1.push(v);
+        }
+        for (ps, &v) in plant_series.iter_mut().zip(&y) {
+            ps.1.push(v);
+        }
+        for (ts, e) in theta_series.iter_mut().zip(&estimators) {
+            for (i, col) in ts.2.iter_mut().enumerate() {
+                col.push(theta.get(e.offset + i).copied().unwrap_or(f64::NAN));
+            }
+        }
+        if k % sc.record_every as u64 == 0 {
+            rec.record(&Sample {
+                k,
+                t_ns: (k as u128 * (dt * 1e9).round() as u128) as u64,
+                plant: &y,
+                loops: &loop_rows,
+                u: &u,
+                theta: &theta,
+                controller_ns: step_ns_total,
+            })?;
+        }
+        if let Some(tl) = tl {
+            prof.logging_ns += ns_since(tl);
+        }
+
+        // 6. write
+        let tp = profile.then(Instant::now);
+        let adv = sc.plant.advance(&u, dt);
+        if let Some(tp) = tp {
+            prof.plant_ns += ns_since(tp);
+        }
+        if let Err(e) = adv {
+            end = EndReason::Fault {
+                t_s: t + dt,
+                message: format!("plant: {e}"),
+            };
+            k += 1;
+            break;
+        }
+        y_prev.copy_from_slice(&y);
+        k += 1;
+        if k % 1000 == 0 {
+            progress(k, n_samples);
+        }
+    }
+    let wall_s = wall0.elapsed().as_secs_f64();
+
+    // Null the valves after a fault or stop, and log it.
+    if end != EndReason::Completed {
+        u.iter_mut().for_each(|v| *v = 0.0);
+        let t_ns = (k as u128 * (dt * 1e9).round() as u128) as u64;
+        rec.record(&Sample {
+            k,
+            t_ns,
+            plant: &y,
+            loops: &loop_rows,
+            u: &u,
+            theta: &theta,
+            controller_ns: 0,
+        })?;
+    }
+    for l in sc.loops.iter_mut() {
+        l.controller.stop();
+    }
+    rec.finish()?;
+
+    let mut script = script_event;
+    for l in &sc.loops {
+        for tr in &l.trajs {
+            let s = tr.script_stats();
+            script.calls += s.calls;
+            script.total_ns += s.total_ns;
+        }
+    }
+    prof.samples = t_series.len() as u64;
+    prof.total_ns = (wall_s * 1e9) as u64;
+    prof.script_ns = script.total_ns;
+    prof.script_calls = script.calls;
+
+    let mut estimates = Vec::new();
+    for l in &sc.loops {
+        for m in 0..l.controller.model_count() {
+            if let Some(v) = l.controller.model(m) {
+                estimates.push(FinalEstimate {
+                    name: v.name.to_string(),
+                    labels: v.labels.to_vec(),
+                    theta: v.theta.to_vec(),
+                });
+            }
+        }
+    }
+    let held_steps = states.iter().map(|s| s.held_total).collect();
+    Ok(Outcome {
+        end,
+        samples: t_series.len() as u64,
+        dt_s: dt,
+        t_s: t_series,
+        series,
+        controller_ns: sc
+            .loops
+            .iter()
+            .zip(states)
+            .map(|(l, s)| (l.signals.join(","), s.ns))
+            .collect(),
+        inputs: u_series,
+        estimates,
+        plant_series,
+        theta_series,
+        fired,
+        held_steps,
+        profile: prof,
+        wall_s,
+    })
+}

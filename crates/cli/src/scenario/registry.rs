@@ -1,0 +1,207 @@
+//! The names a scenario can use: plant presets and controller kinds, each with a factory.
+//!
+//! The scenario API only sees this table; [`Registry::builtin`] fills it from the plant and
+//! control crates, and tests fill it with their own doubles.
+
+use hydrac_control::Controller;
+use hydrac_plant::Plant;
+
+/// What a script asked for when it called `plant(...)`.
+#[derive(Debug, Clone)]
+pub struct PlantRequest<'a> {
+    /// The preset's name, e.g. `arm` or `rig`.
+    pub preset: &'a str,
+    /// The scenario's seed (sensor noise and any other randomness).
+    pub seed: u64,
+    /// Initial state overrides by name, e.g. `theta1 = 60` (degrees).
+    pub initial: &'a [(String, f64)],
+}
+
+/// Builds a plant; the error is one line naming what was wrong.
+pub type PlantFactory = fn(&PlantRequest<'_>) -> Result<Box<dyn Plant>, String>;
+
+/// What a loop declaration asks of a controller.
+#[derive(Debug, Clone)]
+pub struct ControllerRequest<'a> {
+    /// The controller's kind, e.g. `gpc`.
+    pub kind: &'a str,
+    /// The script's configuration map, as JSON.
+    pub config: &'a serde_json::Value,
+    /// Number of controlled outputs p.
+    pub n_outputs: usize,
+    /// Number of commands m.
+    pub n_inputs: usize,
+    /// Sample time, s.
+    pub dt_s: f64,
+    /// The plant's command limits, in its input unit.
+    pub input_limits: (f64, f64),
+    /// The controlled signals' names (the controller's model names).
+    pub signals: &'a [String],
+    /// The scenario's seed.
+    pub seed: u64,
+}
+
+/// Builds a controller; the error is one line naming what was wrong (for unknown keys,
+/// the valid keys).
+pub type ControllerFactory = fn(&ControllerRequest<'_>) -> Result<Box<dyn Controller>, String>;
+
+/// A named entry of the registry.
+#[derive(Clone)]
+pub struct Entry<F> {
+    /// The name scripts use.
+    pub name: &'static str,
+    /// One line for error messages and docs.
+    pub about: &'static str,
+    /// The factory.
+    pub factory: F,
+}
+
+/// The plant presets and controller kinds a scenario may name.
+#[derive(Clone, Default)]
+pub struct Registry {
+    /// Plant presets.
+    pub plants: Vec<Entry<PlantFactory>>,
+    /// Controller kinds; each is also a script function of the same name taking a map.
+    pub controllers: Vec<Entry<ControllerFactory>>,
+}
+
+impl Registry {
+    /// The names of the plant presets, comma separated.
+    pub fn plant_names(&self) -> String {
+        names(self.plants.iter().map(|e| e.name))
+    }
+
+    /// The names of the controller kinds, comma separated.
+    pub fn controller_names(&self) -> String {
+        names(self.controllers.iter().map(|e| e.name))
+    }
+
+    /// The plant factory for `name`.
+    pub fn plant(&self, name: &str) -> Option<PlantFactory> {
+        self.plants
+            .iter()
+            .find(|e| e.name == name)
+            .map(|e| e.factory)
+    }
+
+    /// The controller factory for `name`.
+    pub fn controller(&self, name: &str) -> Option<ControllerFactory> {
+        self.controllers
+            .iter()
+            .find(|e| e.name == name)
+            .map(|e| e.factory)
+    }
+
+    /// The registry of the `hydrac` binary: the plant crate's presets and the control
+    /// crate's controllers.
+    pub fn builtin() -> Registry {
+        Registry {
+            plants: Vec::new(),
+            controllers: vec![
+                Entry {
+                    name: "gpc",
+                    about: "SISO adaptive GPC (thesis 3.1.1); keys of hydrac_control::GpcConfig",
+                    factory: make_gpc,
+                },
+                Entry {
+                    name: "mimo_gpc",
+                    about: "MIMO adaptive GPC (thesis 3.1.2); keys of hydrac_control::MimoGpcConfig",
+                    factory: make_mimo_gpc,
+                },
+                Entry {
+                    name: "mvc",
+                    about: "adaptive minimum variance control (thesis 3.2); keys of hydrac_control::MvcConfig",
+                    factory: make_mvc,
+                },
+                Entry {
+                    name: "pid",
+                    about: "discrete PID baseline; keys of hydrac_control::PidConfig",
+                    factory: make_pid,
+                },
+            ],
+        }
+    }
+}
+
+/// Deserializes a config, naming the path of a bad or unknown key.
+fn config<T: serde::de::DeserializeOwned>(v: serde_json::Value) -> Result<T, String> {
+    serde_json::from_value(v).map_err(|e| e.to_string())
+}
+
+/// The config as an object with `name` defaulted to `name`.
+fn named(cfg: &serde_json::Value, name: &str) -> Result<serde_json::Value, String> {
+    let mut v = cfg.clone();
+    match v.as_object_mut() {
+        Some(o) => {
+            o.entry("name")
+                .or_insert_with(|| serde_json::Value::String(name.to_string()));
+        }
+        None => return Err("the configuration must be a map #{...}".to_string()),
+    }
+    Ok(v)
+}
+
+fn make_gpc(r: &ControllerRequest<'_>) -> Result<Box<dyn Controller>, String> {
+    let cfg: hydrac_control::GpcConfig = config(named(r.config, &r.signals[0])?)?;
+    hydrac_control::GpcSiso::new(cfg)
+        .map(|c| Box::new(c) as Box<dyn Controller>)
+        .map_err(|e| e.to_string())
+}
+
+fn make_mimo_gpc(r: &ControllerRequest<'_>) -> Result<Box<dyn Controller>, String> {
+    let mut v = r.config.clone();
+    let o = v
+        .as_object_mut()
+        .ok_or_else(|| "the configuration must be a map #{...}".to_string())?;
+    // Channels default to one per signal, named after it.
+    let chans = o
+        .entry("channels")
+        .or_insert_with(|| serde_json::Value::Array(vec![serde_json::json!({}); r.signals.len()]));
+    if let Some(a) = chans.as_array_mut() {
+        if a.len() != r.signals.len() {
+            return Err(format!(
+                "channels: {} given for {} signals ({}); give one channel map per signal",
+                a.len(),
+                r.signals.len(),
+                r.signals.join(", ")
+            ));
+        }
+        for (c, s) in a.iter_mut().zip(r.signals) {
+            if let Some(co) = c.as_object_mut() {
+                co.entry("name")
+                    .or_insert_with(|| serde_json::Value::String(s.clone()));
+            }
+        }
+    }
+    let cfg: hydrac_control::MimoGpcConfig = config(v)?;
+    hydrac_control::GpcMimo::new(cfg)
+        .map(|c| Box::new(c) as Box<dyn Controller>)
+        .map_err(|e| e.to_string())
+}
+
+fn make_mvc(r: &ControllerRequest<'_>) -> Result<Box<dyn Controller>, String> {
+    let cfg: hydrac_control::MvcConfig = config(named(r.config, &r.signals[0])?)?;
+    hydrac_control::Mvc::new(cfg)
+        .map(|c| Box::new(c) as Box<dyn Controller>)
+        .map_err(|e| e.to_string())
+}
+
+fn make_pid(r: &ControllerRequest<'_>) -> Result<Box<dyn Controller>, String> {
+    let mut v = named(r.config, &r.signals[0])?;
+    if let Some(o) = v.as_object_mut() {
+        o.entry("dt_s").or_insert_with(|| serde_json::json!(r.dt_s));
+    }
+    let cfg: hydrac_control::PidConfig = config(v)?;
+    hydrac_control::Pid::new(cfg)
+        .map(|c| Box::new(c) as Box<dyn Controller>)
+        .map_err(|e| e.to_string())
+}
+
+fn names<'a>(it: impl Iterator<Item = &'a str>) -> String {
+    let v: Vec<&str> = it.collect();
+    if v.is_empty() {
+        "(none registered)".to_string()
+    } else {
+        v.join(", ")
+    }
+}

@@ -1,0 +1,595 @@
+//! Tests of the scenario API and the runner against test doubles: a first-order linear
+//! plant and a proportional controller, with closed-form responses.
+
+use super::registry::{ControllerRequest, Entry, PlantRequest, Registry};
+use super::*;
+use crate::runner::{self, Layout, Recorder, RunConfig, Sample};
+use hydrac_control::{ControlError, ModelView, StepStatus};
+use hydrac_plant::PlantError;
+
+/// First-order lag per channel, exact ZOH: x' = (k u - x) / tau, outputs x in "deg".
+struct Lag {
+    x: [f64; 2],
+    tau_s: f64,
+    gain: f64,
+    t_s: f64,
+}
+
+impl Plant for Lag {
+    fn signal_names(&self) -> &[&'static str] {
+        &["theta1", "theta2"]
+    }
+    fn input_names(&self) -> &[&'static str] {
+        &["u1", "u2"]
+    }
+    fn input_unit(&self) -> &'static str {
+        "spool_m"
+    }
+    fn input_limits(&self) -> (f64, f64) {
+        (-100.0, 100.0)
+    }
+    fn measure(&mut self, out: &mut [f64]) {
+        out.copy_from_slice(&self.x);
+    }
+    fn advance(&mut self, u: &[f64], dt_s: f64) -> hydrac_plant::Result<()> {
+        let a = (-dt_s / self.tau_s).exp();
+        for i in 0..2 {
+            self.x[i] = a * self.x[i] + (1.0 - a) * self.gain * u[i];
+            if !self.x[i].is_finite() || self.x[i].abs() > 1e6 {
+                return Err(PlantError::NonFinite {
+                    variable: "x",
+                    value: self.x[i],
+                    time_s: self.t_s,
+                });
+            }
+        }
+        self.t_s += dt_s;
+        Ok(())
+    }
+    fn time_s(&self) -> f64 {
+        self.t_s
+    }
+    fn param_names(&self) -> &[&'static str] {
+        &["gain", "tau_s"]
+    }
+    fn param(&self, name: &str) -> hydrac_plant::Result<f64> {
+        match name {
+            "gain" => Ok(self.gain),
+            "tau_s" => Ok(self.tau_s),
+            _ => Err(PlantError::UnknownName {
+                kind: "parameter",
+                name: name.into(),
+                valid: "gain, tau_s".into(),
+            }),
+        }
+    }
+    fn set_param(&mut self, name: &str, value: f64) -> hydrac_plant::Result<()> {
+        match name {
+            "gain" => self.gain = value,
+            "tau_s" => self.tau_s = value,
+            _ => {
+                return Err(PlantError::UnknownName {
+                    kind: "parameter",
+                    name: name.into(),
+                    valid: "gain, tau_s".into(),
+                })
+            }
+        }
+        Ok(())
+    }
+}
+
+fn make_lag(r: &PlantRequest<'_>) -> Result<Box<dyn Plant>, String> {
+    let mut p = Lag {
+        x: [0.0; 2],
+        tau_s: 0.1,
+        gain: 1.0,
+        t_s: 0.0,
+    };
+    for (n, v) in r.initial {
+        match n.as_str() {
+            "theta1" => p.x[0] = *v,
+            "theta2" => p.x[1] = *v,
+            _ => {
+                return Err(format!(
+                    "unknown initial signal `{n}`; valid: theta1, theta2"
+                ))
+            }
+        }
+    }
+    Ok(Box::new(p))
+}
+
+/// u = kp (w(t+1) - y) per channel; one "model" exposing kp; Held when kp < 0.
+struct Prop {
+    kp: f64,
+    p: usize,
+    labels: Vec<String>,
+    theta: [f64; 1],
+    estimating: bool,
+    gate: Option<f64>,
+    enabled_calls: usize,
+}
+
+impl Controller for Prop {
+    fn n_outputs(&self) -> usize {
+        self.p
+    }
+    fn n_inputs(&self) -> usize {
+        self.p
+    }
+    fn horizon(&self) -> usize {
+        3
+    }
+    fn step(&mut self, y: &[f64], w: &[f64], u: &mut [f64]) -> StepStatus {
+        if self.kp < 0.0 {
+            return StepStatus::Held("negative gain");
+        }
+        for i in 0..self.p {
+            u[i] = self.kp * (w[i] - y[i]);
+        }
+        if self.estimating {
+            self.theta[0] += 1.0;
+        }
+        StepStatus::Ok
+    }
+    fn set_estimation_enabled(&mut self, enabled: bool) {
+        self.estimating = enabled;
+        self.enabled_calls += 1;
+    }
+    fn estimation_gate_band(&self) -> Option<f64> {
+        self.gate
+    }
+    fn model_count(&self) -> usize {
+        1
+    }
+    fn model(&self, _k: usize) -> Option<ModelView<'_>> {
+        Some(ModelView {
+            name: "count",
+            labels: &self.labels,
+            theta: &self.theta,
+        })
+    }
+    fn param_names(&self) -> Vec<String> {
+        vec!["kp".into()]
+    }
+    fn set_param(&mut self, name: &str, value: f64) -> hydrac_control::Result<()> {
+        if name == "kp" {
+            self.kp = value;
+            Ok(())
+        } else {
+            Err(ControlError::UnknownParam {
+                name: name.into(),
+                valid: "kp".into(),
+            })
+        }
+    }
+}
+
+fn make_prop(r: &ControllerRequest<'_>) -> Result<Box<dyn Controller>, String> {
+    let o = r.config.as_object().ok_or("config must be a map")?;
+    let mut kp = 1.0;
+    let mut gate = None;
+    for (k, v) in o {
+        match k.as_str() {
+            "kp" => kp = v.as_f64().ok_or("kp must be a number")?,
+            "gate" => gate = v.as_f64(),
+            other => return Err(format!("unknown key `{other}`; valid keys: kp, gate")),
+        }
+    }
+    Ok(Box::new(Prop {
+        kp,
+        p: r.n_outputs,
+        labels: vec!["steps".into()],
+        theta: [0.0],
+        estimating: true,
+        gate,
+        enabled_calls: 0,
+    }))
+}
+
+fn registry() -> Registry {
+    Registry {
+        plants: vec![Entry {
+            name: "lag",
+            about: "test lag",
+            factory: make_lag,
+        }],
+        controllers: vec![Entry {
+            name: "prop",
+            about: "test P",
+            factory: make_prop,
+        }],
+    }
+}
+
+fn load_str(src: &str) -> Result<Scenario, ScenarioError> {
+    load("test.rhai", src, &[], &registry(), Limits::default())
+}
+
+fn load_err(src: &str) -> ScenarioError {
+    match load_str(src) {
+        Ok(_) => panic!("expected an error for:\n{src}"),
+        Err(e) => e,
+    }
+}
+
+/// Keeps every sample in memory.
+#[derive(Default)]
+struct MemRec {
+    started: bool,
+    finished: bool,
+    samples: Vec<(u64, Vec<f64>, Vec<[f64; 3]>, Vec<f64>, Vec<f64>)>,
+}
+
+impl Recorder for MemRec {
+    fn start(&mut self, _layout: &Layout) -> anyhow::Result<()> {
+        self.started = true;
+        Ok(())
+    }
+    fn record(&mut self, s: &Sample<'_>) -> anyhow::Result<()> {
+        self.samples.push((
+            s.t_ns,
+            s.plant.to_vec(),
+            s.loops.to_vec(),
+            s.u.to_vec(),
+            s.theta.to_vec(),
+        ));
+        Ok(())
+    }
+    fn finish(&mut self) -> anyhow::Result<()> {
+        self.finished = true;
+        Ok(())
+    }
+}
+
+const BASE: &str = r#"
+let p = plant("lag");
+p.initial(#{theta2: -60.0});
+sample_time(0.01);
+duration(1.0);
+"#;
+
+#[test]
+fn a_scenario_builds_and_the_runner_matches_the_closed_form() {
+    // P control of a first-order lag: with a = exp(-dt/tau), b = 1 - a, kp = 2 and a
+    // constant set-point w, x(k+1) = a x + b kp (w - x)  =>  x(k) = w' + (x0 - w') r^k
+    // with r = a - b kp and w' = b kp w / (1 - r).
+    let src = format!(
+        "{BASE}\nloop_siso(\"theta2\", prop(#{{kp: 2.0}}), -30.0);\nwindow(\"late\", 0.5, 1.0);"
+    );
+    let sc = load_str(&src).unwrap();
+    assert_eq!(sc.loops.len(), 1);
+    assert_eq!(sc.loops[0].inputs, vec!["u2".to_string()]);
+    assert_eq!(sc.windows[0].t0_s, 0.5);
+    let mut rec = MemRec::default();
+    let out = runner::run(sc, &mut rec, &RunConfig::default(), &mut |_, _| {}).unwrap();
+    assert_eq!(out.end, runner::EndReason::Completed);
+    assert_eq!(out.samples, 100);
+    assert!(rec.started && rec.finished);
+    let a = (-0.01f64 / 0.1).exp();
+    let b = 1.0 - a;
+    let r = a - 2.0 * b;
+    let wp = b * 2.0 * -30.0 / (1.0 - r);
+    for (k, s) in rec.samples.iter().enumerate() {
+        let expect = wp + (-60.0 - wp) * r.powi(k as i32);
+        assert!(
+            (s.1[1] - expect).abs() < 1e-9,
+            "k = {k}: {} vs {expect}",
+            s.1[1]
+        );
+        assert_eq!(s.0, k as u64 * 10_000_000);
+        // Loop row: set-point, measured, error.
+        assert_eq!(s.2[0][0], -30.0);
+        assert!((s.2[0][2] - (-30.0 - s.1[1])).abs() < 1e-12);
+        // u2 = kp (w - y); u1 held at 0.
+        assert!((s.3[1] - 2.0 * (-30.0 - s.1[1])).abs() < 1e-12);
+        assert_eq!(s.3[0], 0.0);
+    }
+    assert_eq!(out.estimates[0].theta, vec![100.0]);
+}
+
+#[test]
+fn events_change_the_plant_and_the_controller_at_their_time() {
+    let src = format!(
+        "{BASE}\nloop_siso(\"theta2\", prop(#{{kp: 1.0}}), 0.0);\n\
+         at(0.5, [set_plant(\"gain\", 0.0), set_controller(\"theta2\", \"kp\", 0.0)]);"
+    );
+    let sc = load_str(&src).unwrap();
+    let mut rec = MemRec::default();
+    let out = runner::run(sc, &mut rec, &RunConfig::default(), &mut |_, _| {}).unwrap();
+    assert_eq!(out.fired.len(), 1);
+    assert!((out.fired[0].1 - 0.5).abs() < 1e-12);
+    // From sample 50 on, kp = 0 so u = 0 and the lag decays freely: x(k+1) = a x(k).
+    let a = (-0.01f64 / 0.1).exp();
+    for k in 50..99 {
+        assert_eq!(rec.samples[k].3[1], 0.0);
+        let (x0, x1) = (rec.samples[k].1[1], rec.samples[k + 1].1[1]);
+        assert!((x1 - a * x0).abs() < 1e-12);
+    }
+    assert!(rec.samples[49].3[1] != 0.0);
+}
+
+#[test]
+fn conditional_events_and_setpoint_changes() {
+    let src = format!(
+        "{BASE}\nloop_siso(\"theta2\", prop(#{{kp: 2.0}}), -30.0);\n\
+         when_signal(\"theta2\", \">\", -40.0, set_setpoint(\"theta2\", 10.0));\n\
+         when(|s| s.t >= 0.8 && s.theta2 > 0.0, set_plant(\"gain\", 2.0));"
+    );
+    let sc = load_str(&src).unwrap();
+    let mut rec = MemRec::default();
+    let out = runner::run(sc, &mut rec, &RunConfig::default(), &mut |_, _| {}).unwrap();
+    assert_eq!(out.fired.len(), 2, "{:?}", out.fired);
+    // The set-point switches at the first sample after theta2 crossed -40.
+    let k_cross = rec.samples.iter().position(|s| s.1[1] > -40.0).unwrap();
+    let k_fire = (out.fired[0].1 / 0.01).round() as usize;
+    assert_eq!(k_fire, k_cross + 1);
+    assert_eq!(rec.samples[k_fire].2[0][0], 10.0);
+    assert_eq!(rec.samples[k_fire - 1].2[0][0], -30.0);
+    assert!((out.fired[1].1 - 0.8).abs() < 1e-9);
+    assert!(out.profile.script_calls >= 80);
+}
+
+#[test]
+fn dead_band_gating_switches_estimation() {
+    // At rest at 0 with a set-point of 0, u = kp (w - y) = 0 lies inside the band: the
+    // estimator is off. The step to -30 at 0.5 s (seen one sample early through the
+    // window) gives |u| ≥ 0.5 and switches it back on for the next sample.
+    let src = "plant(\"lag\");\nsample_time(0.01);\nduration(1.0);\n\
+               loop_siso(\"theta2\", prop(#{kp: 1.0, gate: 0.5}), steps([[0.0, 0.0], [0.5, -30.0]]));";
+    let sc = load_str(src).unwrap();
+    let mut rec = MemRec::default();
+    let out = runner::run(sc, &mut rec, &RunConfig::default(), &mut |_, _| {}).unwrap();
+    // Sample k estimates iff |u(k-1)| >= band (k = 0 uses the initial u = 0).
+    let expected = rec.samples[..rec.samples.len() - 1]
+        .iter()
+        .filter(|s| s.3[1].abs() >= 0.5)
+        .count() as f64;
+    assert!(rec.samples[..49].iter().all(|s| s.3[1] == 0.0));
+    assert!(expected >= 50.0);
+    assert_eq!(out.estimates[0].theta[0], expected);
+}
+
+#[test]
+fn mimo_loops_with_script_trajectories() {
+    let src = format!(
+        "{BASE}\nlet xy = path([[0.0, 0.0, 0.0], [1.0, 10.0, -10.0]]);\n\
+         loop_mimo([\"theta1\", \"theta2\"], prop(#{{kp: 1.0}}), [xy[0], traj_fn(|t| -10.0 * t)]);"
+    );
+    let sc = load_str(&src).unwrap();
+    assert_eq!(sc.loops[0].inputs, vec!["u1".to_string(), "u2".to_string()]);
+    let mut rec = MemRec::default();
+    let out = runner::run(sc, &mut rec, &RunConfig::default(), &mut |_, _| {}).unwrap();
+    for (k, s) in rec.samples.iter().enumerate() {
+        let t = k as f64 * 0.01;
+        assert!((s.2[0][0] - 10.0 * t).abs() < 1e-9);
+        assert!((s.2[1][0] + 10.0 * t).abs() < 1e-9);
+    }
+    // One probe at build time plus the window: the current sample and 3 ahead, cached.
+    assert!(
+        out.profile.script_calls <= 100 + 3 + 1,
+        "{}",
+        out.profile.script_calls
+    );
+}
+
+#[test]
+fn runs_are_deterministic() {
+    let src =
+        format!("{BASE}\nloop_siso(\"theta2\", prop(#{{kp: 2.0}}), cosine(5.0, 0.3) - 50.0);");
+    let run = || {
+        let mut rec = MemRec::default();
+        runner::run(
+            load_str(&src).unwrap(),
+            &mut rec,
+            &RunConfig::default(),
+            &mut |_, _| {},
+        )
+        .unwrap();
+        rec.samples
+    };
+    assert_eq!(run(), run());
+}
+
+#[test]
+fn held_controller_faults_and_nulls_the_valves() {
+    let src = format!(
+        "{BASE}\nloop_siso(\"theta2\", prop(#{{kp: 1.0}}), 0.0);\nat(0.2, set_controller(\"theta2\", \"kp\", -1.0));"
+    );
+    let sc = load_str(&src).unwrap();
+    let mut rec = MemRec::default();
+    let cfg = RunConfig {
+        held_limit: 5,
+        ..RunConfig::default()
+    };
+    let out = runner::run(sc, &mut rec, &cfg, &mut |_, _| {}).unwrap();
+    match &out.end {
+        runner::EndReason::Fault { t_s, message } => {
+            assert!((t_s - 0.25).abs() < 1e-9, "{t_s}");
+            assert!(message.contains("held"), "{message}");
+        }
+        e => panic!("expected a fault, got {e:?}"),
+    }
+    assert!(rec.finished);
+    assert_eq!(rec.samples.last().unwrap().3, vec![0.0, 0.0]);
+}
+
+#[test]
+fn stop_request_interrupts() {
+    let src = format!("{BASE}\nloop_siso(\"theta2\", prop(#{{kp: 1.0}}), 0.0);");
+    let cfg = RunConfig::default();
+    cfg.stop.store(true, std::sync::atomic::Ordering::SeqCst);
+    let mut rec = MemRec::default();
+    let out = runner::run(load_str(&src).unwrap(), &mut rec, &cfg, &mut |_, _| {}).unwrap();
+    assert_eq!(out.end, runner::EndReason::Interrupted { t_s: 0.0 });
+    assert!(rec.finished);
+}
+
+#[test]
+fn set_overrides_parameters_and_unknown_names_are_rejected() {
+    let src = format!(
+        "{BASE}\nlet kp = param(\"kp\", 1.5);\nloop_siso(\"theta2\", prop(#{{kp: kp}}), 0.0);"
+    );
+    let sc = load(
+        "t.rhai",
+        &src,
+        &[("kp".into(), "3".into())],
+        &registry(),
+        Limits::default(),
+    )
+    .unwrap();
+    assert_eq!(sc.params["kp"], "3.0");
+    let e = load(
+        "t.rhai",
+        &src,
+        &[("kq".into(), "3".into())],
+        &registry(),
+        Limits::default(),
+    )
+    .err()
+    .unwrap();
+    assert!(
+        e.message.contains("no parameter `kq`") && e.message.contains("kp"),
+        "{e}"
+    );
+    let e = load(
+        "t.rhai",
+        &src,
+        &[("kp".into(), "abc".into())],
+        &registry(),
+        Limits::default(),
+    )
+    .err()
+    .unwrap();
+    assert!(e.message.contains("number parameter"), "{e}");
+}
+
+fn assert_at(e: &ScenarioError, line: usize, needles: &[&str]) {
+    assert_eq!(e.line, Some(line), "{e}");
+    assert!(e.column.is_some(), "{e}");
+    for n in needles {
+        assert!(e.to_string().contains(n), "missing `{n}` in:\n{e}");
+    }
+}
+
+#[test]
+fn bad_input_errors_point_at_line_and_column() {
+    // Syntax error.
+    assert_at(
+        &load_err("let p = plant(\"lag\");\nlet x = ;\n"),
+        2,
+        &["syntax error"],
+    );
+    // Unknown plant, with valid names.
+    assert_at(
+        &load_err("\nplant(\"arm2\");"),
+        2,
+        &["unknown plant `arm2`", "lag"],
+    );
+    // Unknown controller (function).
+    assert_at(
+        &load_err(&format!("{BASE}loop_siso(\"theta2\", gpcx(#{{}}), 0.0);")),
+        6,
+        &["gpcx"],
+    );
+    // Unknown controller config key, naming valid keys.
+    assert_at(
+        &load_err(&format!(
+            "{BASE}loop_siso(\"theta2\", prop(#{{kpp: 1.0}}), 0.0);"
+        )),
+        6,
+        &["kpp", "valid keys: kp"],
+    );
+    // Unknown plant parameter (set and event).
+    assert_at(
+        &load_err(&format!("{BASE}p.set(\"mass\", 1.0);")),
+        6,
+        &["mass", "gain, tau_s"],
+    );
+    assert_at(
+        &load_err(&format!(
+            "{BASE}loop_siso(\"theta2\", prop(#{{}}), 0.0);\nat(1.0, set_plant(\"mass\", 1.0));"
+        )),
+        7,
+        &["no parameter `mass`", "gain, tau_s"],
+    );
+    // Type error.
+    assert_at(
+        &load_err(&format!("{BASE}sample_time(\"fast\");")),
+        6,
+        &["must be a number"],
+    );
+    assert_at(
+        &load_err(&format!("{BASE}loop_siso(42, prop(#{{}}), 0.0);")),
+        6,
+        &["type error", "loop_siso(signal: string"],
+    );
+    // Infinite loop and runaway recursion.
+    assert_at(
+        &load_err("let x = 0;\nloop { x += 1; }"),
+        2,
+        &["too many operations"],
+    );
+    // (reported at the call that starts the recursion)
+    assert_at(&load_err("fn f(n) { f(n + 1) }\nf(0);"), 2, &["recursion"]);
+    // Import and file access.
+    assert_at(&load_err("\nimport \"os\" as os;"), 2, &["import"]);
+    assert_at(
+        &load_err("\nlet s = read_file(\"/etc/passwd\");"),
+        2,
+        &["cannot read or open files"],
+    );
+    assert_at(
+        &load_err("\nlet s = open(\"/etc/passwd\");"),
+        2,
+        &["cannot read or open files"],
+    );
+    // eval is disabled.
+    let e = load_err("\neval(\"1 + 1\");");
+    assert_eq!(e.line, Some(2), "{e}");
+    // Event at a negative time.
+    assert_at(
+        &load_err(&format!(
+            "{BASE}loop_siso(\"theta2\", prop(#{{}}), 0.0);\nat(-1.0, set_plant(\"gain\", 1.0));"
+        )),
+        7,
+        &["≥ 0 s"],
+    );
+    // A loop naming a signal the plant does not have.
+    assert_at(
+        &load_err(&format!(
+            "{BASE}loop_siso(\"theta3\", prop(#{{}}), 0.0, #{{input: \"u1\"}});"
+        )),
+        6,
+        &["no signal `theta3`", "theta1, theta2"],
+    );
+    // A loop option that does not exist.
+    assert_at(
+        &load_err(&format!(
+            "{BASE}loop_siso(\"theta2\", prop(#{{}}), 0.0, #{{inptu: \"u1\"}});"
+        )),
+        6,
+        &["inptu", "valid options"],
+    );
+}
+
+#[test]
+fn build_wall_clock_limit_stops_slow_scripts() {
+    let limits = Limits {
+        max_operations: u64::MAX / 2,
+        max_build_time_s: 0.05,
+        ..Limits::default()
+    };
+    let e = load(
+        "t.rhai",
+        "let x = 0;\nloop { x += 1; }",
+        &[],
+        &registry(),
+        limits,
+    )
+    .err()
+    .unwrap();
+    assert!(e.message.contains("too long"), "{e}");
+    assert_eq!(e.line, Some(2));
+}
