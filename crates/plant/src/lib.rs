@@ -17,6 +17,42 @@
 //! files, logs, scripts or the time of day. It does no I/O, and [`Plant::advance`]
 //! allocates nothing.
 
+pub mod arm;
+pub mod contact;
+pub mod cylinder;
+pub mod discretize;
+pub mod integrate;
+pub mod linearize;
+pub mod poly;
+pub mod rig;
+pub mod valve;
+
+pub use arm::{Arm, ArmConfig};
+pub use rig::{Rig, RigConfig};
+
+/// Names of the presets [`preset`] builds.
+pub const PRESET_NAMES: [&str; 5] = ["arm", "rig", "rig_load", "rig_spring", "rig_spring_stiff"];
+
+/// Builds a plant by preset name: `arm` (Table 4-1), `rig` (chapter-6 station, free),
+/// `rig_load` (with the 180 lb cable load), `rig_spring` (3404 N/m springs),
+/// `rig_spring_stiff` (6940 N/m).
+pub fn preset(name: &str) -> Result<Box<dyn Plant>> {
+    Ok(match name {
+        "arm" => Box::new(Arm::new(ArmConfig::default())?),
+        "rig" => Box::new(Rig::new(RigConfig::default())?),
+        "rig_load" => Box::new(Rig::new(RigConfig::with_load())?),
+        "rig_spring" => Box::new(Rig::new(RigConfig::with_spring(3404.0))?),
+        "rig_spring_stiff" => Box::new(Rig::new(RigConfig::with_spring(6940.0))?),
+        _ => {
+            return Err(PlantError::UnknownName {
+                kind: "plant",
+                name: name.into(),
+                valid: PRESET_NAMES.join(", "),
+            })
+        }
+    })
+}
+
 /// Errors of the plant crate.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlantError {
@@ -95,4 +131,17 @@ pub trait Plant: Send {
     fn param(&self, name: &str) -> Result<f64>;
     /// Changes a parameter by name, mid-run (payload, compliance, environment, supply...).
     fn set_param(&mut self, name: &str, value: f64) -> Result<()>;
+
+    /// Index of a signal in [`Plant::signal_names`] (default method), or an error naming
+    /// the valid signals.
+    fn signal_index(&self, name: &str) -> Result<usize> {
+        self.signal_names()
+            .iter()
+            .position(|n| *n == name)
+            .ok_or_else(|| PlantError::UnknownName {
+                kind: "signal",
+                name: name.into(),
+                valid: self.signal_names().join(", "),
+            })
+    }
 }
