@@ -1,2 +1,50 @@
-//! Benchmarks of one control period of the simulated plants (filled below).
-fn main() {}
+//! Benchmarks of one control period of the simulated plants: the two-link arm at 1 ms
+//! (Table 4-1, automatic sub-steps) and the chapter-6 rig at 10 ms.
+
+use hydrac_plant::{Arm, ArmConfig, Plant, Rig, RigConfig};
+
+fn main() {
+    divan::main();
+}
+
+/// One 1 ms period of the arm, moving (both spools open), with its RK4 sub-steps.
+#[divan::bench(sample_count = 200, sample_size = 50)]
+fn arm_period_1ms(bencher: divan::Bencher) {
+    let mut arm = Arm::new(ArmConfig::default()).expect("arm");
+    let mut k = 0u64;
+    bencher.bench_local(|| {
+        k += 1;
+        let s = if (k / 500) % 2 == 0 { 5e-4 } else { -5e-4 };
+        arm.advance(divan::black_box(&[-s, s]), 1e-3)
+            .expect("advance");
+        divan::black_box(arm.state());
+    });
+}
+
+/// One 1 ms period of the arm at the stiffest compliance of Fig. 4-10 (C = 1.1e-14).
+#[divan::bench(sample_count = 100, sample_size = 20)]
+fn arm_period_1ms_stiff(bencher: divan::Bencher) {
+    let mut arm = Arm::new(ArmConfig::default()).expect("arm");
+    arm.set_param("c2", 1.1e-14).expect("c2");
+    let mut k = 0u64;
+    bencher.bench_local(|| {
+        k += 1;
+        let s = if (k / 500) % 2 == 0 { 5e-4 } else { -5e-4 };
+        arm.advance(divan::black_box(&[0.0, s]), 1e-3)
+            .expect("advance");
+        divan::black_box(arm.state());
+    });
+}
+
+/// One 10 ms period of the rig with the 180 lb load.
+#[divan::bench(sample_count = 200, sample_size = 50)]
+fn rig_period_10ms(bencher: divan::Bencher) {
+    let mut rig = Rig::new(RigConfig::with_load()).expect("rig");
+    let mut k = 0u64;
+    bencher.bench_local(|| {
+        k += 1;
+        let u = if (k / 50) % 2 == 0 { 1.0 } else { -1.0 };
+        rig.advance(divan::black_box(&[u]), 1e-2).expect("advance");
+        divan::black_box(rig.state());
+    });
+}

@@ -101,6 +101,19 @@ pub fn ss_to_tf(ss: &StateSpace) -> Tf {
         den[k] = ck;
         mk = am + &id * ck;
     }
+    // Coefficients below 1e-12 of their natural scale (`|A|^k` for the denominator,
+    // `|C| |A|^(k-1) |B|` for the numerator) are round-off of structural zeros: cleared, so
+    // that exact pole-zero cancellations at s = 0 and the relative degree survive.
+    let na = ss.a.norm();
+    let nb = ss.b.norm() * ss.c.norm();
+    for k in 1..=n {
+        if den[k].abs() < 1e-12 * na.powi(k as i32) {
+            den[k] = 0.0;
+        }
+        if num[k].abs() < 1e-12 * nb * na.powi(k as i32 - 1) {
+            num[k] = 0.0;
+        }
+    }
     let num: Poly = (0..=n).map(|i| num[i] + d0 * den[i]).collect();
     Tf::new(num, den)
 }
@@ -453,23 +466,24 @@ pub fn arm_siso_closed(
     }
     let den = crate::poly::add(&mul(&phi, &mech), &[jj * jj * k.area_sq[jn], 0.0]);
     let gain = k.ku[jn] * k.area_sum[jn] * jj;
-    let num: Poly =
-        match output {
-            ArmOutput::Theta(o) if o == jn => vec![gain],
-            ArmOutput::Omega(o) if o == jn => vec![gain, 0.0],
-            ArmOutput::X => vec![gain * k.p[0][jn]],
-            ArmOutput::Y => vec![gain * k.p[1][jn]],
-            ArmOutput::Fx => scale(&env_poly(&k.env[0]), gain * k.p[0][jn]),
-            ArmOutput::Fy => scale(&env_poly(&k.env[1]), gain * k.p[1][jn]),
-            _ => return Err(PlantError::OutOfRange {
+    let num: Poly = match output {
+        ArmOutput::Theta(o) if o == jn => vec![gain],
+        ArmOutput::Omega(o) if o == jn => vec![gain, 0.0],
+        ArmOutput::X => vec![gain * k.p[0][jn]],
+        ArmOutput::Y => vec![gain * k.p[1][jn]],
+        ArmOutput::Fx => scale(&env_poly(&k.env[0]), gain * k.p[0][jn]),
+        ArmOutput::Fy => scale(&env_poly(&k.env[1]), gain * k.p[1][jn]),
+        _ => {
+            return Err(PlantError::OutOfRange {
                 name: "output".into(),
                 value: f64::NAN,
                 valid: format!(
                     "with input u{} and the other joint locked: theta{0}, omega{0}, x, y, fx, fy",
                     jn + 1
                 ),
-            }),
-        };
+            })
+        }
+    };
     Ok(Tf::new(num, den))
 }
 

@@ -7,8 +7,8 @@
 //! flow is a smooth function of the spool. The square roots of the pressure drops are
 //! replaced by the regularized signed root `r(dp) = dp / (dp^2 + delta^2)^(1/4)`
 //! (`delta` = [`ValveConfig::reg_dp_pa`], 1 kPa by default): odd, smooth, finite slope
-//! `1/sqrt(delta)` at zero, and within `delta^2/(4 dp^2)` relative of `sqrt(dp)` (below
-//! 1e-7 at 0.1 MPa drop). A reversed drop gives reversed flow instead of a NaN.
+//! `1/sqrt(delta)` at zero, and within `delta^2/(4 dp^2)` relative of `sqrt(dp)` (2.5e-5 at a
+//! 0.1 MPa drop, 6e-8 at 2 MPa). A reversed drop gives reversed flow instead of a NaN.
 
 /// Configuration of one servovalve.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -157,7 +157,8 @@ mod tests {
         let d = 1e3;
         assert_eq!(signed_sqrt_reg(0.0, d), 0.0);
         let r = signed_sqrt_reg(1e5, d);
-        assert!((r / 1e5f64.sqrt() - 1.0).abs() < 1e-6);
+        assert!((r / 1e5f64.sqrt() - 1.0).abs() < 2.6e-5);
+        assert!((signed_sqrt_reg(2e6, d) / 2e6f64.sqrt() - 1.0).abs() < 7e-8);
         assert!((signed_sqrt_reg(-1e5, d) + r).abs() < 1e-12);
     }
 
