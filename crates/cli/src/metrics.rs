@@ -14,7 +14,8 @@
 //!   segment starts at the run's first sample, w_0 is the initial *measured* value (a run
 //!   that starts away from its set-point is a step from where it is). Δ = w_f − w_0.
 //!   A window holds a step only if s lies inside it (or the set-point changes exactly at
-//!   the window's first sample) and the final segment has at least two samples.
+//!   the window's first sample), the final segment has at least two samples, and
+//!   |Δ| > 10⁻⁶ · (1 + |w_f|) ([`MIN_STEP_REL`]).
 //! - **overshoot_pct**: 100 · max(0, max_{k ≥ s} sign(Δ) · (y_k − w_f)) / |Δ|; `null`
 //!   without a step.
 //! - **settling_time_s**: the time from t_s until the output last leaves the band
@@ -55,6 +56,10 @@ pub struct Series<'a> {
     /// Sample time, s.
     pub dt_s: f64,
 }
+
+/// A step smaller than this fraction of (1 + |w_f|) is not a step (e.g. a run that
+/// starts at its set-point up to rounding).
+pub const MIN_STEP_REL: f64 = 1e-6;
 
 /// Tolerance on window bounds, s.
 const EPS_S: f64 = 1e-9;
@@ -100,7 +105,7 @@ pub fn loop_metrics(series: Series<'_>, t0_s: f64, t1_s: f64) -> Option<LoopMetr
         // r == s only when s == 0: the run starts away from its set-point.
         let w0 = if r == s { y[0] } else { w[r] };
         let delta = wf - w0;
-        if delta != 0.0 {
+        if delta.abs() > MIN_STEP_REL * (1.0 + wf.abs()) {
             let sign = delta.signum();
             let peak = (s..b)
                 .map(|k| sign * (y[k] - wf))

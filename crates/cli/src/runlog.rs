@@ -13,24 +13,23 @@
 //! two runs with the same seed produce identical messages on every other topic.
 
 use std::fmt::Write as _;
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::Path;
 
 use anyhow::Context as _;
+use hydrac_io::record::{ChannelId, McapRecorder as IoRecorder, RecorderConfig};
 
 use crate::runner::{Layout, Recorder, Sample};
 
-/// Writes a run to an MCAP file.
+/// Writes a run to an MCAP file through the io crate's recorder (which closes and flushes
+/// a chunk every second of log time, so even a killed run leaves a readable prefix).
 pub struct McapRecorder {
-    writer: Option<mcap::Writer<BufWriter<File>>>,
+    writer: Option<IoRecorder>,
     buf: String,
-    seq: u32,
-    ch_loops: Vec<u16>,
-    ch_actuator: u16,
-    ch_plant: u16,
-    ch_estimators: Vec<u16>,
-    ch_timing: u16,
+    ch_loops: Vec<ChannelId>,
+    ch_actuator: Option<ChannelId>,
+    ch_plant: Option<ChannelId>,
+    ch_estimators: Vec<ChannelId>,
+    ch_timing: Option<ChannelId>,
     layout: Option<Layout>,
     labels_json: Vec<String>,
     plant_keys: Vec<String>,
@@ -51,10 +50,11 @@ fn json_str(out: &mut String, s: &str) {
     out.push('"');
 }
 
-/// Appends a finite number, or `null`.
+/// Appends a finite number, or `null`. `Debug` formatting is the shortest round-trip
+/// form and keeps a decimal point or exponent (`-60.0`, `1e-7`), so readers see floats.
 fn json_num(out: &mut String, v: f64) {
     if v.is_finite() {
-        let _ = write!(out, "{v}");
+        let _ = write!(out, "{v:?}");
     } else {
         out.push_str("null");
     }
@@ -77,52 +77,42 @@ fn unit_of(signal: &str) -> &'static str {
 impl McapRecorder {
     /// Creates the file (truncating it).
     pub fn create(path: &Path) -> anyhow::Result<Self> {
-        let f = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-        let writer = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Lz4))
-            .library("hydrac")
-            .create(BufWriter::with_capacity(1 << 20, f))
-            .context("cannot start the MCAP log")?;
+        let writer = IoRecorder::create(path, &RecorderConfig::default())
+            .with_context(|| format!("cannot start the MCAP log {}", path.display()))?;
         Ok(McapRecorder {
             writer: Some(writer),
             buf: String::with_capacity(4096),
-            seq: 0,
             ch_loops: Vec::new(),
-            ch_actuator: 0,
-            ch_plant: 0,
+            ch_actuator: None,
+            ch_plant: None,
             ch_estimators: Vec::new(),
-            ch_timing: 0,
+            ch_timing: None,
             layout: None,
             labels_json: Vec::new(),
             plant_keys: Vec::new(),
         })
     }
 
-    fn w(&mut self) -> anyhow::Result<&mut mcap::Writer<BufWriter<File>>> {
-        self.writer
-            .as_mut()
-            .ok_or_else(|| anyhow::anyhow!("the MCAP log is already finished"))
-    }
-
-    fn channel(&mut self, topic: &str, schema_name: &str, schema: &str) -> anyhow::Result<u16> {
-        let w = self.w()?;
-        let sid = w.add_schema(schema_name, "jsonschema", schema.as_bytes())?;
-        Ok(w.add_channel(sid, topic, "json", &Default::default())?)
-    }
-
-    fn put(&mut self, channel: u16, t_ns: u64) -> anyhow::Result<()> {
-        self.seq = self.seq.wrapping_add(1);
-        let header = mcap::records::MessageHeader {
-            channel_id: channel,
-            sequence: self.seq,
-            log_time: t_ns,
-            publish_time: t_ns,
-        };
+    fn channel(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema: &str,
+    ) -> anyhow::Result<ChannelId> {
+        let schema: serde_json::Value = serde_json::from_str(schema)
+            .with_context(|| format!("internal: bad JSON schema for {topic}"))?;
         let w = self
             .writer
             .as_mut()
-            .ok_or_else(|| anyhow::anyhow!("log finished"))?;
-        w.write_to_known_channel(&header, self.buf.as_bytes())?;
+            .ok_or_else(|| anyhow::anyhow!("the MCAP log is already finished"))?;
+        Ok(w.add_channel(topic, schema_name, &schema)?)
+    }
+
+    fn put(&mut self, channel: Option<ChannelId>, t_ns: u64) -> anyhow::Result<()> {
+        let (Some(w), Some(c)) = (self.writer.as_mut(), channel) else {
+            anyhow::bail!("the MCAP log is not started or already finished");
+        };
+        w.write_bytes(c, t_ns, self.buf.as_bytes())?;
         Ok(())
     }
 }
@@ -153,7 +143,7 @@ impl Recorder for McapRecorder {
             unit = layout.input_unit,
             n = layout.input_names.len()
         );
-        self.ch_actuator = self.channel("/actuator", "hydrac.Actuator", &schema)?;
+        self.ch_actuator = Some(self.channel("/actuator", "hydrac.Actuator", &schema)?);
         let mut props = String::new();
         self.plant_keys.clear();
         for (i, &si) in layout.record_signals.iter().enumerate() {
@@ -176,7 +166,7 @@ impl Recorder for McapRecorder {
             r#"{{"type":"object","title":"plant {}","description":"measured plant signals: angles in degrees, positions in metres, forces in newtons, pressures in pascals","properties":{{{props}}}}}"#,
             layout.plant_name
         );
-        self.ch_plant = self.channel("/plant", "hydrac.Plant", &schema)?;
+        self.ch_plant = Some(self.channel("/plant", "hydrac.Plant", &schema)?);
         for e in &layout.estimators {
             let mut labels = String::from("[");
             for (i, l) in e.labels.iter().enumerate() {
@@ -199,7 +189,7 @@ impl Recorder for McapRecorder {
             self.labels_json.push(labels);
         }
         let schema = r#"{"type":"object","title":"timing","description":"wall-clock compute time of the control steps of this sample, ns (the only non-deterministic topic)","properties":{"controller_ns":{"type":"integer","minimum":0}},"required":["controller_ns"]}"#;
-        self.ch_timing = self.channel("/timing", "hydrac.Timing", schema)?;
+        self.ch_timing = Some(self.channel("/timing", "hydrac.Timing", schema)?);
         self.layout = Some(layout.clone());
         Ok(())
     }
@@ -219,7 +209,7 @@ impl Recorder for McapRecorder {
                 self.buf.push_str(",\"error\":");
                 json_num(&mut self.buf, row[2]);
                 self.buf.push('}');
-                self.put(self.ch_loops[i], s.t_ns)?;
+                self.put(Some(self.ch_loops[i]), s.t_ns)?;
             }
             self.buf.clear();
             self.buf.push_str("{\"u\":[");
@@ -260,7 +250,7 @@ impl Recorder for McapRecorder {
                     self.buf.push_str(&self.labels_json[ei]);
                 }
                 self.buf.push('}');
-                self.put(self.ch_estimators[ei], s.t_ns)?;
+                self.put(Some(self.ch_estimators[ei]), s.t_ns)?;
             }
             self.buf.clear();
             let _ = write!(self.buf, "{{\"controller_ns\":{}}}", s.controller_ns);
@@ -272,18 +262,10 @@ impl Recorder for McapRecorder {
     }
 
     fn finish(&mut self) -> anyhow::Result<()> {
-        if let Some(mut w) = self.writer.take() {
+        if let Some(w) = self.writer.take() {
             w.finish().context("cannot finish the MCAP log")?;
-            let mut inner = w.into_inner();
-            std::io::Write::flush(&mut inner)?;
         }
         Ok(())
-    }
-}
-
-impl Drop for McapRecorder {
-    fn drop(&mut self) {
-        let _ = self.finish();
     }
 }
 

@@ -127,7 +127,7 @@ impl Default for RunConfig {
     fn default() -> Self {
         RunConfig {
             profile: false,
-            held_limit: 50,
+            held_limit: 1000,
             stop: Arc::new(AtomicBool::new(false)),
         }
     }

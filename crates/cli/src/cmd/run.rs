@@ -31,6 +31,9 @@ pub struct Args {
     /// Print the per-sample time breakdown (plant, controller, set-points, events, logging, script).
     #[arg(long)]
     pub profile: bool,
+    /// Fault when a controller holds its command this many samples in a row.
+    #[arg(long, default_value_t = 1000)]
+    pub held_limit: u32,
     /// Do not write PNG plots.
     #[arg(long)]
     pub no_plots: bool,
@@ -298,6 +301,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     let cfg = RunConfig {
         profile: args.profile,
+        held_limit: args.held_limit,
         ..RunConfig::default()
     };
     let stop = cfg.stop.clone();

@@ -96,7 +96,33 @@ impl Registry {
     /// crate's controllers.
     pub fn builtin() -> Registry {
         Registry {
-            plants: Vec::new(),
+            plants: vec![
+                Entry {
+                    name: "arm",
+                    about: "the two-link hydraulic arm of Table 4-1",
+                    factory: make_arm,
+                },
+                Entry {
+                    name: "rig",
+                    about: "the chapter-6 single-cylinder test station, free",
+                    factory: make_rig,
+                },
+                Entry {
+                    name: "rig_load",
+                    about: "the test station with the 180 lb cable load",
+                    factory: make_rig_load,
+                },
+                Entry {
+                    name: "rig_spring",
+                    about: "the test station on 3404 N/m springs",
+                    factory: make_rig_spring,
+                },
+                Entry {
+                    name: "rig_spring_stiff",
+                    about: "the test station on 6940 N/m springs",
+                    factory: make_rig_spring_stiff,
+                },
+            ],
             controllers: vec![
                 Entry {
                     name: "gpc",
@@ -121,6 +147,62 @@ impl Registry {
             ],
         }
     }
+}
+
+fn make_arm(r: &PlantRequest<'_>) -> Result<Box<dyn Plant>, String> {
+    let mut cfg = hydrac_plant::ArmConfig::default();
+    for (name, v) in r.initial {
+        match name.as_str() {
+            "theta1" => cfg.initial_theta_deg[0] = *v,
+            "theta2" => cfg.initial_theta_deg[1] = *v,
+            "omega1" => cfg.initial_omega_deg_s[0] = *v,
+            "omega2" => cfg.initial_omega_deg_s[1] = *v,
+            other => {
+                return Err(format!(
+                    "the arm has no initial state `{other}`; valid: theta1, theta2 (deg), omega1, omega2 (deg/s)"
+                ))
+            }
+        }
+    }
+    hydrac_plant::Arm::new(cfg)
+        .map(|p| Box::new(p) as Box<dyn Plant>)
+        .map_err(|e| e.to_string())
+}
+
+fn rig_from(
+    mut cfg: hydrac_plant::RigConfig,
+    r: &PlantRequest<'_>,
+) -> Result<Box<dyn Plant>, String> {
+    cfg.noise.seed = r.seed;
+    for (name, v) in r.initial {
+        match name.as_str() {
+            "x" => cfg.initial_x_m = *v,
+            other => {
+                return Err(format!(
+                    "the rig has no initial state `{other}`; valid: x (m)"
+                ))
+            }
+        }
+    }
+    hydrac_plant::Rig::new(cfg)
+        .map(|p| Box::new(p) as Box<dyn Plant>)
+        .map_err(|e| e.to_string())
+}
+
+fn make_rig(r: &PlantRequest<'_>) -> Result<Box<dyn Plant>, String> {
+    rig_from(hydrac_plant::RigConfig::default(), r)
+}
+
+fn make_rig_load(r: &PlantRequest<'_>) -> Result<Box<dyn Plant>, String> {
+    rig_from(hydrac_plant::RigConfig::with_load(), r)
+}
+
+fn make_rig_spring(r: &PlantRequest<'_>) -> Result<Box<dyn Plant>, String> {
+    rig_from(hydrac_plant::RigConfig::with_spring(3404.0), r)
+}
+
+fn make_rig_spring_stiff(r: &PlantRequest<'_>) -> Result<Box<dyn Plant>, String> {
+    rig_from(hydrac_plant::RigConfig::with_spring(6940.0), r)
 }
 
 /// Deserializes a config, naming the path of a bad or unknown key.

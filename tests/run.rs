@@ -1,0 +1,373 @@
+//! End-to-end tests of `hydrac run` and `hydrac plot`: they run the binary on scenario
+//! scripts and check the MCAP log (topics and fields of design.md, read back with the io
+//! crate's reader, our own message reader and the Python `mcap` package), summary.json
+//! against metrics recomputed from the log, determinism, `--set`, and the located errors
+//! of bad scripts.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use hydrac::metrics::{loop_metrics, Series};
+use hydrac::runlog::read_json_messages;
+
+fn hydrac() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hydrac"))
+}
+
+fn write_script(dir: &Path, name: &str, src: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, src).unwrap();
+    p
+}
+
+fn run_ok(script: &Path, out: &Path, extra: &[&str]) -> Output {
+    let o = hydrac()
+        .arg("run")
+        .arg(script)
+        .arg("--out")
+        .arg(out)
+        .args(["--quiet", "--no-plots"])
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "hydrac run failed:\n{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+/// A short link-2 GPC step on the arm: 0.3 s at 1 kHz, link 1 held.
+const ARM_STEP: &str = r#"
+let arm = plant("arm");
+arm.initial(#{theta1: 60.0, theta2: -60.0});
+sample_time(0.001);
+duration(0.3);
+seed(3);
+let target = param("target", -58.0);
+let t = #{n2: 40, lambda_c: 1000.0, lambda_r: 0.4};
+loop_siso("theta2", gpc(t), steps([[0.0, -60.0], [0.1, target]]), #{input: "u2"});
+loop_siso("theta1", gpc(t), 60.0, #{input: "u1"});
+window("after step", 0.1, 0.3);
+at(0.2, set_plant("payload_kg", 10.0));
+"#;
+
+#[test]
+fn log_has_the_design_topics_and_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = write_script(dir.path(), "step.rhai", ARM_STEP);
+    run_ok(&s, &dir.path().join("out"), &[]);
+    let log = dir.path().join("out/run.mcap");
+    let msgs = read_json_messages(&log).unwrap();
+    let count = |topic: &str| msgs.iter().filter(|m| m.topic == topic).count();
+    for topic in [
+        "/loop/theta2",
+        "/loop/theta1",
+        "/actuator",
+        "/plant",
+        "/estimator/theta2",
+        "/estimator/theta1",
+        "/timing",
+    ] {
+        assert_eq!(count(topic), 300, "{topic}");
+    }
+    let first = |topic: &str| &msgs.iter().find(|m| m.topic == topic).unwrap().data;
+    let l = first("/loop/theta2");
+    for f in ["setpoint", "measured", "error"] {
+        assert!(l[f].is_f64(), "/loop/theta2.{f}: {l}");
+    }
+    assert_eq!(first("/actuator")["u"].as_array().unwrap().len(), 2);
+    let p = first("/plant");
+    for f in ["theta1", "theta2", "x", "y", "fx", "fy", "p_i2"] {
+        assert!(p[f].is_f64(), "/plant.{f}: {p}");
+    }
+    assert!(
+        (p["theta2"].as_f64().unwrap() + 60.0).abs() < 1e-6,
+        "degrees: {p}"
+    );
+    let e = first("/estimator/theta2");
+    let n = e["theta"].as_array().unwrap().len();
+    assert_eq!(e["labels"].as_array().unwrap().len(), n);
+    assert!(first("/timing")["controller_ns"].is_u64());
+    // log_time is scenario time: sample k at k ms.
+    let times: Vec<u64> = msgs
+        .iter()
+        .filter(|m| m.topic == "/loop/theta2")
+        .map(|m| m.log_time_ns)
+        .collect();
+    assert!(times
+        .iter()
+        .enumerate()
+        .all(|(k, &t)| t == k as u64 * 1_000_000));
+
+    // The io crate's signal reader reads the same log by TOPIC.FIELD.
+    let mut r = hydrac_io::read::SignalReader::open(
+        &log,
+        &["/loop/theta2.setpoint", "/loop/theta2.measured"],
+        &Default::default(),
+    )
+    .unwrap();
+    let mut n_read = 0;
+    while let Some(s) = r.next_sample().unwrap() {
+        assert!(s.is_finite());
+        n_read += 1;
+    }
+    assert_eq!(n_read, 300);
+}
+
+#[test]
+fn summary_metrics_agree_with_the_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = write_script(dir.path(), "step.rhai", ARM_STEP);
+    run_ok(&s, &dir.path().join("out"), &[]);
+    let sum: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("out/summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(sum["end"]["status"], "completed");
+    let msgs = read_json_messages(&dir.path().join("out/run.mcap")).unwrap();
+    for signal in ["theta1", "theta2"] {
+        let topic = format!("/loop/{signal}");
+        let rows: Vec<_> = msgs.iter().filter(|m| m.topic == topic).collect();
+        let t: Vec<f64> = rows.iter().map(|m| m.log_time_ns as f64 * 1e-9).collect();
+        let w: Vec<f64> = rows
+            .iter()
+            .map(|m| m.data["setpoint"].as_f64().unwrap())
+            .collect();
+        let y: Vec<f64> = rows
+            .iter()
+            .map(|m| m.data["measured"].as_f64().unwrap())
+            .collect();
+        let series = Series {
+            t_s: &t,
+            setpoint: &w,
+            measured: &y,
+            dt_s: 0.001,
+        };
+        for (key, t0, t1) in [("whole_run", 0.0, 0.3), ("after step", 0.1, 0.3)] {
+            let m = loop_metrics(series, t0, t1).unwrap();
+            let s = if key == "whole_run" {
+                &sum["loops"][signal]["whole_run"]
+            } else {
+                &sum["loops"][signal]["windows"][key]
+            };
+            let close = |a: f64, b: &serde_json::Value| {
+                let b = b.as_f64().unwrap();
+                (a - b).abs() <= 1e-12 * (1.0 + a.abs())
+            };
+            assert!(
+                close(m.iae, &s["iae"]),
+                "{signal} {key} iae {} vs {}",
+                m.iae,
+                s["iae"]
+            );
+            assert!(close(m.max_abs_error, &s["max_abs_error"]));
+            assert!(close(m.steady_state_error, &s["steady_state_error"]));
+            assert_eq!(m.overshoot_pct.is_some(), !s["overshoot_pct"].is_null());
+            if let Some(o) = m.overshoot_pct {
+                assert!(close(o, &s["overshoot_pct"]));
+            }
+            assert_eq!(m.samples as u64, s["samples"].as_u64().unwrap());
+        }
+        let c = &sum["loops"][signal]["controller_ns"];
+        assert!(c["mean_ns"].as_f64().unwrap() > 0.0);
+        assert!(c["p99_ns"].as_u64().unwrap() <= c["max_ns"].as_u64().unwrap());
+    }
+    assert_eq!(sum["events"].as_array().unwrap().len(), 1);
+    let est = &sum["estimates"]["theta2"];
+    assert_eq!(
+        est["theta"].as_array().unwrap().len(),
+        est["labels"].as_array().unwrap().len()
+    );
+}
+
+/// Every message except /timing (the documented wall-clock topic), as (topic, time, JSON).
+fn deterministic_messages(log: &Path) -> Vec<(String, u64, String)> {
+    read_json_messages(log)
+        .unwrap()
+        .into_iter()
+        .filter(|m| m.topic != "/timing")
+        .map(|m| (m.topic, m.log_time_ns, m.data.to_string()))
+        .collect()
+}
+
+#[test]
+fn same_seed_gives_identical_logs_and_set_changes_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = write_script(dir.path(), "step.rhai", ARM_STEP);
+    run_ok(&s, &dir.path().join("a"), &[]);
+    run_ok(&s, &dir.path().join("b"), &[]);
+    let a = deterministic_messages(&dir.path().join("a/run.mcap"));
+    let b = deterministic_messages(&dir.path().join("b/run.mcap"));
+    assert_eq!(a.len(), 6 * 300);
+    assert!(a == b, "two runs with the same seed differ");
+
+    run_ok(&s, &dir.path().join("c"), &["--set", "target=-55"]);
+    let c = deterministic_messages(&dir.path().join("c/run.mcap"));
+    let sp = |msgs: &[(String, u64, String)], t_ns: u64| {
+        let m = msgs
+            .iter()
+            .find(|m| m.0 == "/loop/theta2" && m.1 == t_ns)
+            .unwrap();
+        serde_json::from_str::<serde_json::Value>(&m.2).unwrap()["setpoint"]
+            .as_f64()
+            .unwrap()
+    };
+    assert_eq!(sp(&a, 200_000_000), -58.0);
+    assert_eq!(sp(&c, 200_000_000), -55.0);
+    let sum: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("c/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(sum["params"]["target"], "-55.0");
+}
+
+#[test]
+fn python_mcap_reads_the_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = write_script(dir.path(), "step.rhai", ARM_STEP);
+    run_ok(&s, &dir.path().join("out"), &[]);
+    let python = std::env::var("HYDRAC_PYTHON").unwrap_or_else(|_| "python3".into());
+    let code = r#"
+import json, sys
+from mcap.reader import make_reader
+counts, fields = {}, {}
+with open(sys.argv[1], "rb") as f:
+    r = make_reader(f)
+    for schema, channel, message in r.iter_messages():
+        assert channel.message_encoding == "json", channel.message_encoding
+        assert schema.encoding == "jsonschema", schema.encoding
+        json.loads(schema.data)
+        d = json.loads(message.data)
+        counts[channel.topic] = counts.get(channel.topic, 0) + 1
+        fields.setdefault(channel.topic, set()).update(d.keys())
+print(json.dumps({"counts": counts, "fields": {k: sorted(v) for k, v in fields.items()}}))
+"#;
+    let o = Command::new(&python)
+        .args(["-c", code])
+        .arg(dir.path().join("out/run.mcap"))
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {python} (set HYDRAC_PYTHON): {e}"));
+    assert!(
+        o.status.success(),
+        "{python} could not read the log with the `mcap` package (pip install mcap):\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["counts"]["/loop/theta2"], 300);
+    assert_eq!(v["counts"]["/timing"], 300);
+    assert_eq!(
+        v["fields"]["/loop/theta2"],
+        serde_json::json!(["error", "measured", "setpoint"])
+    );
+    assert_eq!(v["fields"]["/actuator"], serde_json::json!(["u"]));
+    assert_eq!(
+        v["fields"]["/estimator/theta2"],
+        serde_json::json!(["labels", "theta"])
+    );
+}
+
+#[test]
+fn plot_writes_png_and_svg_for_a_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = write_script(dir.path(), "step.rhai", ARM_STEP);
+    run_ok(&s, &dir.path().join("out"), &[]);
+    for ext in ["png", "svg"] {
+        let out = dir.path().join(format!("p.{ext}"));
+        let o = hydrac()
+            .arg("plot")
+            .arg(dir.path().join("out/run.mcap"))
+            .args(["--topics", "/loop/theta2,/actuator", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(std::fs::metadata(&out).unwrap().len() > 1000);
+    }
+    let o = hydrac()
+        .arg("plot")
+        .arg(dir.path().join("out/run.mcap"))
+        .args(["--topics", "/nope", "--out"])
+        .arg(dir.path().join("x.png"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/loop/theta2"));
+}
+
+/// Runs a bad script and returns stderr, asserting failure and `file:line:col`.
+fn bad(src: &str, line: usize, needles: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let s = write_script(dir.path(), "bad.rhai", src);
+    let o = hydrac()
+        .arg("run")
+        .arg(&s)
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(!o.status.success(), "expected failure for:\n{src}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    let loc = format!("bad.rhai:{line}:");
+    assert!(err.contains(&loc), "missing {loc} in:\n{err}");
+    for n in needles {
+        assert!(err.contains(n), "missing `{n}` in:\n{err}");
+    }
+    assert!(err.lines().count() <= 24, "not one screen:\n{err}");
+}
+
+const HEAD: &str = "let arm = plant(\"arm\");\nsample_time(0.001);\nduration(0.1);\n";
+
+#[test]
+fn bad_scripts_give_located_errors() {
+    bad("let a = plant(\"arm\")\nlet = 3;", 2, &["syntax error"]);
+    bad(
+        "\nplant(\"arm3\");",
+        2,
+        &["unknown plant `arm3`", "arm, rig"],
+    );
+    bad(
+        &format!("{HEAD}loop_siso(\"theta2\", gpcc(#{{}}), -60.0);"),
+        4,
+        &["gpcc"],
+    );
+    bad(
+        &format!("{HEAD}loop_siso(\"theta2\", gpc(#{{n3: 40}}), -60.0);"),
+        4,
+        &["unknown field `n3`", "n2"],
+    );
+    bad(
+        &format!("{HEAD}arm.set(\"payload\", 40.0);"),
+        4,
+        &["payload_kg"],
+    );
+    bad(
+        &format!("{HEAD}duration(\"long\");"),
+        4,
+        &["must be a number"],
+    );
+    bad(
+        "let i = 0;\nwhile true { i += 1; }",
+        2,
+        &["too many operations"],
+    );
+    bad("fn f(n) { f(n + 1) }\nf(1);", 2, &["recursion"]);
+    bad("\nimport \"fs\" as fs;", 2, &["import"]);
+    bad(
+        "\nlet t = read_file(\"/etc/hostname\");",
+        2,
+        &["cannot read or open files"],
+    );
+    bad(
+        &format!("{HEAD}loop_siso(\"theta2\", gpc(#{{}}), -60.0);\nat(-0.5, set_plant(\"payload_kg\", 1.0));"),
+        5,
+        &["≥ 0 s"],
+    );
+    bad(
+        &format!("{HEAD}loop_siso(\"theta7\", gpc(#{{}}), -60.0, #{{input: \"u2\"}});"),
+        4,
+        &["no signal `theta7`", "theta1, theta2"],
+    );
+}
