@@ -10,9 +10,9 @@
 //!   exactly constant (value w_f, starting at sample s).
 //! - **last step**: the set-point change that ends at s. Its starting value w_0 is found by
 //!   walking back from s while the set-point changes at every sample, so a jump gives the
-//!   value just before it and a ramp gives the value where the ramp began. If the final
-//!   segment starts at the run's first sample, w_0 is the initial *measured* value (a run
-//!   that starts away from its set-point is a step from where it is). Δ = w_f − w_0.
+//!   value just before it and a ramp gives the value where the ramp began. Δ = w_f − w_0.
+//!   A set-point that is constant from the run's first sample is not a step, even if the
+//!   output starts elsewhere (that start is an initial condition, not a command).
 //!   A window holds a step only if s lies inside it (or the set-point changes exactly at
 //!   the window's first sample), the final segment has at least two samples, and
 //!   |Δ| > 10⁻⁶ · (1 + |w_f|) ([`MIN_STEP_REL`]).
@@ -94,16 +94,14 @@ pub fn loop_metrics(series: Series<'_>, t0_s: f64, t1_s: f64) -> Option<LoopMetr
     }
     let seg_len = b - s;
     // Does a step end at s, inside the window?
-    let step_in_window =
-        seg_len >= 2 && (s > a || (s > 0 && w[s - 1] != w[s]) || (s == 0 && w[0] != y[0]));
+    let step_in_window = seg_len >= 2 && (s > a || (s > 0 && w[s - 1] != w[s]));
     let (mut overshoot_pct, mut settling_time_s) = (None, None);
     if step_in_window {
         let mut r = s;
         while r >= 1 && w[r - 1] != w[r] {
             r -= 1;
         }
-        // r == s only when s == 0: the run starts away from its set-point.
-        let w0 = if r == s { y[0] } else { w[r] };
+        let w0 = w[r];
         let delta = wf - w0;
         if delta.abs() > MIN_STEP_REL * (1.0 + wf.abs()) {
             let sign = delta.signum();
@@ -269,12 +267,12 @@ mod tests {
     }
 
     #[test]
-    fn undershooting_negative_step_and_initial_offset() {
-        // The run starts with y = 0 and a constant set-point of -4: a step from y(0).
-        // y goes to -5 (25 % overshoot downwards) at sample 3, then to -4 at sample 5.
+    fn undershooting_negative_step() {
+        // The set-point steps 0 -> -4 at sample 1. y goes to -5 (25 % overshoot downwards)
+        // at sample 3, then to -4 at sample 5: last outside the 0.08 band is sample 4.
         let n = 20;
         let t = times(n);
-        let w = vec![-4.0; n];
+        let w: Vec<f64> = (0..n).map(|k| if k == 0 { 0.0 } else { -4.0 }).collect();
         let y: Vec<f64> = (0..n)
             .map(|k| match k {
                 0..=2 => 0.0,
@@ -282,19 +280,20 @@ mod tests {
                 _ => -4.0,
             })
             .collect();
-        let m = loop_metrics(
-            Series {
-                t_s: &t,
-                setpoint: &w,
-                measured: &y,
-                dt_s: DT,
-            },
-            0.0,
-            1.0,
-        )
-        .unwrap();
+        let s = Series {
+            t_s: &t,
+            setpoint: &w,
+            measured: &y,
+            dt_s: DT,
+        };
+        let m = loop_metrics(s, 0.0, 1.0).unwrap();
         assert!((m.overshoot_pct.unwrap() - 25.0).abs() < 1e-12);
-        assert!((m.settling_time_s.unwrap() - 0.05).abs() < 1e-12);
+        assert!((m.settling_time_s.unwrap() - 0.04).abs() < 1e-12);
+        // A set-point constant from the first sample is no step, whatever y(0) is.
+        let w2 = vec![-4.0; n];
+        let m2 = loop_metrics(Series { setpoint: &w2, ..s }, 0.0, 1.0).unwrap();
+        assert_eq!(m2.overshoot_pct, None);
+        assert_eq!(m2.settling_time_s, None);
     }
 
     #[test]

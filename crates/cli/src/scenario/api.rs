@@ -1335,17 +1335,8 @@ pub(super) fn load(
         });
     }
 
-    for (w, pos) in &g.windows {
-        if w.t0_s >= duration_s {
-            return Err(at(
-                *pos,
-                format!(
-                    "window \"{}\" starts at {} s, after the run ends ({duration_s} s)",
-                    w.name, w.t0_s
-                ),
-            ));
-        }
-    }
+    // A window past the end of the run is kept (its metrics are null): `--set duration_s`
+    // may shorten a run on purpose.
     let record_signals = match &g.record {
         None => (0..signal_names.len()).collect(),
         Some((names, pos)) => names
