@@ -371,3 +371,24 @@ fn bad_scripts_give_located_errors() {
         &["no signal `theta7`", "theta1, theta2"],
     );
 }
+
+#[test]
+fn example_scripts_load_and_run() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/examples");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&root).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "rhai") {
+            let dir = tempfile::tempdir().unwrap();
+            let o = run_ok(&p, dir.path(), &["--set", "duration_s=0.05"]);
+            assert!(o.stderr.is_empty() || o.status.success());
+            let sum: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(dir.path().join("summary.json")).unwrap(),
+            )
+            .unwrap();
+            assert_eq!(sum["samples"], 50, "{}", p.display());
+            n += 1;
+        }
+    }
+    assert!(n >= 4, "found {n} example scripts");
+}

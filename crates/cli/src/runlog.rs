@@ -16,7 +16,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Context as _;
-use hydrac_io::record::{ChannelId, McapRecorder as IoRecorder, RecorderConfig};
+use hydrac_io::record::{ChannelId, McapRecorder as IoRecorder, RecordCompression, RecorderConfig};
 
 use crate::runner::{Layout, Recorder, Sample};
 
@@ -50,11 +50,13 @@ fn json_str(out: &mut String, s: &str) {
     out.push('"');
 }
 
-/// Appends a finite number, or `null`. `Debug` formatting is the shortest round-trip
-/// form and keeps a decimal point or exponent (`-60.0`, `1e-7`), so readers see floats.
+/// Appends a finite number, or `null`, in the shortest round-trip form with a decimal
+/// point or exponent (`-60.0`, `1e-7`), so readers see floats. `ryu` (what serde_json
+/// uses) is about twice as fast as `std`'s formatting, which dominated logging under perf.
 fn json_num(out: &mut String, v: f64) {
     if v.is_finite() {
-        let _ = write!(out, "{v:?}");
+        let mut b = ryu::Buffer::new();
+        out.push_str(b.format_finite(v));
     } else {
         out.push_str("null");
     }
@@ -77,7 +79,13 @@ fn unit_of(signal: &str) -> &'static str {
 impl McapRecorder {
     /// Creates the file (truncating it).
     pub fn create(path: &Path) -> anyhow::Result<Self> {
-        let writer = IoRecorder::create(path, &RecorderConfig::default())
+        // LZ4 rather than the default zstd: zstd took a quarter of a 1 kHz MIMO run's
+        // time under `perf`; LZ4 is read by Foxglove and the Python `mcap` package alike.
+        let config = RecorderConfig {
+            compression: RecordCompression::Lz4,
+            ..RecorderConfig::default()
+        };
+        let writer = IoRecorder::create(path, &config)
             .with_context(|| format!("cannot start the MCAP log {}", path.display()))?;
         Ok(McapRecorder {
             writer: Some(writer),

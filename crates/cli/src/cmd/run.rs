@@ -335,7 +335,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     };
     let out = runner::run(sc, &mut rec, &cfg, &mut progress)?;
-    drop(progress);
     if let Some(b) = bar.take() {
         b.finish_and_clear();
     }

@@ -902,7 +902,10 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
 
 const LOOP_OPTIONS: &str = "input, inputs, scale";
 
-fn loop_options(opts: &Map, n: usize) -> RResult<(Option<Vec<String>>, Option<Vec<f64>>)> {
+/// The `inputs` and `scale` options of a loop, if given.
+type LoopOptions = (Option<Vec<String>>, Option<Vec<f64>>);
+
+fn loop_options(opts: &Map, n: usize) -> RResult<LoopOptions> {
     let mut inputs = None;
     let mut scales = None;
     for (k, v) in opts.iter() {
@@ -931,7 +934,7 @@ fn loop_options(opts: &Map, n: usize) -> RResult<(Option<Vec<String>>, Option<Ve
         if s.len() != n {
             return fail(format!("scale: {} values for {n} signals", s.len()));
         }
-        if s.iter().any(|&v| v == 0.0) {
+        if s.contains(&0.0) {
             return fail("scale must be non-zero");
         }
     }
@@ -1292,7 +1295,7 @@ pub(super) fn load(
                         )
                     })?;
                     let valid = loops[li].controller.param_names();
-                    if !valid.iter().any(|v| *v == name) {
+                    if !valid.contains(&name) {
                         return Err(at(
                             apos,
                             format!(

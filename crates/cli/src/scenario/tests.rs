@@ -214,12 +214,15 @@ fn load_err(src: &str) -> ScenarioError {
     }
 }
 
+/// One recorded sample: t_ns, plant signals, loop rows, commands, estimates.
+type Row = (u64, Vec<f64>, Vec<[f64; 3]>, Vec<f64>, Vec<f64>);
+
 /// Keeps every sample in memory.
 #[derive(Default)]
 struct MemRec {
     started: bool,
     finished: bool,
-    samples: Vec<(u64, Vec<f64>, Vec<[f64; 3]>, Vec<f64>, Vec<f64>)>,
+    samples: Vec<Row>,
 }
 
 impl Recorder for MemRec {
