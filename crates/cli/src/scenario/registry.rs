@@ -223,8 +223,18 @@ fn named(cfg: &serde_json::Value, name: &str) -> Result<serde_json::Value, Strin
     Ok(v)
 }
 
+/// Defaults `u_limits` to the plant's command limits, so the controller (and its
+/// estimator) knows the command the plant actually receives after saturation.
+fn limited(mut v: serde_json::Value, r: &ControllerRequest<'_>) -> serde_json::Value {
+    if let Some(o) = v.as_object_mut() {
+        o.entry("u_limits")
+            .or_insert_with(|| serde_json::json!([r.input_limits.0, r.input_limits.1]));
+    }
+    v
+}
+
 fn make_gpc(r: &ControllerRequest<'_>) -> Result<Box<dyn Controller>, String> {
-    let cfg: hydrac_control::GpcConfig = config(named(r.config, &r.signals[0])?)?;
+    let cfg: hydrac_control::GpcConfig = config(limited(named(r.config, &r.signals[0])?, r))?;
     hydrac_control::GpcSiso::new(cfg)
         .map(|c| Box::new(c) as Box<dyn Controller>)
         .map_err(|e| e.to_string())
@@ -255,14 +265,14 @@ fn make_mimo_gpc(r: &ControllerRequest<'_>) -> Result<Box<dyn Controller>, Strin
             }
         }
     }
-    let cfg: hydrac_control::MimoGpcConfig = config(v)?;
+    let cfg: hydrac_control::MimoGpcConfig = config(limited(v, r))?;
     hydrac_control::GpcMimo::new(cfg)
         .map(|c| Box::new(c) as Box<dyn Controller>)
         .map_err(|e| e.to_string())
 }
 
 fn make_mvc(r: &ControllerRequest<'_>) -> Result<Box<dyn Controller>, String> {
-    let cfg: hydrac_control::MvcConfig = config(named(r.config, &r.signals[0])?)?;
+    let cfg: hydrac_control::MvcConfig = config(limited(named(r.config, &r.signals[0])?, r))?;
     hydrac_control::Mvc::new(cfg)
         .map(|c| Box::new(c) as Box<dyn Controller>)
         .map_err(|e| e.to_string())
@@ -273,7 +283,7 @@ fn make_pid(r: &ControllerRequest<'_>) -> Result<Box<dyn Controller>, String> {
     if let Some(o) = v.as_object_mut() {
         o.entry("dt_s").or_insert_with(|| serde_json::json!(r.dt_s));
     }
-    let cfg: hydrac_control::PidConfig = config(v)?;
+    let cfg: hydrac_control::PidConfig = config(limited(v, r))?;
     hydrac_control::Pid::new(cfg)
         .map(|c| Box::new(c) as Box<dyn Controller>)
         .map_err(|e| e.to_string())
