@@ -8,7 +8,13 @@
 //! composes plants, estimators and controllers through their public APIs.
 
 pub mod cmd;
+pub mod metrics;
 pub mod plot;
+pub mod runlog;
+pub mod runner;
+pub mod runplot;
+pub mod scenario;
+pub mod traj;
 
 use clap::{Parser, Subcommand};
 
@@ -32,6 +38,10 @@ pub enum Command {
     Replay(cmd::replay::Args),
     /// Time the algorithms in-process; print medians and p99 per operation.
     Bench(cmd::bench::Args),
+    /// Run a Rhai scenario: write an MCAP log, summary.json and plots.
+    Run(cmd::run::Args),
+    /// Plot topics of an MCAP log (from any source) to PNG or SVG.
+    Plot(cmd::plot::Args),
 }
 
 /// Parses the command line, runs the command, and maps errors to a non-zero exit code.
@@ -42,6 +52,8 @@ pub fn cli_main() -> std::process::ExitCode {
         Command::Identify(a) => cmd::identify::run(a),
         Command::Replay(a) => cmd::replay::run(a),
         Command::Bench(a) => cmd::bench::run(a),
+        Command::Run(a) => cmd::run::run(a),
+        Command::Plot(a) => cmd::plot::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
