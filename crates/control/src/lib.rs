@@ -13,8 +13,10 @@
 //! | [`gpc::ChannelDesign`] | the Diophantine recursion and free response |
 //!
 //! **Units.** The laws are unit-agnostic; the runner scales signals. The thesis' (4-7)
-//! model maps spool metres to radians; its GPC tuning λc = 1000 (4-8b) is meant for the
-//! output in **degrees** (see `tests/gpc_closed_loop.rs`, which measures both).
+//! model maps spool metres to radians; its GPC tuning λc = 1000 (4-8b) assumes the output
+//! in **radians**: only there is λc a weight that matters (≈1% of GᵀG; in degrees GᵀG is
+//! 3283 times larger and λc has no effect), and the thesis' estimates converge to (4-7),
+//! which is in rad/m. `tests/gpc_closed_loop.rs` measures both units.
 //!
 //! **Architecture invariant:** this crate knows nothing about plants or files. Control
 //! laws do no I/O and allocate nothing per step after construction (the constrained GPC

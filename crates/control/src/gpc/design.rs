@@ -65,15 +65,17 @@ pub struct ChannelDesign {
     nf: usize,
     /// Number of Γ coefficients, max(nbp, nc).
     ngam: usize,
+    /// Stored filtered increments per input, max(ngam, nc + 1, 1) (the filter needs nc).
+    nds: usize,
     fpoly: Vec<f64>,
     e: Vec<f64>,
     /// Step response, row-major m × n2: `g[k * n2 + i]` = g_i of input k.
     g: Vec<f64>,
     /// Free response f(t+j) at index j − 1.
     free: Vec<f64>,
-    /// y^f(t), y^f(t−1), …, length nf.
+    /// y^f(t), y^f(t−1), …, length max(nf, nc + 1).
     yf: Vec<f64>,
-    /// Δu_k^f(t−1−i) at `duf[k * ngam + i]`.
+    /// Δu_k^f(t−1−i) at `duf[k * nds + i]`.
     duf: Vec<f64>,
 }
 
@@ -100,12 +102,13 @@ impl ChannelDesign {
             c,
             nf,
             ngam,
+            nds: ngam.max(nc + 1),
             fpoly: vec![0.0; nf + 1],
             e: vec![0.0; n2 + 1],
             g: vec![0.0; m * n2],
             free: vec![0.0; n2],
-            yf: vec![0.0; nf],
-            duf: vec![0.0; m * ngam.max(1)],
+            yf: vec![0.0; nf.max(nc + 1)],
+            duf: vec![0.0; m * ngam.max(nc + 1)],
         }
     }
 
@@ -163,7 +166,8 @@ impl ChannelDesign {
     /// Records y(t) at the start of sample t: shifts the history and filters y by 1/C.
     /// Allocation-free.
     pub fn observe(&mut self, y: f64) {
-        self.yf.copy_within(0..self.nf - 1, 1);
+        let len = self.yf.len();
+        self.yf.copy_within(0..len - 1, 1);
         let mut v = y;
         for i in 1..self.c.len() {
             v -= self.c[i] * self.yf[i];
@@ -174,10 +178,7 @@ impl ChannelDesign {
     /// Records the increments Δu_k(t) applied at sample t (after the law), filtered by 1/C.
     /// Allocation-free.
     pub fn record_increments(&mut self, du: &[f64]) {
-        let ng = self.ngam;
-        if ng == 0 {
-            return;
-        }
+        let ng = self.nds;
         for k in 0..self.m {
             let h = &mut self.duf[k * ng..(k + 1) * ng];
             h.copy_within(0..ng - 1, 1);
@@ -194,6 +195,7 @@ impl ChannelDesign {
     pub fn design(&mut self) {
         let nf = self.nf;
         let ng = self.ngam;
+        let nds = self.nds;
         let n2 = self.n2;
         let nbp = self.nbp;
         let nc = self.c.len() - 1;
@@ -229,7 +231,7 @@ impl ChannelDesign {
             for k in 0..self.m {
                 let brow = &self.b[k * (nbp + 1)..(k + 1) * (nbp + 1)];
                 let grow = &self.g[k * n2..(k + 1) * n2];
-                let h = &self.duf[k * ng..(k + 1) * ng];
+                let h = &self.duf[k * nds..k * nds + ng];
                 for mm in 0..ng {
                     // γ_{j,m} = Σ_{i>m} e_{j+m−i} b_i − Σ_{i>m} g_{j+m−i} c_i (indices ≥ 0).
                     let mut gam = 0.0;

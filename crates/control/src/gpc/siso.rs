@@ -31,6 +31,7 @@ pub struct GpcSiso {
     b0_sign: f64,
     u_prev: f64,
     last_du: f64,
+    last_du_free: f64,
     hbuf: Vec<f64>,
     rbuf: Vec<f64>,
     hfac: Vec<f64>,
@@ -120,6 +121,7 @@ impl GpcSiso {
             design,
             u_prev: 0.0,
             last_du: 0.0,
+            last_du_free: 0.0,
             hbuf: vec![0.0; nu * nu],
             rbuf: vec![0.0; nu],
             hfac: vec![0.0; nu * nu],
@@ -146,6 +148,11 @@ impl GpcSiso {
     /// The unrelaxed increment Δu(t) of the last step's plan (before λr).
     pub fn last_increment(&self) -> f64 {
         self.last_du
+    }
+
+    /// The closed-form (unconstrained) Δu(t) of the last step, before any QP and λr.
+    pub fn last_unconstrained_increment(&self) -> f64 {
+        self.last_du_free
     }
 
     /// How many steps needed the constrained QP.
@@ -302,6 +309,7 @@ impl Controller for GpcSiso {
         if !du.is_finite() {
             return self.hold(yt, u, "non-finite control increment");
         }
+        self.last_du_free = du;
         if let Some(c) = self.cfg.constraints {
             let nu = self.cfg.nu;
             let plan: &[f64] = if nu == 1 {
