@@ -22,6 +22,7 @@
 //! laws do no I/O and allocate nothing per step after construction (the constrained GPC
 //! path, which calls clarabel, is the documented exception).
 
+pub mod bench_cases;
 pub mod config;
 mod controller;
 pub mod gpc;
