@@ -347,7 +347,7 @@ pub(crate) fn check_horizons(prefix: &str, n1: usize, n2: usize, nu: usize) -> R
 
 /// Validates a non-negative finite weight.
 pub(crate) fn check_nonneg(name: &str, v: f64) -> Result<()> {
-    if !(v >= 0.0) || !v.is_finite() {
+    if !(v.is_finite() && v >= 0.0) {
         return Err(invalid(name, v, "a finite value >= 0"));
     }
     Ok(())
@@ -364,7 +364,7 @@ pub(crate) fn check_forgetting(name: &str, v: f64) -> Result<()> {
 /// Validates a saturation pair.
 pub(crate) fn check_limits(name: &str, l: Option<[f64; 2]>) -> Result<()> {
     if let Some([lo, hi]) = l {
-        if !(lo < hi) || !lo.is_finite() || !hi.is_finite() {
+        if !(lo < hi && lo.is_finite() && hi.is_finite()) {
             return Err(invalid(
                 name,
                 format!("[{lo}, {hi}]"),

@@ -41,7 +41,7 @@ impl OnlineModel {
             ));
         }
         check_forgetting(&format!("{prefix}lambda_f"), cfg.lambda_f)?;
-        if !(cfg.p0_diag > 0.0) || !cfg.p0_diag.is_finite() {
+        if !(cfg.p0_diag.is_finite() && cfg.p0_diag > 0.0) {
             return Err(invalid(
                 &format!("{prefix}p0_diag"),
                 cfg.p0_diag,
@@ -86,7 +86,7 @@ impl OnlineModel {
             }
         };
         if let Some(c) = &cfg.d_cap {
-            if c.len() != n || c.iter().any(|v| !(*v > 0.0)) {
+            if c.len() != n || c.iter().any(|v| v.is_nan() || *v <= 0.0) {
                 return Err(invalid(
                     &format!("{prefix}d_cap"),
                     format!("{c:?}"),

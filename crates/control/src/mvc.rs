@@ -63,7 +63,7 @@ impl Mvc {
         }
         if let MvcMode::Position { c, dt_s, .. } = cfg.mode {
             check_nonneg("mode.c", c)?;
-            if !(dt_s > 0.0) || !dt_s.is_finite() {
+            if !(dt_s.is_finite() && dt_s > 0.0) {
                 return Err(invalid("mode.dt_s", dt_s, "a sampling period > 0 s"));
             }
         }

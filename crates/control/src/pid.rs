@@ -28,7 +28,7 @@ impl Pid {
             }
         }
         check_nonneg("tf_s", cfg.tf_s)?;
-        if !(cfg.dt_s > 0.0) || !cfg.dt_s.is_finite() {
+        if !(cfg.dt_s.is_finite() && cfg.dt_s > 0.0) {
             return Err(invalid("dt_s", cfg.dt_s, "a sampling period > 0 s"));
         }
         check_limits("u_limits", cfg.u_limits)?;

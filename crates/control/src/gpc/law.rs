@@ -79,7 +79,7 @@ pub fn cholesky_solve(h: &mut [f64], r: &mut [f64], n: usize) -> bool {
         for k in 0..j {
             d -= h[j * n + k] * h[j * n + k];
         }
-        if !(d > 0.0) || !d.is_finite() {
+        if !(d.is_finite() && d > 0.0) {
             return false;
         }
         let d = d.sqrt();

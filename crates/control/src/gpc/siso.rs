@@ -50,7 +50,7 @@ impl std::fmt::Debug for GpcSiso {
 
 pub(crate) fn check_constraints(name: &str, c: &GpcConstraints) -> Result<()> {
     if let (Some(lo), Some(hi)) = (c.u_min, c.u_max) {
-        if !(lo < hi) {
+        if lo.is_nan() || hi.is_nan() || lo >= hi {
             return Err(invalid(
                 &format!("{name}.u_min/u_max"),
                 format!("[{lo}, {hi}]"),
@@ -59,7 +59,7 @@ pub(crate) fn check_constraints(name: &str, c: &GpcConstraints) -> Result<()> {
         }
     }
     if let (Some(lo), Some(hi)) = (c.y_min, c.y_max) {
-        if !(lo < hi) {
+        if lo.is_nan() || hi.is_nan() || lo >= hi {
             return Err(invalid(
                 &format!("{name}.y_min/y_max"),
                 format!("[{lo}, {hi}]"),
@@ -68,7 +68,7 @@ pub(crate) fn check_constraints(name: &str, c: &GpcConstraints) -> Result<()> {
         }
     }
     if let Some(d) = c.du_max {
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return Err(invalid(&format!("{name}.du_max"), d, "du_max > 0"));
         }
     }
