@@ -40,7 +40,8 @@
 //! ```
 //!
 //! and the free response is the first two terms. One pass over j = 1..N2 computes all of
-//! it in O(N2 · (na + m·(nb + nc)²)) with no matrix products and no allocation.
+//! it in O(N2 · (na + m·(nb + nc))) with no matrix products and no allocation: Γ_j is
+//! updated from Γ_{j−1} (see [`ChannelDesign::design`]) instead of being re-multiplied.
 
 /// The GPC design of one output channel with `m` inputs (SISO: m = 1).
 ///
@@ -73,6 +74,8 @@ pub struct ChannelDesign {
     g: Vec<f64>,
     /// Free response f(t+j) at index j − 1.
     free: Vec<f64>,
+    /// Γ_j coefficients per input (ngam + 1 each, the last always 0), updated in j.
+    gam: Vec<f64>,
     /// y^f(t), y^f(t−1), …, length max(nf, nc + 1).
     yf: Vec<f64>,
     /// Δu_k^f(t−1−i) at `duf[k * nds + i]`.
@@ -107,6 +110,7 @@ impl ChannelDesign {
             e: vec![0.0; n2 + 1],
             g: vec![0.0; m * n2],
             free: vec![0.0; n2],
+            gam: vec![0.0; m * (ngam + 1)],
             yf: vec![0.0; nf.max(nc + 1)],
             duf: vec![0.0; m * ngam.max(nc + 1)],
         }
@@ -191,7 +195,7 @@ impl ChannelDesign {
     }
 
     /// Solves (3-4) for j = 1..N2 from the loaded model and computes the step responses
-    /// (3-5b) and the free response f of (3-6). Allocation-free, O(N2·(na + m·(nb+nc)²)).
+    /// (3-5b) and the free response f of (3-6). Allocation-free, O(N2·(na + m·(nb+nc))).
     pub fn design(&mut self) {
         let nf = self.nf;
         let ng = self.ngam;
@@ -208,6 +212,7 @@ impl ChannelDesign {
         }
         self.fpoly[nf] = 0.0;
         self.e[0] = 1.0;
+        self.gam.fill(0.0);
         for j in 1..=n2 {
             // Step-response coefficient g_{j−1} of every input, (3-5b) with the C division.
             let kk = j - 1;
@@ -223,26 +228,26 @@ impl ChannelDesign {
                 }
                 grow[kk] = s;
             }
-            // Free response f(t+j) = F_j y^f(t) + Γ_j Δu^f(t−1).
+            // Γ_j from Γ_{j−1}: E_jB = E_{j−1}B + e_{j−1} q^{−(j−1)} B and
+            // G_jC = G_{j−1}C + g_{j−1} q^{−(j−1)} C give
+            // γ_{j,m} = γ_{j−1,m+1} + e_{j−1} b_{m+1} − g_{j−1} c_{m+1}, with Γ_0 = 0.
+            // Then f(t+j) = F_j y^f(t) + Γ_j Δu^f(t−1).
             let mut fj = 0.0;
             for i in 0..nf {
                 fj += self.fpoly[i] * self.yf[i];
             }
+            let ejm1 = self.e[j - 1];
             for k in 0..self.m {
                 let brow = &self.b[k * (nbp + 1)..(k + 1) * (nbp + 1)];
-                let grow = &self.g[k * n2..(k + 1) * n2];
+                let gprev = self.g[k * n2 + j - 1];
+                let gam = &mut self.gam[k * (ng + 1)..(k + 1) * (ng + 1)];
                 let h = &self.duf[k * nds..k * nds + ng];
                 for mm in 0..ng {
-                    // γ_{j,m} = Σ_{i>m} e_{j+m−i} b_i − Σ_{i>m} g_{j+m−i} c_i (indices ≥ 0).
-                    let mut gam = 0.0;
-                    let top = j + mm;
-                    for i in (mm + 1)..=nbp.min(top) {
-                        gam += self.e[top - i] * brow[i];
-                    }
-                    for i in (mm + 1)..=nc.min(top) {
-                        gam -= grow[top - i] * self.c[i];
-                    }
-                    fj += gam * h[mm];
+                    let bm = if mm < nbp { brow[mm + 1] } else { 0.0 };
+                    let cm = if mm < nc { self.c[mm + 1] } else { 0.0 };
+                    let v = gam[mm + 1] + ejm1 * bm - gprev * cm;
+                    gam[mm] = v;
+                    fj += v * h[mm];
                 }
             }
             self.free[j - 1] = fj;
