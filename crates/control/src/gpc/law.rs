@@ -45,6 +45,43 @@ pub fn normal_equations(
     let n = m * nu;
     h[..n * n].fill(0.0);
     r[..n].fill(0.0);
+    if nu == 1 {
+        // Nu = 1: column k of G is the step response of input k, no index arithmetic.
+        for (i, d) in designs.iter().enumerate() {
+            let hz = horizons[i];
+            let f = d.free_response();
+            for j in hz.n1..=hz.n2 {
+                let err = w[(j - 1) * p + i] - f[j - 1];
+                for k in 0..m {
+                    let gk = d.step_response(k)[j - 1];
+                    r[k] += gk * err;
+                    for k2 in k..m {
+                        h[k * n + k2] += gk * d.step_response(k2)[j - 1];
+                    }
+                }
+            }
+        }
+    } else {
+        accumulate_general(designs, horizons, n, w, h, r);
+    }
+    for v in 0..n {
+        h[v * n + v] += lambda[v % m];
+        for v2 in 0..v {
+            h[v * n + v2] = h[v2 * n + v];
+        }
+    }
+}
+
+/// GᵀG and Gᵀ(w − f) for Nu > 1 (upper triangle of `h`).
+fn accumulate_general(
+    designs: &[ChannelDesign],
+    horizons: &[ChannelHorizon],
+    n: usize,
+    w: &[f64],
+    h: &mut [f64],
+    r: &mut [f64],
+) {
+    let p = designs.len();
     for (i, d) in designs.iter().enumerate() {
         let hz = horizons[i];
         let f = d.free_response();
@@ -60,12 +97,6 @@ pub fn normal_equations(
                     h[v * n + v2] += gv * g_entry(d, j, v2);
                 }
             }
-        }
-    }
-    for v in 0..n {
-        h[v * n + v] += lambda[v % m];
-        for v2 in 0..v {
-            h[v * n + v2] = h[v2 * n + v];
         }
     }
 }
