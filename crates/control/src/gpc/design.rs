@@ -40,7 +40,8 @@
 //! ```
 //!
 //! and the free response is the first two terms. One pass over j = 1..N2 computes all of
-//! it in O(N2 · (na + m·(nb + nc)²)) with no matrix products and no allocation.
+//! it in O(N2 · (na + m·(nb + nc))) with no matrix products and no allocation: Γ_j is
+//! updated from Γ_{j−1} (see [`ChannelDesign::design`]) instead of being re-multiplied.
 
 /// The GPC design of one output channel with `m` inputs (SISO: m = 1).
 ///
@@ -65,15 +66,19 @@ pub struct ChannelDesign {
     nf: usize,
     /// Number of Γ coefficients, max(nbp, nc).
     ngam: usize,
+    /// Stored filtered increments per input, max(ngam, nc + 1, 1) (the filter needs nc).
+    nds: usize,
     fpoly: Vec<f64>,
     e: Vec<f64>,
     /// Step response, row-major m × n2: `g[k * n2 + i]` = g_i of input k.
     g: Vec<f64>,
     /// Free response f(t+j) at index j − 1.
     free: Vec<f64>,
-    /// y^f(t), y^f(t−1), …, length nf.
+    /// Γ_j coefficients per input (ngam + 1 each, the last always 0), updated in j.
+    gam: Vec<f64>,
+    /// y^f(t), y^f(t−1), …, length max(nf, nc + 1).
     yf: Vec<f64>,
-    /// Δu_k^f(t−1−i) at `duf[k * ngam + i]`.
+    /// Δu_k^f(t−1−i) at `duf[k * nds + i]`.
     duf: Vec<f64>,
 }
 
@@ -100,12 +105,14 @@ impl ChannelDesign {
             c,
             nf,
             ngam,
+            nds: ngam.max(nc + 1),
             fpoly: vec![0.0; nf + 1],
             e: vec![0.0; n2 + 1],
             g: vec![0.0; m * n2],
             free: vec![0.0; n2],
-            yf: vec![0.0; nf],
-            duf: vec![0.0; m * ngam.max(1)],
+            gam: vec![0.0; m * (ngam + 1)],
+            yf: vec![0.0; nf.max(nc + 1)],
+            duf: vec![0.0; m * ngam.max(nc + 1)],
         }
     }
 
@@ -163,7 +170,8 @@ impl ChannelDesign {
     /// Records y(t) at the start of sample t: shifts the history and filters y by 1/C.
     /// Allocation-free.
     pub fn observe(&mut self, y: f64) {
-        self.yf.copy_within(0..self.nf - 1, 1);
+        let len = self.yf.len();
+        self.yf.copy_within(0..len - 1, 1);
         let mut v = y;
         for i in 1..self.c.len() {
             v -= self.c[i] * self.yf[i];
@@ -174,10 +182,7 @@ impl ChannelDesign {
     /// Records the increments Δu_k(t) applied at sample t (after the law), filtered by 1/C.
     /// Allocation-free.
     pub fn record_increments(&mut self, du: &[f64]) {
-        let ng = self.ngam;
-        if ng == 0 {
-            return;
-        }
+        let ng = self.nds;
         for k in 0..self.m {
             let h = &mut self.duf[k * ng..(k + 1) * ng];
             h.copy_within(0..ng - 1, 1);
@@ -190,10 +195,11 @@ impl ChannelDesign {
     }
 
     /// Solves (3-4) for j = 1..N2 from the loaded model and computes the step responses
-    /// (3-5b) and the free response f of (3-6). Allocation-free, O(N2·(na + m·(nb+nc)²)).
+    /// (3-5b) and the free response f of (3-6). Allocation-free, O(N2·(na + m·(nb+nc))).
     pub fn design(&mut self) {
         let nf = self.nf;
         let ng = self.ngam;
+        let nds = self.nds;
         let n2 = self.n2;
         let nbp = self.nbp;
         let nc = self.c.len() - 1;
@@ -206,6 +212,7 @@ impl ChannelDesign {
         }
         self.fpoly[nf] = 0.0;
         self.e[0] = 1.0;
+        self.gam.fill(0.0);
         for j in 1..=n2 {
             // Step-response coefficient g_{j−1} of every input, (3-5b) with the C division.
             let kk = j - 1;
@@ -221,26 +228,26 @@ impl ChannelDesign {
                 }
                 grow[kk] = s;
             }
-            // Free response f(t+j) = F_j y^f(t) + Γ_j Δu^f(t−1).
+            // Γ_j from Γ_{j−1}: E_jB = E_{j−1}B + e_{j−1} q^{−(j−1)} B and
+            // G_jC = G_{j−1}C + g_{j−1} q^{−(j−1)} C give
+            // γ_{j,m} = γ_{j−1,m+1} + e_{j−1} b_{m+1} − g_{j−1} c_{m+1}, with Γ_0 = 0.
+            // Then f(t+j) = F_j y^f(t) + Γ_j Δu^f(t−1).
             let mut fj = 0.0;
             for i in 0..nf {
                 fj += self.fpoly[i] * self.yf[i];
             }
+            let ejm1 = self.e[j - 1];
             for k in 0..self.m {
                 let brow = &self.b[k * (nbp + 1)..(k + 1) * (nbp + 1)];
-                let grow = &self.g[k * n2..(k + 1) * n2];
-                let h = &self.duf[k * ng..(k + 1) * ng];
+                let gprev = self.g[k * n2 + j - 1];
+                let gam = &mut self.gam[k * (ng + 1)..(k + 1) * (ng + 1)];
+                let h = &self.duf[k * nds..k * nds + ng];
                 for mm in 0..ng {
-                    // γ_{j,m} = Σ_{i>m} e_{j+m−i} b_i − Σ_{i>m} g_{j+m−i} c_i (indices ≥ 0).
-                    let mut gam = 0.0;
-                    let top = j + mm;
-                    for i in (mm + 1)..=nbp.min(top) {
-                        gam += self.e[top - i] * brow[i];
-                    }
-                    for i in (mm + 1)..=nc.min(top) {
-                        gam -= grow[top - i] * self.c[i];
-                    }
-                    fj += gam * h[mm];
+                    let bm = if mm < nbp { brow[mm + 1] } else { 0.0 };
+                    let cm = if mm < nc { self.c[mm + 1] } else { 0.0 };
+                    let v = gam[mm + 1] + ejm1 * bm - gprev * cm;
+                    gam[mm] = v;
+                    fj += v * h[mm];
                 }
             }
             self.free[j - 1] = fj;
