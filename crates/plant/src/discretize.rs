@@ -11,7 +11,7 @@
 use nalgebra::DMatrix;
 
 use crate::linearize::{ss_to_tf, StateSpace};
-use crate::poly::{scale, Tf};
+use crate::poly::Tf;
 use crate::{PlantError, Result};
 
 /// ARX polynomials of (4-3): `a = [a1, ..., an]`, `b = [b0, ..., b_{n-1}]`, `b0` multiplying
@@ -121,12 +121,11 @@ pub fn arx_from_discrete(tf: &Tf) -> Result<Arx> {
 pub fn tf_to_ss(tf: &Tf) -> StateSpace {
     let tf = tf.monic();
     let n = tf.den.len() - 1;
+    // Numerator padded to n + 1 coefficients (aligned at the constant term).
     let mut num = vec![0.0; n + 1];
-    let off = n + 1 - tf.num.len().min(n + 1);
     for (i, v) in tf.num.iter().rev().take(n + 1).enumerate() {
         num[n - i] = *v;
     }
-    let _ = off;
     let d0 = num[0];
     let mut a = DMatrix::<f64>::zeros(n, n);
     let mut b = DMatrix::<f64>::zeros(n, 1);
@@ -170,11 +169,6 @@ pub fn tf_to_arx(tf: &Tf, dt_s: f64) -> Result<Arx> {
 /// ZOH discretization of a state-space model (SISO) to ARX polynomials.
 pub fn ss_to_arx(ss: &StateSpace, dt_s: f64) -> Result<Arx> {
     arx_from_discrete(&discrete_tf(ss, dt_s))
-}
-
-/// Scales a polynomial in place; re-exported helper for callers normalizing gains.
-pub fn scaled(p: &[f64], k: f64) -> Vec<f64> {
-    scale(p, k)
 }
 
 #[cfg(test)]

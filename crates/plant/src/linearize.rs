@@ -528,12 +528,6 @@ impl MimoForm {
     }
 }
 
-fn pm_mul_const_left(c: &[[f64; 2]; 2], m: &PolyMat2) -> PolyMat2 {
-    let e =
-        |r: usize, k: usize| crate::poly::add(&scale(&m[0][k], c[r][0]), &scale(&m[1][k], c[r][1]));
-    [[e(0, 0), e(0, 1)], [e(1, 0), e(1, 1)]]
-}
-
 fn pm_mul_const_right(m: &PolyMat2, c: &[[f64; 2]; 2]) -> PolyMat2 {
     let e =
         |r: usize, k: usize| crate::poly::add(&scale(&m[r][0], c[0][k]), &scale(&m[r][1], c[1][k]));
@@ -638,7 +632,6 @@ pub fn arm_mimo_closed(arm: &Arm, op: &ArmOperatingPoint, form: MimoForm) -> Res
             g[o][i] = Tf::new(scale(&num, a[i]), det.clone());
         }
     }
-    let _ = pm_mul_const_left;
     Ok(g)
 }
 

@@ -16,8 +16,9 @@
 //! Coulomb friction 20 N with `v_s` = 0.01 m/s; valve `K w` as Table 4-1 with a gain of
 //! 1 mm of spool per volt beyond the dead-band; supply 7 MPa (the thesis' "about 7000 kPa").
 //! Unloaded, the linear model (6-7) then has a hydraulic mode near 51 rad/s with damping
-//! ratio about 0.8 and a DC velocity gain near 0.3 m/s per volt, which matches the third-order
-//! form and pole locations of the off-line estimate (6-12) at T = 10 ms; with the 180 lb
+//! ratio about 0.8 and a DC velocity gain near 0.33 m/s per volt; its ZOH model (6-8) at
+//! T = 10 ms has a = (-2.276, 1.726, -0.449), close to the off-line estimate (6-12)
+//! a = (-2.3, 1.82, -0.48), b of the same size (1e-4). With the 180 lb
 //! (81.65 kg) load the mode drops to about 12 rad/s and is lightly damped, as the thesis
 //! observes ("slight oscillations").
 
