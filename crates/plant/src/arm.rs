@@ -885,8 +885,8 @@ impl Plant for Arm {
             "damping2" => self.cfg.actuators[1].cylinder.damping_n_s_per_m = nonneg(value)?,
             "contact_x" | "contact_y" => {
                 let on = match value {
-                    v if v == 0.0 => false,
-                    v if v == 1.0 => true,
+                    0.0 => false,
+                    1.0 => true,
                     _ => return Err(bad("0 (off) or 1 (on)")),
                 };
                 self.axis_mut(name.chars().last().unwrap_or('x')).enabled = on;

@@ -170,9 +170,12 @@ pub fn minimal_realization(ss: &StateSpace, tol: f64) -> StateSpace {
     }
 }
 
+/// A vector function `f(x, u)` of states and inputs, as the finite differences see it.
+type VecFn<'a> = &'a dyn Fn(&[f64], &[f64]) -> Vec<f64>;
+
 /// Central-difference Jacobians of `f(x, u)` (n outputs) at `(x0, u0)`, steps `hx`, `hu`.
 fn fd_jacobian(
-    f: &dyn Fn(&[f64], &[f64]) -> Vec<f64>,
+    f: VecFn<'_>,
     x0: &[f64],
     u0: &[f64],
     hx: &[f64],
@@ -206,8 +209,8 @@ fn fd_jacobian(
 /// `scale_x` (so that `x = scale_x * z`), and returns the model in the scaled states
 /// (same transfer functions).
 fn numeric_ss(
-    f: &dyn Fn(&[f64], &[f64]) -> Vec<f64>,
-    g: &dyn Fn(&[f64], &[f64]) -> Vec<f64>,
+    f: VecFn<'_>,
+    g: VecFn<'_>,
     x0: &[f64],
     u0: &[f64],
     scale_x: &[f64],

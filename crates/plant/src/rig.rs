@@ -536,8 +536,8 @@ impl Plant for Rig {
             "damping" => c.cylinder.damping_n_s_per_m = value,
             "spring" => {
                 c.spring.enabled = match value {
-                    v if v == 0.0 => false,
-                    v if v == 1.0 => true,
+                    0.0 => false,
+                    1.0 => true,
                     _ => {
                         return Err(PlantError::OutOfRange {
                             name: name.into(),
