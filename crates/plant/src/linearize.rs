@@ -170,9 +170,12 @@ pub fn minimal_realization(ss: &StateSpace, tol: f64) -> StateSpace {
     }
 }
 
+/// A vector function `f(x, u)` of states and inputs, as the finite differences see it.
+type VecFn<'a> = &'a dyn Fn(&[f64], &[f64]) -> Vec<f64>;
+
 /// Central-difference Jacobians of `f(x, u)` (n outputs) at `(x0, u0)`, steps `hx`, `hu`.
 fn fd_jacobian(
-    f: &dyn Fn(&[f64], &[f64]) -> Vec<f64>,
+    f: VecFn<'_>,
     x0: &[f64],
     u0: &[f64],
     hx: &[f64],
@@ -206,8 +209,8 @@ fn fd_jacobian(
 /// `scale_x` (so that `x = scale_x * z`), and returns the model in the scaled states
 /// (same transfer functions).
 fn numeric_ss(
-    f: &dyn Fn(&[f64], &[f64]) -> Vec<f64>,
-    g: &dyn Fn(&[f64], &[f64]) -> Vec<f64>,
+    f: VecFn<'_>,
+    g: VecFn<'_>,
     x0: &[f64],
     u0: &[f64],
     scale_x: &[f64],
@@ -528,12 +531,6 @@ impl MimoForm {
     }
 }
 
-fn pm_mul_const_left(c: &[[f64; 2]; 2], m: &PolyMat2) -> PolyMat2 {
-    let e =
-        |r: usize, k: usize| crate::poly::add(&scale(&m[0][k], c[r][0]), &scale(&m[1][k], c[r][1]));
-    [[e(0, 0), e(0, 1)], [e(1, 0), e(1, 1)]]
-}
-
 fn pm_mul_const_right(m: &PolyMat2, c: &[[f64; 2]; 2]) -> PolyMat2 {
     let e =
         |r: usize, k: usize| crate::poly::add(&scale(&m[r][0], c[0][k]), &scale(&m[r][1], c[1][k]));
@@ -638,7 +635,6 @@ pub fn arm_mimo_closed(arm: &Arm, op: &ArmOperatingPoint, form: MimoForm) -> Res
             g[o][i] = Tf::new(scale(&num, a[i]), det.clone());
         }
     }
-    let _ = pm_mul_const_left;
     Ok(g)
 }
 
