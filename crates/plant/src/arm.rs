@@ -37,7 +37,7 @@ pub const ARM_SIGNAL_NAMES: [&str; 13] = [
 ];
 
 /// Names of the parameters [`Arm`] accepts in [`Plant::set_param`].
-pub const ARM_PARAM_NAMES: [&str; 22] = [
+pub const ARM_PARAM_NAMES: [&str; 24] = [
     "payload_kg",
     "c1",
     "c2",
@@ -60,6 +60,8 @@ pub const ARM_PARAM_NAMES: [&str; 22] = [
     "m2",
     "gravity",
     "substeps",
+    "lock1",
+    "lock2",
 ];
 
 const INPUT_NAMES: [&str; 2] = ["u1", "u2"];
@@ -118,6 +120,11 @@ pub struct ArmConfig {
     pub enforce_joint_limits: bool,
     /// Whether the cylinders act on the links; `false` leaves the links swinging freely.
     pub hydraulics_connected: bool,
+    /// Joints held rigidly at their current angle (the thesis' "link 1 fixed" single-link
+    /// experiments): a locked joint has zero velocity and acceleration, the other joint
+    /// moves with the locked one's inertia and coupling removed. Its cylinder's lines still
+    /// follow (2-5) with zero piston velocity.
+    pub locked: [bool; 2],
 }
 
 impl Default for ArmConfig {
@@ -168,6 +175,7 @@ impl Default for ArmConfig {
             substeps: None,
             enforce_joint_limits: true,
             hydraulics_connected: true,
+            locked: [false, false],
         }
     }
 }
@@ -397,8 +405,16 @@ impl Arm {
         arm.x = [
             th[0],
             th[1],
-            arm.cfg.initial_omega_deg_s[0].to_radians(),
-            arm.cfg.initial_omega_deg_s[1].to_radians(),
+            if arm.cfg.locked[0] {
+                0.0
+            } else {
+                arm.cfg.initial_omega_deg_s[0].to_radians()
+            },
+            if arm.cfg.locked[1] {
+                0.0
+            } else {
+                arm.cfg.initial_omega_deg_s[1].to_radians()
+            },
             p[0],
             p[1],
             p[2],
@@ -596,8 +612,15 @@ impl Arm {
             }
         }
         let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-        let a1 = (m[1][1] * rhs[0] - m[0][1] * rhs[1]) / det;
-        let a2 = (m[0][0] * rhs[1] - m[1][0] * rhs[0]) / det;
+        let (a1, a2) = match self.cfg.locked {
+            [false, false] => (
+                (m[1][1] * rhs[0] - m[0][1] * rhs[1]) / det,
+                (m[0][0] * rhs[1] - m[1][0] * rhs[0]) / det,
+            ),
+            [true, false] => (0.0, rhs[1] / m[1][1]),
+            [false, true] => (rhs[0] / m[0][0], 0.0),
+            [true, true] => (0.0, 0.0),
+        };
         dx[2] = a1;
         dx[3] = a2;
         let mut forces = [0.0; 2];
@@ -854,6 +877,8 @@ impl Plant for Arm {
             "m2" => c.links[1].mass_kg,
             "gravity" => c.gravity_m_s2,
             "substeps" => f64::from(c.substeps.unwrap_or(0)),
+            "lock1" => f64::from(u8::from(c.locked[0])),
+            "lock2" => f64::from(u8::from(c.locked[1])),
             _ => return Err(unknown_param(name, &ARM_PARAM_NAMES)),
         })
     }
@@ -883,6 +908,19 @@ impl Plant for Arm {
             "coulomb2" => self.cfg.actuators[1].cylinder.coulomb_n = nonneg(value)?,
             "damping1" => self.cfg.actuators[0].cylinder.damping_n_s_per_m = nonneg(value)?,
             "damping2" => self.cfg.actuators[1].cylinder.damping_n_s_per_m = nonneg(value)?,
+            "lock1" | "lock2" => {
+                let on = match value {
+                    0.0 => false,
+                    1.0 => true,
+                    _ => return Err(bad("0 (free) or 1 (locked)")),
+                };
+                let i = usize::from(name == "lock2");
+                self.cfg.locked[i] = on;
+                if on {
+                    // A locked joint is at rest: drop any velocity it had.
+                    self.x[2 + i] = 0.0;
+                }
+            }
             "contact_x" | "contact_y" => {
                 let on = match value {
                     0.0 => false,

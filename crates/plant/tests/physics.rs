@@ -343,3 +343,35 @@ fn non_finite_state_is_reported_not_returned() {
 }
 
 const ARM_VARS: [&str; 8] = hydrac_plant::arm::ARM_STATE_NAMES;
+
+#[test]
+fn a_locked_joint_stays_put_while_the_other_moves_and_unlocking_frees_it() {
+    let mut arm = preset("arm").unwrap();
+    arm.set_param("lock1", 1.0).unwrap();
+    assert_eq!(arm.param("lock1").unwrap(), 1.0);
+    let i1 = arm.signal_index("theta1").unwrap();
+    let i2 = arm.signal_index("theta2").unwrap();
+    let mut y = vec![0.0; arm.signal_names().len()];
+    arm.measure(&mut y);
+    let (th1_0, th2_0) = (y[i1], y[i2]);
+    // Drive joint 1's valve too: a locked joint must not move whatever its valve does.
+    for _ in 0..300 {
+        arm.advance(&[1e-3, 2e-4], 1e-3).unwrap();
+    }
+    arm.measure(&mut y);
+    // Exactly zero: the locked joint's velocity and acceleration are identically zero.
+    assert_eq!(y[i1], th1_0, "locked theta1 moved");
+    assert!(
+        (y[i2] - th2_0).abs() > 1.0,
+        "theta2 should move under a 0.2 mm spool for 0.3 s, moved {} deg",
+        y[i2] - th2_0
+    );
+    arm.set_param("lock1", 0.0).unwrap();
+    for _ in 0..100 {
+        arm.advance(&[1e-3, 0.0], 1e-3).unwrap();
+    }
+    arm.measure(&mut y);
+    assert!((y[i1] - th1_0).abs() > 0.1, "unlocked theta1 did not move");
+    let err = arm.set_param("lock2", 0.5).unwrap_err();
+    assert!(err.to_string().contains("0 (free) or 1 (locked)"), "{err}");
+}
