@@ -2,7 +2,7 @@
 //! per-element cap (3-22) and the chapter-6 bounds on the sums of D and U — gating, and a
 //! windup guard from the literature.
 
-use crate::{check_finite, check_lambda, check_p0, EstimError, Estimator, Result};
+use crate::{check_finite, check_lambda, check_p0, dot, EstimError, Estimator, Result};
 
 /// Smallest value a D element may take. Exact arithmetic keeps D positive; this floor
 /// only catches round-off or underflow to zero, far below any meaningful variance.
@@ -30,6 +30,22 @@ pub enum WindupGuard {
         /// The largest allowed trace of P.
         max_trace: f64,
     },
+    /// Variable forgetting factor that keeps the information content of the estimator
+    /// constant: `lambda(t) = 1 - e(t)^2 / (sigma0 (1 + phi^T P phi))`, clamped to
+    /// `[lambda_min, 1]` (T. R. Fortescue, L. S. Kershenbaum and B. E. Ydstie,
+    /// "Implementation of self-tuning regulators with variable forgetting factors",
+    /// Automatica 17(6), 1981). When the data bring no new information (small prediction
+    /// errors, e.g. a rig at rest) lambda goes to 1 and P stops growing; a plant change
+    /// raises the errors, lowers lambda and lets the estimate track. While this guard is
+    /// active the configured `lambda` is not used; [`UdRls::last_forgetting`] reports the
+    /// value of the last update. `sigma0` is the expected error variance times the
+    /// asymptotic memory length (e.g. `noise variance × 1000`).
+    VariableForgetting {
+        /// Information constant Σ0 (> 0).
+        sigma0: f64,
+        /// Smallest forgetting factor allowed, in (0, 1].
+        lambda_min: f64,
+    },
 }
 
 /// Settings of [`UdRls`].
@@ -49,6 +65,8 @@ pub struct UdRlsConfig {
     /// Chapter 6: the sum of the D elements is kept in `[lo, hi]`.
     pub d_sum_bounds: Option<(f64, f64)>,
     /// Chapter 6: the (signed) sum of the strictly-upper elements of U is kept in `[lo, hi]`.
+    /// (Section 6.1.3 counts 42 elements of U for 7 parameters, i.e. all off-diagonal
+    /// entries; the ones below the diagonal are zero, so the sum is the same.)
     pub u_sum_bounds: Option<(f64, f64)>,
     /// Windup guard beyond the thesis.
     pub windup: WindupGuard,
@@ -96,8 +114,9 @@ impl UdRlsConfig {
 /// One update, in order:
 /// 1. Bierman's rank-one update (3-21a..g) with `alpha_0 = lambda * R`, giving the gain
 ///    `K = P phi / (lambda R + phi^T P phi)`; then forgetting `D /= lambda`.
+///    (With [`WindupGuard::VariableForgetting`], lambda is that guard's lambda(t).)
 ///    With R = 1 this is algebraically identical to (3-19).
-/// 2. Windup guard ([`WindupGuard`]): scale D uniformly if the trace is too large.
+/// 2. Windup guard [`WindupGuard::ConstantTrace`]: scale D uniformly if the trace is too large.
 /// 3. Cap (3-22): `d_i = min(c_i, d_i)`.
 /// 4. D-sum bounds: if `sum d_i` is outside `[lo, hi]`, all of D is scaled by
 ///    `target / sum` (target = the violated bound). A positive scale keeps every `d_i > 0`,
@@ -130,6 +149,8 @@ pub struct UdRls {
     f: Vec<f64>,
     g: Vec<f64>,
     k: Vec<f64>,
+    row_sum: Vec<f64>,
+    last_lambda: f64,
 }
 
 fn check_bounds(field: &'static str, b: Option<(f64, f64)>, positive: bool) -> Result<()> {
@@ -191,6 +212,16 @@ impl UdRls {
         }
         check_bounds("d_sum_bounds", cfg.d_sum_bounds, true)?;
         check_bounds("u_sum_bounds", cfg.u_sum_bounds, false)?;
+        if let WindupGuard::VariableForgetting { sigma0, lambda_min } = cfg.windup {
+            if !(sigma0.is_finite() && sigma0 > 0.0) {
+                return Err(EstimError::InvalidConfig {
+                    field: "windup.sigma0".into(),
+                    value: sigma0,
+                    expected: "a finite positive information constant",
+                });
+            }
+            check_lambda(lambda_min)?;
+        }
         if let WindupGuard::ConstantTrace { max_trace } = cfg.windup {
             if !(max_trace.is_finite() && max_trace > 0.0) {
                 return Err(EstimError::InvalidConfig {
@@ -215,6 +246,8 @@ impl UdRls {
             f: vec![0.0; n],
             g: vec![0.0; n],
             k: vec![0.0; n],
+            row_sum: vec![0.0; n],
+            last_lambda: cfg.lambda,
         };
         for i in 0..n {
             s.u[i * n + i] = 1.0;
@@ -261,6 +294,12 @@ impl UdRls {
         self.r
     }
 
+    /// The forgetting factor used by the last (enabled) update: the configured lambda,
+    /// or the variable one of [`WindupGuard::VariableForgetting`].
+    pub fn last_forgetting(&self) -> f64 {
+        self.last_lambda
+    }
+
     /// The windup guard in use.
     pub fn windup(&self) -> &WindupGuard {
         &self.windup
@@ -277,7 +316,9 @@ impl UdRls {
             .sum()
     }
 
-    fn regularize(&mut self) {
+    #[inline]
+    /// Steps 2–6 of the update; `u_sum` is the current sum of the strictly-upper U.
+    fn regularize(&mut self, u_sum: f64) {
         let n = self.n;
         if let WindupGuard::ConstantTrace { max_trace } = self.windup {
             let tr = self.trace();
@@ -300,7 +341,7 @@ impl UdRls {
             }
         }
         if let (Some((lo, hi)), true) = (self.u_sum_bounds, n >= 2) {
-            let s = self.u_sum();
+            let s = u_sum;
             let target = s.clamp(lo, hi);
             if target != s && s.is_finite() {
                 let f = target / s;
@@ -318,11 +359,11 @@ impl UdRls {
             }
         }
         for d in self.d.iter_mut() {
-            *d = if d.is_nan() {
-                D_FLOOR
-            } else {
-                d.clamp(D_FLOOR, D_CEIL)
-            };
+            // f64::max returns the non-NaN operand, so a NaN becomes D_FLOOR; `clamp`
+            // would propagate the NaN.
+            #[allow(clippy::manual_clamp)]
+            let v = d.max(D_FLOOR).min(D_CEIL);
+            *d = v;
         }
     }
 }
@@ -339,11 +380,12 @@ impl Estimator for UdRls {
     /// Bierman's update (3-21) followed by the regularization steps listed on [`UdRls`].
     fn update(&mut self, phi: &[f64], y: f64) -> f64 {
         let n = self.n;
-        if phi.len() != n || !y.is_finite() || phi.iter().any(|v| !v.is_finite()) {
+        if phi.len() != n {
             return f64::NAN;
         }
-        let yhat: f64 = phi.iter().zip(&self.theta).map(|(a, b)| a * b).sum();
-        let err = y - yhat;
+        // A NaN or infinite phi_i or y always makes the error non-finite (0 * inf = NaN),
+        // so this one check rejects every non-finite sample.
+        let err = y - dot(phi, &self.theta);
         if !err.is_finite() {
             return f64::NAN;
         }
@@ -352,37 +394,77 @@ impl Estimator for UdRls {
         }
         // (3-21a, b): f = U^T phi, g = v = D f.
         for j in 0..n {
-            let col = &self.u[j * n..j * n + j];
-            let fj = phi[j] + col.iter().zip(&phi[..j]).map(|(a, b)| a * b).sum::<f64>();
+            let fj = phi[j] + dot(&self.u[j * n..j * n + j], &phi[..j]);
             self.f[j] = fj;
             self.g[j] = self.d[j] * fj;
         }
-        // (3-21c..g) with alpha_0 = lambda R.
-        let mut alpha = self.lambda * self.r;
+        let lam = match self.windup {
+            WindupGuard::VariableForgetting { sigma0, lambda_min } => {
+                // phi^T P phi = sum_j f_j d_j f_j.
+                let r: f64 = self.f.iter().zip(&self.g).map(|(f, g)| f * g).sum();
+                (1.0 - err * err / (sigma0 * (1.0 + r))).clamp(lambda_min, 1.0)
+            }
+            _ => self.lambda,
+        };
+        self.last_lambda = lam;
+        // (3-21c..g) with alpha_0 = lambda R; one division per column. The row sums of the
+        // new strictly-upper U are accumulated on the way for the chapter-6 U bound.
+        let track_u = self.u_sum_bounds.is_some();
+        self.row_sum.fill(0.0);
+        let mut alpha = lam * self.r;
+        let mut inv_old = 1.0 / alpha;
         for j in 0..n {
-            let a_old = alpha;
             let fj = self.f[j];
             let gj = self.g[j];
+            let a_old = alpha;
             alpha = a_old + fj * gj;
-            self.d[j] *= a_old / alpha;
-            let mu = -fj / a_old;
+            let inv = 1.0 / alpha;
+            self.d[j] *= a_old * inv;
+            let mu = -fj * inv_old;
+            inv_old = inv;
             let col = &mut self.u[j * n..j * n + j];
-            for (uij, ki) in col.iter_mut().zip(self.k[..j].iter_mut()) {
-                let old = *uij;
-                *uij = old + mu * *ki;
-                *ki += old * gj;
+            let k = &mut self.k[..j];
+            if track_u {
+                for ((uij, ki), si) in col
+                    .iter_mut()
+                    .zip(k.iter_mut())
+                    .zip(self.row_sum[..j].iter_mut())
+                {
+                    let old = *uij;
+                    let new = old + mu * *ki;
+                    *uij = new;
+                    *si += new;
+                    *ki += old * gj;
+                }
+            } else {
+                for (uij, ki) in col.iter_mut().zip(k.iter_mut()) {
+                    let old = *uij;
+                    *uij = old + mu * *ki;
+                    *ki += old * gj;
+                }
             }
             self.k[j] = gj;
         }
-        let gain = err / alpha;
-        if gain.is_finite() && self.k.iter().all(|k| (k * gain).is_finite()) {
+        // theta += K e / alpha_n, applied only if every increment is finite.
+        let gain = err * inv_old;
+        let mut check = 0.0;
+        for k in self.k.iter_mut() {
+            *k *= gain;
+            check += *k;
+        }
+        if check.is_finite() {
             for (t, k) in self.theta.iter_mut().zip(&self.k) {
-                *t += k * gain;
+                *t += k;
             }
         }
-        let inv_l = 1.0 / self.lambda;
+        let inv_l = 1.0 / lam;
         self.d.iter_mut().for_each(|d| *d *= inv_l);
-        self.regularize();
+        let u_sum = if track_u {
+            self.row_sum.iter().sum()
+        } else {
+            0.0
+        };
+        self.regularize(u_sum);
         debug_assert!(self.d.iter().all(|&d| d > 0.0), "UdRls: D lost positivity");
         err
     }
