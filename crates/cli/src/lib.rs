@@ -13,6 +13,7 @@ pub mod runlog;
 pub mod runner;
 pub mod runplot;
 pub mod scenario;
+pub mod thesis;
 pub mod traj;
 
 use clap::{Parser, Subcommand};
@@ -41,6 +42,8 @@ pub enum Command {
     Run(cmd::run::Args),
     /// Plot topics of an MCAP log (from any source) to PNG or SVG.
     Plot(cmd::plot::Args),
+    /// Reproduce the thesis figure by figure: run scripts/thesis/, check each claim, write REPORT.md.
+    Thesis(cmd::thesis::Args),
 }
 
 /// Parses the command line, runs the command, and maps errors to a non-zero exit code.
@@ -53,6 +56,7 @@ pub fn cli_main() -> std::process::ExitCode {
         Command::Bench(a) => cmd::bench::run(a),
         Command::Run(a) => cmd::run::run(a),
         Command::Plot(a) => cmd::plot::run(a),
+        Command::Thesis(a) => cmd::thesis::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -7,3 +7,4 @@ pub mod linearize;
 pub mod plot;
 pub mod replay;
 pub mod run;
+pub mod thesis;

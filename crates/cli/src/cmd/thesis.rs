@@ -1,0 +1,272 @@
+//! `hydrac thesis`: runs the thesis-reproduction scenarios of `scripts/thesis/` in-process
+//! (the same library path as `hydrac run`), checks every figure's claim against explicit,
+//! computed criteria, and writes `DIR/REPORT.md` with one plot per figure, the measured
+//! numbers, a verdict (reproduced, better, worse) and each run's controller compute time.
+//! `DIR/results.json` holds the same numbers for machines (the tests read it).
+//!
+//! The figure table (claims, criteria, run settings) lives in [`crate::thesis`].
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context as _;
+use serde_json::{json, Value};
+
+use crate::cmd::run::{summary, RunInfo};
+use crate::runlog::McapRecorder;
+use crate::runner::{self, EndReason, Layout, Outcome, Recorder, RunConfig, Sample};
+use crate::scenario::{self, Limits, Registry};
+use crate::thesis::{figures, runs, Ctx, RunDef, RunResult, Verdict};
+
+/// Arguments of `hydrac thesis`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Output directory: REPORT.md, results.json, plots, and one run directory per run.
+    #[arg(long, default_value = "runs/thesis")]
+    pub out: PathBuf,
+    /// Directory of the thesis scenarios.
+    #[arg(long, default_value = "scripts/thesis")]
+    pub scripts: PathBuf,
+    /// Shortened runs (each run's `quick` duration): for tests and a fast look.
+    #[arg(long)]
+    pub quick: bool,
+    /// Only these figures (comma separated ids, e.g. `fig4-2,fig5-31`); default all.
+    #[arg(long, value_delimiter = ',')]
+    pub only: Vec<String>,
+    /// Do not write the MCAP logs (summaries, plots and the report are still written).
+    #[arg(long)]
+    pub no_log: bool,
+}
+
+/// A recorder that keeps nothing (for `--no-log`).
+struct NullRecorder;
+
+impl Recorder for NullRecorder {
+    fn start(&mut self, _layout: &Layout) -> anyhow::Result<()> {
+        Ok(())
+    }
+    fn record(&mut self, _s: &Sample<'_>) -> anyhow::Result<()> {
+        Ok(())
+    }
+    fn finish(&mut self) -> anyhow::Result<()> {
+        Ok(())
+    }
+}
+
+/// Runs one scenario of the table into `dir`.
+fn run_one(def: &RunDef, args: &Args, dir: &Path) -> anyhow::Result<RunResult> {
+    let path = args.scripts.join(def.script);
+    let file = path.display().to_string();
+    let source = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read the thesis scenario {file}"))?;
+    let mut overrides: Vec<(String, String)> = def
+        .sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    if args.quick {
+        overrides.push(("duration_s".into(), format!("{:.3}", def.quick_s)));
+    }
+    let registry = Registry::builtin();
+    let sc = scenario::load(&file, &source, &overrides, &registry, Limits::default())
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let info = RunInfo {
+        file: file.clone(),
+        plant: sc.plant_name.clone(),
+        seed: sc.seed,
+        duration_s: sc.duration_s,
+        windows: sc.windows.clone(),
+        params: sc.params.clone(),
+        kinds: sc
+            .loops
+            .iter()
+            .flat_map(|l| l.signals.iter().map(|s| (s.clone(), l.kind.clone())))
+            .collect(),
+    };
+    let cfg = RunConfig::default();
+    let mut progress = |_k: u64, _n: u64| {};
+    let out: Outcome = if args.no_log {
+        runner::run(sc, &mut NullRecorder, &cfg, &mut progress)?
+    } else {
+        let mut rec = McapRecorder::create(&dir.join("run.mcap"))?;
+        runner::run(sc, &mut rec, &cfg, &mut progress)?
+    };
+    let sum = summary(&info, &out);
+    std::fs::write(
+        dir.join("summary.json"),
+        serde_json::to_string_pretty(&sum)? + "\n",
+    )
+    .with_context(|| format!("cannot write {}/summary.json", dir.display()))?;
+    if let Err(e) = crate::runplot::plot_run(dir, &out) {
+        eprintln!("warning: plots of {} not written: {e:#}", def.id);
+    }
+    if let EndReason::Fault { t_s, message } = &out.end {
+        eprintln!("{}: fault at t = {t_s:.3} s: {message}", def.id);
+    }
+    Ok(RunResult {
+        outcome: out,
+        summary: sum,
+    })
+}
+
+fn fmt_ns(v: &Value) -> String {
+    match v.as_f64() {
+        Some(x) => format!("{:.1}", x / 1000.0),
+        None => "-".into(),
+    }
+}
+
+/// Runs `hydrac thesis`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let figs = figures();
+    let selected: Vec<_> = figs
+        .iter()
+        .filter(|f| args.only.is_empty() || args.only.iter().any(|o| o == f.id))
+        .collect();
+    if selected.is_empty() {
+        anyhow::bail!(
+            "--only {}: no such figure\nfigures: {}",
+            args.only.join(","),
+            figs.iter().map(|f| f.id).collect::<Vec<_>>().join(", ")
+        );
+    }
+    let table = runs();
+    let mut needed: Vec<&str> = Vec::new();
+    for f in &selected {
+        for r in f.runs {
+            if !needed.contains(r) {
+                needed.push(r);
+            }
+        }
+    }
+    std::fs::create_dir_all(args.out.join("plots"))
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let mut results: BTreeMap<String, RunResult> = BTreeMap::new();
+    for id in &needed {
+        let def = table
+            .iter()
+            .find(|d| d.id == *id)
+            .with_context(|| format!("the figure table names an unknown run `{id}`"))?;
+        eprintln!("thesis: running {} ({})", def.id, def.script);
+        let r = run_one(def, &args, &args.out.join("runs").join(def.id))?;
+        results.insert(def.id.to_string(), r);
+    }
+    let ctx = Ctx { runs: &results };
+
+    let mut md = String::new();
+    md.push_str("# hydrac reproduces Wu's thesis, figure by figure\n\n");
+    md.push_str(
+        "Generated by `hydrac thesis` from the scenarios in `scripts/thesis/`; every number \
+         below is computed from the runs, every verdict from the stated criterion. \
+         *Reproduced*: the thesis' claim holds in our simulation. *Better*: it holds and a \
+         stricter bound, stated per figure, holds too. *Worse*: the claim does not hold; the \
+         reason is given.\n\n",
+    );
+    if args.quick {
+        md.push_str(
+            "**Quick mode**: runs were shortened; windows past a run's end are absent.\n\n",
+        );
+    }
+    md.push_str("| figure | claim | measured | verdict |\n|---|---|---|---|\n");
+    let mut evals = Vec::new();
+    for f in &selected {
+        let e = (f.eval)(&ctx);
+        md.push_str(&format!(
+            "| [{}](#{}) | {} | {} | **{}** |\n",
+            f.id,
+            f.id.replace('.', ""),
+            f.short,
+            e.headline,
+            e.verdict.word()
+        ));
+        evals.push((f, e));
+    }
+    md.push('\n');
+
+    let mut json_figs = serde_json::Map::new();
+    for (f, e) in &evals {
+        md.push_str(&format!("## {}\n\n{}\n\n", f.id, f.title));
+        md.push_str(&format!("**Thesis.** {}\n\n", f.claim));
+        md.push_str(&format!("**Setting.** {}\n\n", f.setting));
+        md.push_str(&format!("**Criterion.** {}\n\n", e.criterion));
+        md.push_str("| quantity | value |\n|---|---|\n");
+        for (k, v) in &e.measured {
+            md.push_str(&format!("| {k} | {v} |\n"));
+        }
+        md.push_str(&format!(
+            "\n**Verdict: {}.** {}\n\n",
+            e.verdict.word(),
+            e.why
+        ));
+        // The plot: the figure's own comparison plot, else the main run's response.
+        let png = format!("{}.png", f.id);
+        let dst = args.out.join("plots").join(&png);
+        let drawn = (f.plot)(&ctx, &dst);
+        match drawn {
+            Ok(true) => md.push_str(&format!("![{}](plots/{png})\n\n", f.id)),
+            Ok(false) => {}
+            Err(err) => eprintln!("warning: plot of {} not drawn: {err:#}", f.id),
+        }
+        md.push_str("Controller compute time per sample (all loops of the run):\n\n");
+        md.push_str("| run | script and settings | end | mean µs | p99 µs | max µs |\n|---|---|---|---|---|---|\n");
+        for r in f.runs {
+            if let (Some(res), Some(def)) = (results.get(*r), table.iter().find(|d| d.id == *r)) {
+                let c = &res.summary["controller_ns"];
+                let sets = def
+                    .sets
+                    .iter()
+                    .map(|(k, v)| format!("{k}={v}"))
+                    .collect::<Vec<_>>()
+                    .join(" ");
+                md.push_str(&format!(
+                    "| {} | `{}` {} | {} | {} | {} | {} |\n",
+                    def.id,
+                    def.script,
+                    sets,
+                    ctx.end_note(def.id),
+                    fmt_ns(&c["mean_ns"]),
+                    fmt_ns(&c["p99_ns"]),
+                    fmt_ns(&c["max_ns"])
+                ));
+            }
+        }
+        md.push('\n');
+        json_figs.insert(
+            f.id.to_string(),
+            json!({
+                "verdict": e.verdict.word(),
+                "values": e.values,
+                "headline": e.headline,
+                "why": e.why,
+            }),
+        );
+    }
+    md.push_str(&crate::thesis::machine_note());
+    std::fs::write(args.out.join("REPORT.md"), md)
+        .with_context(|| format!("cannot write {}/REPORT.md", args.out.display()))?;
+    let mut runs_json = serde_json::Map::new();
+    for (id, r) in &results {
+        runs_json.insert(
+            id.clone(),
+            json!({"end": r.summary["end"], "controller_ns": r.summary["controller_ns"]}),
+        );
+    }
+    std::fs::write(
+        args.out.join("results.json"),
+        serde_json::to_string_pretty(
+            &json!({"quick": args.quick, "figures": json_figs, "runs": runs_json}),
+        )? + "\n",
+    )?;
+    let worse = evals
+        .iter()
+        .filter(|(_, e)| e.verdict == Verdict::Worse)
+        .count();
+    println!(
+        "thesis: {} figures, {} worse; wrote {}/REPORT.md",
+        evals.len(),
+        worse,
+        args.out.display()
+    );
+    Ok(())
+}

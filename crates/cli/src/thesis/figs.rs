@@ -1,0 +1,583 @@
+//! The figures of the report: the runs they need, the thesis' claim in our words, the
+//! criterion, and the measurement. Thresholds are the thesis' target table
+//! (`thesis-numbers.md`) where it gives one; every other threshold is stated with its
+//! figure.
+
+use std::path::Path;
+
+use super::{
+    decimate, max_err, plot_compare, plot_curves, sig, step_size, Ctx, Eval, Figure, LoopView,
+    RunDef, Verdict,
+};
+
+/// (4-7) recomputed (thesis-numbers.md), for theta in rad and the spool in m.
+const ARX_4_7: [(&str, f64); 6] = [
+    ("a1", -2.965052),
+    ("a2", 2.938502),
+    ("a3", -0.973449),
+    ("b0", 0.0029540),
+    ("b1", 0.0117321),
+    ("b2", 0.0029146),
+];
+
+/// The runs of the report.
+pub fn runs() -> Vec<RunDef> {
+    let r = |id, script, sets, quick_s| RunDef {
+        id,
+        script,
+        sets,
+        quick_s,
+    };
+    vec![
+        r("fig4-2", "fig4-2.rhai", &[], 4.0),
+        r("fig4-19", "fig4-19.rhai", &[], 4.0),
+        r("fig4-9", "fig4-9.rhai", &[], 7.0),
+        r("fig4-20", "fig4-20.rhai", &[], 7.0),
+        r("fig4-10", "fig4-10.rhai", &[], 7.0),
+        r("fig4-21", "fig4-21.rhai", &[], 7.0),
+        r("fig4-12", "fig4-12.rhai", &[], 9.0),
+        r("fig4-22", "fig4-22.rhai", &[], 9.0),
+        r("fig5-31", "fig5-31.rhai", &[], 10.0),
+        r("best-fig5-31", "best/fig5-31.rhai", &[], 10.0),
+    ]
+}
+
+/// The figures of the report, in order.
+pub fn figures() -> Vec<Figure> {
+    vec![
+        Figure {
+            id: "fig4-2",
+            title: "SISO GPC joint step, link 2, no prior model (Figs. 4-2, 4-3)",
+            short: "no overshoot, no offset; model = (4-7) by 1.8 s",
+            claim: "Started with no knowledge of the plant ((4-8a)) and tuned as (4-8b), GPC \
+                    steps link 2 fast, without overshoot and without steady-state offset, for \
+                    steps of different sizes; the on-line estimates settle by about 1.8 s on \
+                    the values of the ZOH model (4-7).",
+            setting: "`scripts/thesis/fig4-2.rhai`: ±5° learning steps around −60° until 2 s, \
+                      then steps of 20°, 20°, 10° and 20°; link 1 unactuated (spool 0).",
+            runs: &["fig4-2"],
+            eval: eval_4_2,
+            plot: |c, p| plot_compare(c, p, "Fig. 4-2: SISO GPC, link 2", &[("fig4-2", "theta2", "GPC theta2")]),
+        },
+        Figure {
+            id: "fig4-19",
+            title: "SISO MVC joint step, link 2 (Fig. 4-19)",
+            short: "MVC smooth, no overshoot, slower than GPC",
+            claim: "Adaptive MVC with (4-14) steps link 2 smoothly and without overshoot, but \
+                    much more slowly than GPC in Fig. 4-2.",
+            setting: "`scripts/thesis/fig4-19.rhai`: the set-points of fig4-2.rhai.",
+            runs: &["fig4-19", "fig4-2"],
+            eval: eval_4_19,
+            plot: |c, p| {
+                plot_compare(
+                    c,
+                    p,
+                    "Fig. 4-19: MVC vs GPC, link 2 steps",
+                    &[("fig4-19", "theta2", "MVC"), ("fig4-2", "theta2", "GPC")],
+                )
+            },
+        },
+        Figure {
+            id: "fig4-9",
+            title: "Payload 0 → 40 → 0 kg at 4 s and 8 s: GPC (Fig. 4-9) vs MVC (Fig. 4-20)",
+            short: "GPC rejects the load at once, as good with 40 kg; MVC oscillates",
+            claim: "GPC rejects a sudden 40 kg payload (and its removal) immediately, and its \
+                    step response with the load is as good as without; MVC under the same \
+                    change oscillates (Fig. 4-20).",
+            setting: "`fig4-9.rhai` (GPC) and `fig4-20.rhai` (MVC): identical 15° steps at 2 s \
+                      (no load), 6 s (40 kg) and 10 s (no load); constant set-point over the \
+                      change windows [4, 6) s and [8, 10) s.",
+            runs: &["fig4-9", "fig4-20"],
+            eval: |c| eval_change(c, "fig4-9", "fig4-20", "step loaded", "40 kg"),
+            plot: |c, p| {
+                plot_compare(
+                    c,
+                    p,
+                    "Figs. 4-9 / 4-20: payload 0 -> 40 -> 0 kg at 4 s, 8 s",
+                    &[("fig4-9", "theta2", "GPC"), ("fig4-20", "theta2", "MVC")],
+                )
+            },
+        },
+        Figure {
+            id: "fig4-10",
+            title: "Compliance 2.2e-12 → 4.4e-11 (4 s) → 1.1e-14 m⁵/N (8 s): GPC (Fig. 4-10) vs MVC (Fig. 4-21)",
+            short: "GPC rejects compliance changes; MVC does not adapt as well",
+            claim: "GPC copes with the 20-fold softer and then 4000-fold stiffer lines as it \
+                    does with the payload; MVC adapts less well (Fig. 4-21).",
+            setting: "`fig4-10.rhai` (GPC) and `fig4-21.rhai` (MVC): the steps of fig4-9.rhai, \
+                      C2 changed at 4 s and 8 s.",
+            runs: &["fig4-10", "fig4-21"],
+            eval: |c| eval_change(c, "fig4-10", "fig4-21", "step soft", "C2 = 4.4e-11"),
+            plot: |c, p| {
+                plot_compare(
+                    c,
+                    p,
+                    "Figs. 4-10 / 4-21: compliance changes at 4 s, 8 s",
+                    &[("fig4-10", "theta2", "GPC"), ("fig4-21", "theta2", "MVC")],
+                )
+            },
+        },
+        Figure {
+            id: "fig4-12",
+            title: "Ramp tracking, link 2: GPC (Fig. 4-12) vs MVC (Fig. 4-22)",
+            short: "GPC: no ramp steady-state error; MVC: a steady-state error",
+            claim: "Thanks to its integral action GPC follows a ramp with no steady-state \
+                    error; MVC with (4-14) keeps a steady-state error on the same ramp.",
+            setting: "`fig4-12.rhai` (GPC), `fig4-22.rhai` (MVC): 10° learning step at 0.5 s, \
+                      then −5°/s from 3 s to 9 s; steady-state error = mean error over \
+                      [5, 9) s.",
+            runs: &["fig4-12", "fig4-22"],
+            eval: eval_ramp,
+            plot: |c, p| {
+                plot_compare(
+                    c,
+                    p,
+                    "Figs. 4-12 / 4-22: ramp tracking",
+                    &[("fig4-12", "theta2", "GPC"), ("fig4-22", "theta2", "MVC")],
+                )
+            },
+        },
+        Figure {
+            id: "fig5-31",
+            title: "Hybrid: 1500 N along x, y on a trajectory, MIMO GPC (Figs. 5-31 .. 5-33)",
+            short: "after learning |fx − 1500| ≤ 20 N, |y − y_ref| ≤ 1 mm",
+            claim: "One MIMO GPC on (fx, y), tuned N2 = 17, λc = 1, λr = 0.3, λf = 0.999 for \
+                    both channels, holds 1500 N against a stiff wall (k = 1e4 N/m) while the \
+                    tip moves along the wall from t = 5 s; after the learning phase the force \
+                    error stays within 20 N and the position error within 1 mm.",
+            setting: "`fig5-31.rhai`: the thesis' start (θ1 = 100°, θ2 = −90°) with the wall \
+                      moved to x = 0.66116 m so the start is exactly 1500 N; y goes 0.1 m up \
+                      in 4 s and back in 4 s from t = 5 s.",
+            runs: &["fig5-31"],
+            eval: |c| eval_hybrid(c, "fig5-31"),
+            plot: |c, p| plot_hybrid(c, p, "fig5-31"),
+        },
+        Figure {
+            id: "best-fig5-31",
+            title: "Beyond the thesis: the hybrid task with hydrac's own settings",
+            short: "hydrac's best: within 10 N and 0.5 mm?",
+            claim: "Not a thesis claim: the same hybrid task and bounds as Fig. 5-31, with \
+                    hydrac's own settings (see the script), aiming at 10 N and 0.5 mm.",
+            setting: "`scripts/thesis/best/fig5-31.rhai`.",
+            runs: &["best-fig5-31"],
+            eval: |c| eval_hybrid(c, "best-fig5-31"),
+            plot: |c, p| plot_hybrid(c, p, "best-fig5-31"),
+        },
+    ]
+}
+
+const POST_STEPS: [&str; 4] = ["step 2 s", "step 4 s", "step 6 s", "step 8 s"];
+
+/// Worst overshoot and worst steady-state error relative to the step over the post-learning
+/// step windows of a run; (overshoot %, |sse|/|step| %, number of steps).
+fn step_quality(c: &Ctx<'_>, id: &str) -> Option<(f64, f64, usize)> {
+    let v = c.loop_view(id, "theta2")?;
+    let mut os = 0.0f64;
+    let mut sse = 0.0f64;
+    let mut n = 0;
+    for w in POST_STEPS {
+        let Some(m) = c.window(id, "theta2", w) else {
+            continue;
+        };
+        let (t0, t1) = (m["t0_s"].as_f64()?, m["t1_s"].as_f64()?);
+        // Only windows the run covers fully: a cut window has no steady state yet.
+        if c.t(id)?.last().copied().unwrap_or(0.0) < t1 - 0.01 {
+            continue;
+        }
+        let d = step_size(&v, t0, t1)?;
+        os = os.max(m["overshoot_pct"].as_f64().unwrap_or(f64::INFINITY));
+        sse = sse.max(100.0 * m["steady_state_error"].as_f64()?.abs() / d.abs());
+        n += 1;
+    }
+    (n > 0).then_some((os, sse, n))
+}
+
+fn eval_4_2(c: &Ctx<'_>) -> Eval {
+    let crit = "overshoot < 2 % and |steady-state error| < 0.1 % of the step on every \
+                post-learning step (t > 2 s); every estimate a1..b2 within 10 % of (4-7) \
+                (the loop sees rad and spool m, (4-7)'s units) at t = 2 s. Better: the estimates \
+                are within 10 % already at t = 1.5 s.";
+    let Some((os, sse, n)) = step_quality(c, "fig4-2") else {
+        return Eval::missing(crit, &c.why_missing("fig4-2"));
+    };
+    let mut e = Eval::new(crit);
+    e.num(
+        "overshoot_pct",
+        &format!("worst overshoot over {n} steps"),
+        os,
+        "%",
+    );
+    e.num("sse_pct", "worst |steady-state error| / step", sse, "%");
+    let est_ok = |t_s: f64, e: &mut Eval, rows: bool| -> Option<(bool, f64)> {
+        let th = c.theta_at("fig4-2", "theta2", t_s)?;
+        let mut worst = 0.0f64;
+        for (label, reference) in ARX_4_7 {
+            // The loop sees radians (scale π/180) and the spool in metres: (4-7)'s units.
+            let want = reference;
+            let got = th.iter().find(|(l, _)| l == label)?.1;
+            let rel = (got - want).abs() / want.abs();
+            worst = worst.max(rel);
+            if rows {
+                e.row(
+                    &format!("{label} at {t_s} s (ref {})", sig(want)),
+                    format!("{} ({:+.1} %)", sig(got), 100.0 * (got - want) / want.abs()),
+                );
+            }
+        }
+        Some((worst <= 0.10, worst))
+    };
+    let Some((at2, worst2)) = est_ok(2.0, &mut e, true) else {
+        return Eval::missing(e.criterion, "no estimates of theta2 at t = 2 s");
+    };
+    let (at15, worst15) = est_ok(1.5, &mut e, false).unwrap_or((false, f64::NAN));
+    e.num(
+        "est_worst_rel_2s",
+        "worst estimate error at 2 s",
+        100.0 * worst2,
+        "%",
+    );
+    e.num(
+        "est_worst_rel_1_5s",
+        "worst estimate error at 1.5 s",
+        100.0 * worst15,
+        "%",
+    );
+    if let Some(l) = c.wnum("fig4-2", "theta2", "learning", "max_abs_error") {
+        e.num(
+            "learning_max_err",
+            "max |error| while learning (0–2 s)",
+            l,
+            "deg",
+        );
+    }
+    let steps_ok = os < 2.0 && sse < 0.1;
+    let claim = steps_ok && at2;
+    e.verdict = Verdict::from(claim, at15);
+    e.headline = format!(
+        "overshoot {}%, offset {}% of step; estimates within {}% at 2 s",
+        sig(os),
+        sig(sse),
+        sig(100.0 * worst2)
+    );
+    e.why = match (steps_ok, at2) {
+        (true, true) if at15 => "every bound holds, and the model is already within 10 % at 1.5 s, earlier than the thesis' 1.8 s.".into(),
+        (true, true) => "every bound holds.".into(),
+        (false, _) => format!(
+            "the step bounds fail (overshoot {} %, offset {} % of the step).",
+            sig(os),
+            sig(sse)
+        ),
+        (true, false) => format!(
+            "the steps are clean, but at 2 s the worst estimate is {} % from (4-7): the b-coefficients \
+             of a third-order model of a closed loop with little excitation are weakly determined \
+             (their sum, the DC gain, is what the data pin down).",
+            sig(100.0 * worst2)
+        ),
+    };
+    e
+}
+
+fn eval_4_19(c: &Ctx<'_>) -> Eval {
+    let crit = "MVC's worst overshoot < 2 % on the post-learning steps, and MVC's 2 % settling \
+                time on the step at 2 s longer than GPC's (fig4-2).";
+    let (Some((os, sse, n)), Some(ts_m), Some(ts_g)) = (
+        step_quality(c, "fig4-19"),
+        c.wnum("fig4-19", "theta2", "step 2 s", "settling_time_s"),
+        c.wnum("fig4-2", "theta2", "step 2 s", "settling_time_s"),
+    ) else {
+        return Eval::missing(
+            crit,
+            &format!(
+                "{}; {} (or a step did not settle within its window)",
+                c.why_missing("fig4-19"),
+                c.why_missing("fig4-2")
+            ),
+        );
+    };
+    let mut e = Eval::new(crit);
+    e.num(
+        "mvc_overshoot_pct",
+        &format!("MVC worst overshoot over {n} steps"),
+        os,
+        "%",
+    );
+    e.num(
+        "mvc_sse_pct",
+        "MVC worst |steady-state error| / step",
+        sse,
+        "%",
+    );
+    e.num("mvc_settle_s", "MVC settling time, step at 2 s", ts_m, "s");
+    e.num("gpc_settle_s", "GPC settling time, step at 2 s", ts_g, "s");
+    let ok = os < 2.0 && ts_m > ts_g;
+    e.verdict = Verdict::from(ok, false);
+    e.headline = format!(
+        "MVC overshoot {}%, settles in {} s vs GPC {} s",
+        sig(os),
+        sig(ts_m),
+        sig(ts_g)
+    );
+    e.why = if ok {
+        format!(
+            "MVC is overshoot-free and {:.1}× slower than GPC.",
+            ts_m / ts_g
+        )
+    } else if os >= 2.0 {
+        format!("MVC overshoots by {} %.", sig(os))
+    } else {
+        "MVC settles no slower than GPC here.".into()
+    };
+    e
+}
+
+/// GPC vs MVC over the change windows, and GPC's step with the change vs without.
+fn eval_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str, what: &str) -> Eval {
+    let crit = format!(
+        "GPC's IAE lower than MVC's over each change window present ([4, 6) s and [8, 10) s); \
+         GPC's step with {what} (\"{changed_step}\") overshoots < 2 % and has an IAE at most \
+         1.25× that of the same step before the change (\"step unloaded\")."
+    );
+    let mut e = Eval::new(crit.clone());
+    let mut all_lower = true;
+    let mut windows = 0;
+    for w in ["change 4 s", "change 8 s"] {
+        let (Some(g), Some(m)) = (
+            c.wnum(gpc, "theta2", w, "iae"),
+            c.wnum(mvc, "theta2", w, "iae"),
+        ) else {
+            continue;
+        };
+        windows += 1;
+        let key = w.replace(' ', "_");
+        e.num(
+            &format!("gpc_iae_{key}"),
+            &format!("GPC IAE, {w} window"),
+            g,
+            "deg·s",
+        );
+        e.num(
+            &format!("mvc_iae_{key}"),
+            &format!("MVC IAE, {w} window"),
+            m,
+            "deg·s",
+        );
+        if let (Some(gm), Some(mm)) = (
+            c.wnum(gpc, "theta2", w, "max_abs_error"),
+            c.wnum(mvc, "theta2", w, "max_abs_error"),
+        ) {
+            e.row(
+                &format!("max |error|, {w}: GPC / MVC"),
+                format!("{} / {} deg", sig(gm), sig(mm)),
+            );
+        }
+        all_lower &= g < m;
+    }
+    let (Some(iae0), Some(iae1), Some(os1)) = (
+        c.wnum(gpc, "theta2", "step unloaded", "iae"),
+        c.wnum(gpc, "theta2", changed_step, "iae"),
+        c.wnum(gpc, "theta2", changed_step, "overshoot_pct"),
+    ) else {
+        return Eval::missing(
+            crit,
+            &format!("{}; {}", c.why_missing(gpc), c.why_missing(mvc)),
+        );
+    };
+    if windows == 0 {
+        return Eval::missing(crit, "no change window in the runs");
+    }
+    e.num(
+        "gpc_step_iae_before",
+        "GPC step IAE before the change",
+        iae0,
+        "deg·s",
+    );
+    e.num(
+        "gpc_step_iae_changed",
+        &format!("GPC step IAE with {what}"),
+        iae1,
+        "deg·s",
+    );
+    e.num(
+        "gpc_step_overshoot_changed",
+        &format!("GPC step overshoot with {what}"),
+        os1,
+        "%",
+    );
+    if let Some(ctrl) = c.ctrl_mean_ns(gpc) {
+        e.values.insert("gpc_ctrl_mean_ns".into(), ctrl);
+    }
+    let as_good = os1 < 2.0 && iae1 <= 1.25 * iae0;
+    e.verdict = Verdict::from(all_lower && as_good, false);
+    let ratio: Vec<String> = ["change_4_s", "change_8_s"]
+        .iter()
+        .filter_map(|k| {
+            Some(format!(
+                "{:.2}",
+                e.values.get(&format!("mvc_iae_{k}"))? / e.values.get(&format!("gpc_iae_{k}"))?
+            ))
+        })
+        .collect();
+    e.headline = format!(
+        "MVC/GPC IAE over change windows: {}; GPC step IAE with change / before: {:.2}",
+        ratio.join(", "),
+        iae1 / iae0
+    );
+    e.why = match (all_lower, as_good) {
+        (true, true) => "GPC does better than MVC over every change window, and its step with the change is as good as before it.".into(),
+        (false, _) => "MVC's IAE is not higher than GPC's over every change window.".into(),
+        (true, false) => format!(
+            "GPC beats MVC over the change windows, but its step with {what} is worse than before it (IAE ×{:.2}, overshoot {} %).",
+            iae1 / iae0,
+            sig(os1)
+        ),
+    };
+    e
+}
+
+fn eval_ramp(c: &Ctx<'_>) -> Eval {
+    let crit = "|GPC's steady-state (mean) error over the ramp [5, 9) s| < 1 % of MVC's.";
+    let (Some(g), Some(m)) = (
+        c.wnum("fig4-12", "theta2", "ramp", "steady_state_error"),
+        c.wnum("fig4-22", "theta2", "ramp", "steady_state_error"),
+    ) else {
+        return Eval::missing(
+            crit,
+            &format!("{}; {}", c.why_missing("fig4-12"), c.why_missing("fig4-22")),
+        );
+    };
+    let mut e = Eval::new(crit);
+    e.num("gpc_ramp_sse", "GPC mean error on the ramp", g, "deg");
+    e.num("mvc_ramp_sse", "MVC mean error on the ramp", m, "deg");
+    for (id, who) in [("fig4-12", "GPC"), ("fig4-22", "MVC")] {
+        if let Some(x) = c.wnum(id, "theta2", "ramp", "max_abs_error") {
+            e.row(
+                &format!("{who} max |error| on the ramp"),
+                format!("{} deg", sig(x)),
+            );
+        }
+    }
+    let ratio = g.abs() / m.abs();
+    e.num("ratio_pct", "|GPC| / |MVC|", 100.0 * ratio, "%");
+    e.verdict = Verdict::from(ratio < 0.01, false);
+    e.headline = format!(
+        "ramp error GPC {} deg, MVC {} deg ({}%)",
+        sig(g),
+        sig(m),
+        sig(100.0 * ratio)
+    );
+    e.why = if ratio < 0.01 {
+        "GPC's ramp error is negligible next to MVC's, which lags the ramp.".into()
+    } else {
+        format!(
+            "GPC's mean ramp error is {} % of MVC's, above the 1 % bound.",
+            sig(100.0 * ratio)
+        )
+    };
+    e
+}
+
+/// After t = 5 s: max force error and max y error.
+fn hybrid_errors(c: &Ctx<'_>, id: &str) -> Option<(f64, f64, f64, f64)> {
+    let fx = c.loop_view(id, "fx")?;
+    let y = c.loop_view(id, "y")?;
+    let t_end = *fx.t_s.last()? + 1e-3;
+    let f_max = max_err(&fx, 5.0, t_end)?;
+    let y_max = max_err(&y, 5.0, t_end)?;
+    let f_learn = max_err(&fx, 0.0, 5.0)?;
+    let t_end_y = t_end;
+    let _ = t_end_y;
+    let y_rms = rms_err(&y, 5.0, t_end)?;
+    Some((f_max, y_max, f_learn, y_rms))
+}
+
+fn rms_err(v: &LoopView<'_>, t0_s: f64, t1_s: f64) -> Option<f64> {
+    let (mut s, mut n) = (0.0, 0usize);
+    for k in 0..v.t_s.len() {
+        if v.t_s[k] >= t0_s - 1e-9 && v.t_s[k] < t1_s - 1e-9 {
+            s += (v.sp[k] - v.y[k]).powi(2);
+            n += 1;
+        }
+    }
+    (n > 0).then(|| (s / n as f64).sqrt())
+}
+
+fn eval_hybrid(c: &Ctx<'_>, id: &str) -> Eval {
+    let crit = "after t = 5 s: max |fx − 1500 N| ≤ 20 N and max |y − y_ref| ≤ 1 mm (the thesis' \
+                numbers). Better: ≤ 10 N and ≤ 0.5 mm.";
+    let Some((f, y, fl, yr)) = hybrid_errors(c, id) else {
+        return Eval::missing(crit, &c.why_missing(id));
+    };
+    let mut e = Eval::new(crit);
+    e.num("fx_max_err_n", "max |fx − 1500 N| after 5 s", f, "N");
+    e.num(
+        "y_max_err_mm",
+        "max |y − y_ref| after 5 s",
+        1000.0 * y,
+        "mm",
+    );
+    e.num("y_rms_err_mm", "RMS y error after 5 s", 1000.0 * yr, "mm");
+    e.num(
+        "fx_max_err_learning_n",
+        "max |fx − 1500 N| while learning (0–5 s)",
+        fl,
+        "N",
+    );
+    if let Some(ns) = c.ctrl_mean_ns(id) {
+        e.values.insert("ctrl_mean_ns".into(), ns);
+    }
+    let claim = f <= 20.0 && y <= 1e-3;
+    let better = f <= 10.0 && y <= 0.5e-3;
+    e.verdict = Verdict::from(claim, better);
+    e.headline = format!("{} N, {} mm", sig(f), sig(1000.0 * y));
+    e.why = match (claim, better) {
+        (true, true) => "both errors are within the stricter 10 N / 0.5 mm bounds.".into(),
+        (true, false) => "both errors are within the thesis' bounds.".into(),
+        _ => format!(
+            "{}{}",
+            if f > 20.0 {
+                format!("the force error reaches {} N (> 20 N). ", sig(f))
+            } else {
+                String::new()
+            },
+            if y > 1e-3 {
+                format!(
+                    "The position error reaches {} mm (> 1 mm).",
+                    sig(1000.0 * y)
+                )
+            } else {
+                String::new()
+            }
+        ),
+    };
+    e
+}
+
+fn plot_hybrid(c: &Ctx<'_>, dst: &Path, id: &str) -> anyhow::Result<bool> {
+    let (Some(fx), Some(y)) = (c.loop_view(id, "fx"), c.loop_view(id, "y")) else {
+        return Ok(false);
+    };
+    let t = decimate(fx.t_s);
+    let ey_mm: Vec<f64> =
+        y.sp.iter()
+            .zip(y.y)
+            .map(|(s, m)| 1000.0 * (s - m))
+            .collect();
+    plot_curves(
+        dst,
+        &format!("{id}: hybrid force (x) / position (y), MIMO GPC"),
+        &[
+            (
+                "fx: set-point and contact force (N)".into(),
+                vec![
+                    ("set-point".into(), t.clone(), decimate(fx.sp)),
+                    ("fx".into(), t.clone(), decimate(fx.y)),
+                ],
+            ),
+            (
+                "y tracking error y_ref - y (mm)".into(),
+                vec![("y error".into(), t, decimate(&ey_mm))],
+            ),
+        ],
+    )?;
+    Ok(true)
+}

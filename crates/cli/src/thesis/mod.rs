@@ -1,0 +1,426 @@
+//! The thesis-reproduction table behind `hydrac thesis`: which runs to make (script and
+//! `--set` overrides), and per figure the thesis' claim in our words, the criterion that
+//! decides the verdict, and the function that measures it from the runs.
+//!
+//! Units: the loops log degrees (joint angles), metres (tip position) and newtons (contact
+//! force); commands are spool displacements in metres. Criteria are stated in those units.
+
+mod figs;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde_json::Value;
+
+use crate::runner::Outcome;
+use crate::runplot::{plot_panels, Line, Panel};
+
+pub use figs::{figures, runs};
+
+/// One run of the table: a script with overrides.
+#[derive(Debug, Clone, Copy)]
+pub struct RunDef {
+    /// Run id, also its directory name under `DIR/runs/`.
+    pub id: &'static str,
+    /// Script file name inside the scripts directory.
+    pub script: &'static str,
+    /// `--set` overrides.
+    pub sets: &'static [(&'static str, &'static str)],
+    /// Duration in `--quick` mode, s.
+    pub quick_s: f64,
+}
+
+/// A finished run: its outcome (all series) and its summary.json.
+pub struct RunResult {
+    /// Everything the runner returned.
+    pub outcome: Outcome,
+    /// The summary, as `hydrac run` writes it.
+    pub summary: Value,
+}
+
+/// How a figure came out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// The claim holds in our simulation.
+    Reproduced,
+    /// The claim holds and so does the stricter bound stated with it.
+    Better,
+    /// The claim does not hold (or could not be measured).
+    Worse,
+}
+
+impl Verdict {
+    /// The report's word.
+    pub fn word(self) -> &'static str {
+        match self {
+            Verdict::Reproduced => "reproduced",
+            Verdict::Better => "better",
+            Verdict::Worse => "worse",
+        }
+    }
+
+    /// From the claim's and the stricter bound's outcomes.
+    pub fn from(claim: bool, stricter: bool) -> Verdict {
+        match (claim, stricter) {
+            (true, true) => Verdict::Better,
+            (true, false) => Verdict::Reproduced,
+            _ => Verdict::Worse,
+        }
+    }
+}
+
+/// A figure's evaluation.
+#[derive(Debug, Clone)]
+pub struct Eval {
+    /// The criterion, with its thresholds.
+    pub criterion: String,
+    /// Rows of (quantity, value) for the report.
+    pub measured: Vec<(String, String)>,
+    /// Key numbers for results.json.
+    pub values: BTreeMap<String, f64>,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// Why, in one or two sentences computed from the numbers.
+    pub why: String,
+    /// The one-cell summary for the report's table.
+    pub headline: String,
+}
+
+impl Eval {
+    /// A start with the criterion.
+    pub fn new(criterion: impl Into<String>) -> Eval {
+        Eval {
+            criterion: criterion.into(),
+            measured: Vec::new(),
+            values: BTreeMap::new(),
+            verdict: Verdict::Worse,
+            why: String::new(),
+            headline: String::new(),
+        }
+    }
+
+    /// Records a number under `key` and a report row.
+    pub fn num(&mut self, key: &str, label: &str, v: f64, unit: &str) {
+        self.values.insert(key.to_string(), v);
+        self.measured
+            .push((label.to_string(), format!("{} {unit}", sig(v))));
+    }
+
+    /// A report row only.
+    pub fn row(&mut self, label: &str, text: impl Into<String>) {
+        self.measured.push((label.to_string(), text.into()));
+    }
+
+    /// The evaluation of a figure whose runs are missing or faulted.
+    pub fn missing(criterion: impl Into<String>, what: &str) -> Eval {
+        let mut e = Eval::new(criterion);
+        e.why = format!("not measurable: {what}");
+        e.headline = "not measured".into();
+        e
+    }
+}
+
+/// Four significant digits, without exponent clutter for everyday magnitudes.
+pub fn sig(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e5).contains(&a) {
+        format!("{v:.3e}")
+    } else {
+        let digits = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.digits$}")
+    }
+}
+
+/// A figure of the report.
+pub struct Figure {
+    /// Id, e.g. `fig4-2`.
+    pub id: &'static str,
+    /// Title.
+    pub title: &'static str,
+    /// The claim, short, for the summary table.
+    pub short: &'static str,
+    /// The thesis' claim in our words.
+    pub claim: &'static str,
+    /// The setting (script, what we chose).
+    pub setting: &'static str,
+    /// Runs it needs (ids of [`runs`]).
+    pub runs: &'static [&'static str],
+    /// Measures the claim.
+    pub eval: fn(&Ctx<'_>) -> Eval,
+    /// Draws the figure's plot into the path; `false` if there is nothing to draw.
+    pub plot: fn(&Ctx<'_>, &Path) -> anyhow::Result<bool>,
+}
+
+/// The finished runs, by id, with accessors for the figures' checks.
+pub struct Ctx<'a> {
+    /// Runs by id.
+    pub runs: &'a BTreeMap<String, RunResult>,
+}
+
+/// A controlled loop's series: times, set-points, measurements.
+pub struct LoopView<'a> {
+    /// Times, s.
+    pub t_s: &'a [f64],
+    /// Set-points.
+    pub sp: &'a [f64],
+    /// Measurements.
+    pub y: &'a [f64],
+}
+
+impl<'a> Ctx<'a> {
+    /// A run, also one that ended early by a fault (its windows after the fault are null).
+    pub fn ok(&self, id: &str) -> Option<&'a RunResult> {
+        self.runs.get(id)
+    }
+
+    /// How a run ended, one line: `completed`, or the fault and its time.
+    pub fn end_note(&self, id: &str) -> String {
+        match self.runs.get(id) {
+            None => "not run".into(),
+            Some(r) => match r.summary["end"]["status"].as_str() {
+                Some("completed") => "completed".into(),
+                Some(st) => format!(
+                    "{st} at t = {} s: {}",
+                    r.summary["end"]["t_s"],
+                    r.summary["end"]["message"].as_str().unwrap_or("")
+                ),
+                None => "unknown".into(),
+            },
+        }
+    }
+
+    /// Why a run is unusable, for the report.
+    pub fn why_missing(&self, id: &str) -> String {
+        match self.runs.get(id) {
+            None => format!("run {id} was not made"),
+            Some(r) => format!(
+                "run {id} ended with {} at t = {} s: {}",
+                r.summary["end"]["status"], r.summary["end"]["t_s"], r.summary["end"]["message"]
+            ),
+        }
+    }
+
+    /// A window's metrics of a loop, from the run's summary.
+    pub fn window(&self, id: &str, signal: &str, window: &str) -> Option<&'a Value> {
+        let v = &self.ok(id)?.summary["loops"][signal]["windows"][window];
+        (v.is_object() && !v["iae"].is_null()).then_some(v)
+    }
+
+    /// A number of a window's metrics.
+    pub fn wnum(&self, id: &str, signal: &str, window: &str, key: &str) -> Option<f64> {
+        self.window(id, signal, window)?[key].as_f64()
+    }
+
+    /// A loop's series.
+    pub fn loop_view(&self, id: &str, signal: &str) -> Option<LoopView<'a>> {
+        let out = &self.ok(id)?.outcome;
+        let s = out.series.iter().find(|s| s.signal == signal)?;
+        Some(LoopView {
+            t_s: &out.t_s,
+            sp: &s.setpoint,
+            y: &s.measured,
+        })
+    }
+
+    /// A plant signal's series.
+    pub fn plant(&self, id: &str, name: &str) -> Option<&'a [f64]> {
+        let out = &self.ok(id)?.outcome;
+        out.plant_series
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_slice())
+    }
+
+    /// The run's times, s.
+    pub fn t(&self, id: &str) -> Option<&'a [f64]> {
+        Some(&self.ok(id)?.outcome.t_s)
+    }
+
+    /// The on-line estimates of model `model` at the first sample with t ≥ `t_s`.
+    pub fn theta_at(&self, id: &str, model: &str, t_s: f64) -> Option<Vec<(String, f64)>> {
+        let out = &self.ok(id)?.outcome;
+        let k = out.t_s.partition_point(|&t| t < t_s - 1e-9);
+        let (_, labels, series) = out.theta_series.iter().find(|(n, _, _)| n == model)?;
+        labels
+            .iter()
+            .zip(series)
+            .map(|(l, s)| s.get(k).map(|v| (l.clone(), *v)))
+            .collect()
+    }
+
+    /// The run's controller compute time, mean ns per sample.
+    pub fn ctrl_mean_ns(&self, id: &str) -> Option<f64> {
+        self.ok(id)?.summary["controller_ns"]["mean_ns"].as_f64()
+    }
+}
+
+/// max |sp − y| over samples with t0 ≤ t < t1.
+pub fn max_err(v: &LoopView<'_>, t0_s: f64, t1_s: f64) -> Option<f64> {
+    let m = (0..v.t_s.len())
+        .filter(|&k| v.t_s[k] >= t0_s - 1e-9 && v.t_s[k] < t1_s - 1e-9)
+        .map(|k| (v.sp[k] - v.y[k]).abs())
+        .fold(f64::NAN, f64::max);
+    m.is_finite().then_some(m)
+}
+
+/// The set-point step inside [t0, t1): value at the window's last sample minus the value
+/// just before t0.
+pub fn step_size(v: &LoopView<'_>, t0_s: f64, t1_s: f64) -> Option<f64> {
+    let a = v.t_s.partition_point(|&t| t < t0_s - 1e-9);
+    let b = v.t_s.partition_point(|&t| t < t1_s - 1e-9);
+    if a == 0 || b <= a {
+        return None;
+    }
+    Some(v.sp[b - 1] - v.sp[a - 1])
+}
+
+/// Points per line in the report's plots: about one per pixel column keeps the PNGs small.
+const PLOT_POINTS: usize = 900;
+
+/// Every n-th sample of `v` so that at most [`PLOT_POINTS`] remain.
+pub fn decimate(v: &[f64]) -> Vec<f64> {
+    let step = v.len().div_ceil(PLOT_POINTS).max(1);
+    v.iter().step_by(step).copied().collect()
+}
+
+/// A named, decimated series for a plot: (legend, t, y).
+pub type Curve = (String, Vec<f64>, Vec<f64>);
+
+/// Draws stacked panels of decimated curves.
+pub fn plot_curves(dst: &Path, title: &str, panels: &[(String, Vec<Curve>)]) -> anyhow::Result<()> {
+    let panels: Vec<Panel<'_>> = panels
+        .iter()
+        .map(|(t, curves)| Panel {
+            title: t.clone(),
+            lines: curves
+                .iter()
+                .map(|(n, x, y)| Line {
+                    name: n.clone(),
+                    x,
+                    y,
+                })
+                .collect(),
+        })
+        .collect();
+    plot_panels(dst, title, &panels)?;
+    shrink_png(dst)
+}
+
+/// Re-encodes a plot as an indexed PNG: each channel posterized to 4 levels (at most 64
+/// colours), maximum compression. The report's plots are a few flat colours plus
+/// anti-aliasing, so this cuts their size several-fold at no visible cost.
+pub fn shrink_png(path: &Path) -> anyhow::Result<()> {
+    use anyhow::Context as _;
+    let file =
+        std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file)).read_info()?;
+    let mut buf = vec![0u8; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf)?;
+    let channels = match info.color_type {
+        png::ColorType::Rgb => 3,
+        png::ColorType::Rgba => 4,
+        _ => return Ok(()),
+    };
+    if info.bit_depth != png::BitDepth::Eight {
+        return Ok(());
+    }
+    let (w, h) = (info.width, info.height);
+    let level = |v: u8| (u16::from(v) * 3 + 127) / 255; // 0..=3
+    let mut index = vec![0u8; (w * h) as usize];
+    let mut palette: Vec<u8> = Vec::new();
+    let mut slot = [u8::MAX; 64];
+    for (i, px) in buf[..(w * h) as usize * channels]
+        .chunks(channels)
+        .enumerate()
+    {
+        let key = (level(px[0]) * 16 + level(px[1]) * 4 + level(px[2])) as usize;
+        if slot[key] == u8::MAX {
+            slot[key] = (palette.len() / 3) as u8;
+            for c in [key / 16, (key / 4) % 4, key % 4] {
+                palette.push((c * 85) as u8);
+            }
+        }
+        index[i] = slot[key];
+    }
+    let out =
+        std::fs::File::create(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(out), w, h);
+    enc.set_color(png::ColorType::Indexed);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.set_palette(palette);
+    enc.set_compression(png::Compression::Best);
+    let mut writer = enc.write_header()?;
+    writer.write_image_data(&index)?;
+    Ok(())
+}
+
+/// Draws two panels comparing loops of several runs: the first run's set-point with each
+/// run's response, and each run's error.
+pub fn plot_compare(
+    ctx: &Ctx<'_>,
+    dst: &Path,
+    title: &str,
+    curves: &[(&str, &str, &str)],
+) -> anyhow::Result<bool> {
+    let mut resp: Vec<Curve> = Vec::new();
+    let mut errs: Vec<Curve> = Vec::new();
+    let mut signal_name = String::new();
+    for (id, signal, label) in curves {
+        let Some(v) = ctx.loop_view(id, signal) else {
+            continue;
+        };
+        let t = decimate(v.t_s);
+        if resp.is_empty() {
+            resp.push(("set-point".into(), t.clone(), decimate(v.sp)));
+            signal_name = signal.to_string();
+        }
+        resp.push((label.to_string(), t.clone(), decimate(v.y)));
+        let e: Vec<f64> = v.sp.iter().zip(v.y).map(|(s, y)| s - y).collect();
+        errs.push((label.to_string(), t, decimate(&e)));
+    }
+    if resp.is_empty() {
+        return Ok(false);
+    }
+    plot_curves(
+        dst,
+        title,
+        &[
+            (format!("{signal_name}: set-point and responses"), resp),
+            (format!("{signal_name}: error (set-point - measured)"), errs),
+        ],
+    )?;
+    Ok(true)
+}
+
+/// The note on the machine and the build, for the report's end.
+pub fn machine_note() -> String {
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(0);
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    format!(
+        "---\nCompute times are wall-clock times of each controller's step (estimator update, \
+         design and law) measured by the runner on this machine: {model}, {cores} cores \
+         available, {} build of hydrac {}. They are one run's numbers on a shared machine, \
+         not benchmarks; `hydrac bench` gives medians.\n",
+        if cfg!(debug_assertions) {
+            "debug"
+        } else {
+            "optimized"
+        },
+        env!("CARGO_PKG_VERSION")
+    )
+}

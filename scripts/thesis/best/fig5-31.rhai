@@ -1,0 +1,61 @@
+// Figs. 5-31 .. 5-33: hybrid position/force control. One MIMO adaptive GPC on (fx, y)
+// pushes 1500 N along x against a stiff wall while the tip travels along the wall in y.
+//
+// Thesis settings used as given: Table 4-1 arm, T = 1 ms, the tip starting at
+// x = 0.81116 m, y = 1.15846 m (theta1 = 100 deg, theta2 = -90 deg), environment
+// m_ex = 0, d_ex = 0, k_ex = 1e4 N/m, 1500 N along x, the tip held still for the first 5 s,
+// models (5-12) (na = 6, nb = 5 per input, forcing term h) started at a = 0, b_i0 = 1,
+// tuning for both channels N1 = 1, N2 = 17, Nu = 1, lambda_c = 1, lambda_r = 0.3,
+// lambda_f = 0.999.
+//
+// Choices where the text is silent or inconsistent (ours):
+// - The start. The text puts the wall at x = 0.61116 m, 0.2 m from the start, which with
+//   k_ex = 1e4 N/m is 2000 N, not the 1500 N it states. We keep the start and the
+//   stiffness and move the wall to x = 0.66116 m (0.15 m into the start), so the initial
+//   deformation gives exactly the 1500 N set-point. The wall pushes the tip towards
+//   -x... i.e. the contact force fx is positive while the tip is past the wall.
+// - The y trajectory (described only in words): from 5 s, 0.1 m up along the wall in 4 s,
+//   back down in 4 s, then a hold; piecewise linear.
+// - No friction between tip and wall (the plant models none); cylinder Coulomb friction
+//   as fig4-2.rhai.
+
+let arm = plant("arm");
+arm.initial(#{theta1: 100.0, theta2: -90.0});
+let coulomb_n = param("coulomb_n", 50.0);
+arm.set("coulomb1", coulomb_n);
+arm.set("coulomb2", coulomb_n);
+arm.set("contact_x", 1.0);
+arm.set("wall_x", param("wall_x", 0.66116));
+arm.set("kx", 1.0e4);
+arm.set("dx", 0.0);
+arm.set("mx", 0.0);
+sample_time(0.001);
+duration(param("duration_s", 16.0));
+seed(1);
+
+let nu = param("nu", 1);
+let n1 = param("n1", 1);
+let n2_fx = param("n2_fx", 17);
+let n2_y = param("n2_y", 17);
+let lambda_c_fx = param("lambda_c_fx", 1.0);
+let lambda_c_y = param("lambda_c_y", 1.0);
+let lambda_r_fx = param("lambda_r_fx", 0.3);
+let lambda_r_y = param("lambda_r_y", 0.3);
+let lambda_f = param("lambda_f", 0.999);
+let t_filter = param("t_filter", 0.0);      // beyond the thesis; 0 = none
+
+let model = #{na: 6, nb: 5, lambda_f: lambda_f};
+let ch_fx = #{n1: n1, n2: n2_fx, lambda_c: lambda_c_fx, lambda_r: lambda_r_fx, model: model};
+let ch_y = #{n1: n1, n2: n2_y, lambda_c: lambda_c_y, lambda_r: lambda_r_y, model: model};
+if t_filter != 0.0 { ch_fx.t_filter = [t_filter]; ch_y.t_filter = [t_filter]; }
+
+let force_n = param("force_n", 1500.0);
+let y0 = 1.15846;
+let dy = param("dy_m", 0.1);
+let y_sp = waypoints([[0.0, y0], [5.0, y0], [9.0, y0 + dy], [13.0, y0], [16.0, y0]]);
+loop_mimo(["fx", "y"], mimo_gpc(#{nu: nu, channels: [ch_fx, ch_y]}), [constant(force_n), y_sp],
+          #{inputs: ["u1", "u2"]});
+
+window("learning", 0.0, 5.0);
+window("after learning", 5.0, 16.0);
+record(["theta1", "theta2", "x", "y", "fx", "fy", "p_i1", "p_o1", "p_i2", "p_o2"]);

@@ -1,0 +1,62 @@
+// Fig. 4-2 / 4-3 (and, through --set, Table 4-3's Figs. 4-4 .. 4-8): a SISO adaptive GPC
+// steps link 2 of the two-link arm, starting with no model of the plant.
+//
+// Thesis settings used as given: Table 4-1 arm, T = 1 ms, start theta1 = 60 deg,
+// theta2 = -60 deg, no payload, spool displacement as the command (limit +-5 mm), model
+// (4-4) (na = 3, nb = 2, forcing term h) started at (4-8a) a = 0, b0 = 1, h = 0, tuning
+// (4-8b) N1 = 1, N2 = 40, Nu = 1, lambda_c = 1000, lambda_r = 0.4, lambda_f = 0.99.
+//
+// Choices where the text is silent (ours, documented):
+// - Link 1 gets no control effort (its spool is held at 0, the valve is closed-centre so
+//   the cylinder stays hydraulically locked), as the thesis states for its MVC runs.
+// - The set-points: steps of different sizes and both directions, the first at 0.5 s
+//   while the model is still being learnt; the later ones after t = 2 s are the ones the
+//   "no overshoot, no offset" claim is checked on.
+// - Coulomb friction: the plant crate's default (50 N per cylinder, 5 mm/s smoothing);
+//   change it with --set coulomb_n=...
+// - The loop sees radians (scale pi/180; the log stays in degrees): the thesis' (4-7) is
+//   in rad per metre of spool, and lambda_c = 1000 weighs spool increments in metres
+//   against errors in radians.
+
+let arm = plant("arm");
+arm.initial(#{theta1: 60.0, theta2: -60.0});
+arm.set("payload_kg", 0.0);
+let coulomb_n = param("coulomb_n", 50.0);
+arm.set("coulomb1", coulomb_n);
+arm.set("coulomb2", coulomb_n);
+
+sample_time(0.001);
+duration(param("duration_s", 10.0));
+seed(1);
+
+let n1 = param("n1", 1);
+let n2 = param("n2", 40);
+let nu = param("nu", 1);
+let lambda_c = param("lambda_c", 1000.0);
+let lambda_r = param("lambda_r", 0.4);
+let lambda_f = param("lambda_f", 0.99);
+// Beyond the thesis: a T-filter C = 1 + t_filter q^-1 (0 = none, the thesis' choice).
+let t_filter = param("t_filter", 0.0);
+let tf = if t_filter != 0.0 { [t_filter] } else { [] };
+// The law is SISO GPC (3-8), run as a one-channel `mimo_gpc`: (3-12) with one output and
+// one input is (3-8). hydrac's `gpc` kind holds its command whenever the b0 estimate has
+// the opposite sign of the initial b0 = 1; with the third-order joint model, b0 (0.003)
+// is the smallest b-coefficient and its estimate crosses zero while the model is learnt,
+// which stalls the loop. The MIMO form has no such guard. Model (4-4): na = 3, nb = 2, h.
+let law = mimo_gpc(#{nu: nu, channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
+    lambda_r: lambda_r, t_filter: tf, model: #{na: 3, nb: 2, lambda_f: lambda_f}}]});
+
+// Learning: +-5 deg steps around -60 deg (0.5 .. 2 s), so the model learnt by t = 2 s is
+// the one at the operating point of (4-7). Then steps of 20, 20, 10 and 20 deg in both
+// directions, inside the joint range [-125, -35] deg and at least 20 deg from its stops.
+let sp = steps([[0.0, -60.0], [0.5, -65.0], [1.0, -55.0], [1.5, -60.0],
+                [2.0, -80.0], [4.0, -60.0], [6.0, -70.0], [8.0, -90.0]]);
+loop_siso("theta2", law, sp, #{input: "u2", scale: PI() / 180.0});
+hold("u1", 0.0);
+
+window("learning", 0.0, 2.0);
+window("step 2 s", 2.0, 4.0);
+window("step 4 s", 4.0, 6.0);
+window("step 6 s", 6.0, 8.0);
+window("step 8 s", 8.0, 10.0);
+record(["theta1", "theta2", "omega2", "p_i2", "p_o2"]);

@@ -1,0 +1,37 @@
+// Fig. 4-20: fig4-9.rhai's payload change (0 -> 40 kg at 4 s, back at 8 s) under adaptive
+// MVC on link 2 with the thesis' tuning (4-14). Everything else as fig4-9.rhai.
+
+let arm = plant("arm");
+arm.initial(#{theta1: 60.0, theta2: -60.0});
+arm.set("payload_kg", 0.0);
+let coulomb_n = param("coulomb_n", 50.0);
+arm.set("coulomb1", coulomb_n);
+arm.set("coulomb2", coulomb_n);
+sample_time(0.001);
+duration(param("duration_s", 12.0));
+seed(1);
+
+// MVC tuning (4-14a) c = 0.5, lambda_r = 0.0003, lambda_f = 0.98, velocity model (4-12)
+// (na = 2, nb = 1, forcing term h) started at (4-14b) a = 0, b0 = 1, h = 0. The velocity
+// is the backward difference of the measured angle (the thesis' "calculation").
+let c = param("c", 0.5);
+let lambda_r = param("lambda_r", 0.0003);
+let lambda_f = param("lambda_f", 0.98);
+let law = mvc(#{mode: #{kind: "position", c: c, dt_s: 0.001, velocity_input: false},
+                lambda_r: lambda_r, model: #{na: 2, nb: 1, lambda_f: lambda_f}});
+
+let sp = steps([[0.0, -60.0], [0.5, -75.0], [2.0, -60.0], [3.0, -75.0],
+                [6.0, -60.0], [7.0, -75.0], [10.0, -60.0], [11.0, -75.0]]);
+loop_siso("theta2", law, sp, #{input: "u2", scale: PI() / 180.0});
+hold("u1", 0.0);
+
+let load_kg = param("load_kg", 40.0);
+at(4.0, set_plant("payload_kg", load_kg));
+at(8.0, set_plant("payload_kg", 0.0));
+
+window("step unloaded", 2.0, 3.0);
+window("change 4 s", 4.0, 6.0);
+window("step loaded", 6.0, 7.0);
+window("change 8 s", 8.0, 10.0);
+window("step after", 10.0, 11.0);
+record(["theta1", "theta2", "omega2", "p_i2", "p_o2"]);

@@ -1,0 +1,33 @@
+// Fig. 4-22: fig4-12.rhai's ramp under adaptive MVC on link 2 with the thesis' tuning
+// (4-14); the thesis reports a steady-state error while following the ramp.
+
+let arm = plant("arm");
+arm.initial(#{theta1: 60.0, theta2: -60.0});
+arm.set("payload_kg", 0.0);
+let coulomb_n = param("coulomb_n", 50.0);
+arm.set("coulomb1", coulomb_n);
+arm.set("coulomb2", coulomb_n);
+
+sample_time(0.001);
+duration(param("duration_s", 12.0));
+seed(1);
+
+// MVC tuning (4-14a) c = 0.5, lambda_r = 0.0003, lambda_f = 0.98, velocity model (4-12)
+// (na = 2, nb = 1, forcing term h) started at (4-14b) a = 0, b0 = 1, h = 0. The velocity
+// is the backward difference of the measured angle (the thesis' "calculation").
+let c = param("c", 0.5);
+let lambda_r = param("lambda_r", 0.0003);
+let lambda_f = param("lambda_f", 0.98);
+let law = mvc(#{mode: #{kind: "position", c: c, dt_s: 0.001, velocity_input: false},
+                lambda_r: lambda_r, model: #{na: 2, nb: 1, lambda_f: lambda_f}});
+
+// Fig. 4-11's ramp is given only as a picture; ours: a 10 deg step at 0.5 s for the model
+// to learn on, then from 3 s a ramp at -5 deg/s for 6 s (-50 -> -80 deg), then a hold.
+let sp = steps([[0.0, -60.0], [0.5, -50.0]]) + ramp(3.0, 0.0, 9.0, -30.0);
+loop_siso("theta2", law, sp, #{input: "u2", scale: PI() / 180.0});
+hold("u1", 0.0);
+
+window("learning", 0.0, 3.0);
+window("ramp", 5.0, 9.0);
+window("hold", 9.0, 12.0);
+record(["theta1", "theta2", "omega2", "p_i2", "p_o2"]);
