@@ -4,7 +4,7 @@
 // Fig. 4-21 (fig4-21.rhai) is the same scenario under MVC.
 //
 // Set-points, start and link 1 as fig4-9.rhai (identical 15 deg steps before, during and
-// after the soft period; constant set-point over the change windows [4, 6) and [8, 10)).
+// after the soft period; constant set-point over the change windows [4, 5.9) and [8, 9.9)).
 
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});
@@ -29,7 +29,7 @@ let tf = if t_filter != 0.0 { [t_filter] } else { [] };
 // the opposite sign of the initial b0 = 1; with the third-order joint model, b0 (0.003)
 // is the smallest b-coefficient and its estimate crosses zero while the model is learnt,
 // which stalls the loop. The MIMO form has no such guard. Model (4-4): na = 3, nb = 2, h.
-let law = mimo_gpc(#{nu: nu, channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
+let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
     lambda_r: lambda_r, t_filter: tf, model: #{na: 3, nb: 2, lambda_f: lambda_f}}]});
 
 let sp = steps([[0.0, -60.0], [0.5, -75.0], [2.0, -60.0], [3.0, -75.0],
@@ -40,9 +40,11 @@ hold("u1", 0.0);
 at(4.0, set_plant("c2", param("c2_soft", 4.4e-11)));
 at(8.0, set_plant("c2", param("c2_stiff", 1.1e-14)));
 
-window("step unloaded", 2.0, 3.0);
-window("change 4 s", 4.0, 6.0);
-window("step soft", 6.0, 7.0);
-window("change 8 s", 8.0, 10.0);
-window("step stiff", 10.0, 11.0);
+// Windows end 0.1 s before the next set-point change (GPC anticipates changes N2
+// samples ahead).
+window("step unloaded", 2.0, 2.9);
+window("change 4 s", 4.0, 5.9);
+window("step soft", 6.0, 6.9);
+window("change 8 s", 8.0, 9.9);
+window("step stiff", 10.0, 10.9);
 record(["theta1", "theta2", "omega2", "p_i2", "p_o2"]);

@@ -27,7 +27,7 @@ let tf = if t_filter != 0.0 { [t_filter] } else { [] };
 // the opposite sign of the initial b0 = 1; with the third-order joint model, b0 (0.003)
 // is the smallest b-coefficient and its estimate crosses zero while the model is learnt,
 // which stalls the loop. The MIMO form has no such guard. Model (4-4): na = 3, nb = 2, h.
-let law = mimo_gpc(#{nu: nu, channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
+let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
     lambda_r: lambda_r, t_filter: tf, model: #{na: 3, nb: 2, lambda_f: lambda_f}}]});
 
 // Fig. 4-11's ramp is given only as a picture; ours: a 10 deg step at 0.5 s for the model
@@ -36,7 +36,7 @@ let sp = steps([[0.0, -60.0], [0.5, -50.0]]) + ramp(3.0, 0.0, 9.0, -30.0);
 loop_siso("theta2", law, sp, #{input: "u2", scale: PI() / 180.0});
 hold("u1", 0.0);
 
-window("learning", 0.0, 3.0);
+window("learning", 0.0, 2.9);
 window("ramp", 5.0, 9.0);
 window("hold", 9.0, 12.0);
 record(["theta1", "theta2", "omega2", "p_i2", "p_o2"]);

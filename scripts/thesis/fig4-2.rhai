@@ -43,7 +43,7 @@ let tf = if t_filter != 0.0 { [t_filter] } else { [] };
 // the opposite sign of the initial b0 = 1; with the third-order joint model, b0 (0.003)
 // is the smallest b-coefficient and its estimate crosses zero while the model is learnt,
 // which stalls the loop. The MIMO form has no such guard. Model (4-4): na = 3, nb = 2, h.
-let law = mimo_gpc(#{nu: nu, channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
+let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
     lambda_r: lambda_r, t_filter: tf, model: #{na: 3, nb: 2, lambda_f: lambda_f}}]});
 
 // Learning: +-5 deg steps around -60 deg (0.5 .. 2 s), so the model learnt by t = 2 s is
@@ -54,9 +54,11 @@ let sp = steps([[0.0, -60.0], [0.5, -65.0], [1.0, -55.0], [1.5, -60.0],
 loop_siso("theta2", law, sp, #{input: "u2", scale: PI() / 180.0});
 hold("u1", 0.0);
 
-window("learning", 0.0, 2.0);
-window("step 2 s", 2.0, 4.0);
-window("step 4 s", 4.0, 6.0);
-window("step 6 s", 6.0, 8.0);
+window("learning", 0.0, 1.9);
+// Each step's window ends 0.1 s before the next step: GPC sees the set-point N2 samples
+// ahead and starts moving before a step, which is not a steady-state error.
+window("step 2 s", 2.0, 3.9);
+window("step 4 s", 4.0, 5.9);
+window("step 6 s", 6.0, 7.9);
 window("step 8 s", 8.0, 10.0);
 record(["theta1", "theta2", "omega2", "p_i2", "p_o2"]);

@@ -12,26 +12,35 @@ duration(param("duration_s", 12.0));
 seed(1);
 
 // MVC tuning (4-14a) c = 0.5, lambda_r = 0.0003, lambda_f = 0.98, velocity model (4-12)
-// (na = 2, nb = 1, forcing term h) started at (4-14b) a = 0, b0 = 1, h = 0. The velocity
-// is the backward difference of the measured angle (the thesis' "calculation").
+// (na = 2, nb = 1, forcing term h) started at (4-14b) a = 0, b0 = 1, h = 0. The joint
+// velocity is measured (the plant's omega2; the thesis allows a measurement or a
+// calculation). With the backward difference of the angle instead (`velocity_input:
+// false`), the b0 estimate of the velocity model changes sign while learning and hydrac's
+// MVC holds its command until the run faults.
 let c = param("c", 0.5);
 let lambda_r = param("lambda_r", 0.0003);
 let lambda_f = param("lambda_f", 0.98);
-let law = mvc(#{mode: #{kind: "position", c: c, dt_s: 0.001, velocity_input: false},
-                lambda_r: lambda_r, model: #{na: 2, nb: 1, lambda_f: lambda_f}});
+let law = mvc(#{mode: #{kind: "position", c: c, dt_s: 0.001, velocity_input: true},
+                u_limits: [-0.005, 0.005], lambda_r: lambda_r,
+                model: #{na: 2, nb: 1, lambda_f: lambda_f}});
 
 let sp = steps([[0.0, -60.0], [0.5, -75.0], [2.0, -60.0], [3.0, -75.0],
                 [6.0, -60.0], [7.0, -75.0], [10.0, -60.0], [11.0, -75.0]]);
-loop_siso("theta2", law, sp, #{input: "u2", scale: PI() / 180.0});
+// The loop feeds [theta2, omega2] (rad, rad/s) to the MVC; only theta2 has a set-point
+// (the omega2 "set-point" 0 is not used by the law (4-13)).
+loop_mimo(["theta2", "omega2"], law, [sp, 0.0],
+          #{inputs: ["u2"], scale: [PI() / 180.0, PI() / 180.0]});
 hold("u1", 0.0);
 
 let load_kg = param("load_kg", 40.0);
 at(4.0, set_plant("payload_kg", load_kg));
 at(8.0, set_plant("payload_kg", 0.0));
 
-window("step unloaded", 2.0, 3.0);
-window("change 4 s", 4.0, 6.0);
-window("step loaded", 6.0, 7.0);
-window("change 8 s", 8.0, 10.0);
-window("step after", 10.0, 11.0);
+// Windows end 0.1 s before the next set-point change (GPC anticipates changes N2
+// samples ahead).
+window("step unloaded", 2.0, 2.9);
+window("change 4 s", 4.0, 5.9);
+window("step loaded", 6.0, 6.9);
+window("change 8 s", 8.0, 9.9);
+window("step after", 10.0, 10.9);
 record(["theta1", "theta2", "omega2", "p_i2", "p_o2"]);

@@ -9,7 +9,7 @@
 // - Set-point: a step at 0.5 s to let the model learn, then identical 15 deg steps
 //   (-75 -> -60 deg) before the load (at 2 s), with the load (at 6 s) and after it
 //   (at 10 s), so "the response with 40 kg is as good as without" compares like with like.
-//   The set-point is constant over [4, 6) and [8, 10): the IAE there is the rejection of
+//   The set-point is constant over [4, 5.9) and [8, 9.9): the IAE there is the rejection of
 //   the load change itself.
 // - Link 1 gets no control effort (spool held at 0), friction as fig4-2.rhai.
 
@@ -36,7 +36,7 @@ let tf = if t_filter != 0.0 { [t_filter] } else { [] };
 // the opposite sign of the initial b0 = 1; with the third-order joint model, b0 (0.003)
 // is the smallest b-coefficient and its estimate crosses zero while the model is learnt,
 // which stalls the loop. The MIMO form has no such guard. Model (4-4): na = 3, nb = 2, h.
-let law = mimo_gpc(#{nu: nu, channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
+let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
     lambda_r: lambda_r, t_filter: tf, model: #{na: 3, nb: 2, lambda_f: lambda_f}}]});
 
 let sp = steps([[0.0, -60.0], [0.5, -75.0], [2.0, -60.0], [3.0, -75.0],
@@ -48,9 +48,11 @@ let load_kg = param("load_kg", 40.0);
 at(4.0, set_plant("payload_kg", load_kg));
 at(8.0, set_plant("payload_kg", 0.0));
 
-window("step unloaded", 2.0, 3.0);
-window("change 4 s", 4.0, 6.0);
-window("step loaded", 6.0, 7.0);
-window("change 8 s", 8.0, 10.0);
-window("step after", 10.0, 11.0);
+// Windows end 0.1 s before the next set-point change (GPC anticipates changes N2
+// samples ahead).
+window("step unloaded", 2.0, 2.9);
+window("change 4 s", 4.0, 5.9);
+window("step loaded", 6.0, 6.9);
+window("change 8 s", 8.0, 9.9);
+window("step after", 10.0, 10.9);
 record(["theta1", "theta2", "omega2", "p_i2", "p_o2"]);

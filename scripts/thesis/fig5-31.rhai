@@ -53,7 +53,7 @@ let force_n = param("force_n", 1500.0);
 let y0 = 1.15846;
 let dy = param("dy_m", 0.1);
 let y_sp = waypoints([[0.0, y0], [5.0, y0], [9.0, y0 + dy], [13.0, y0], [16.0, y0]]);
-loop_mimo(["fx", "y"], mimo_gpc(#{nu: nu, channels: [ch_fx, ch_y]}), [constant(force_n), y_sp],
+loop_mimo(["fx", "y"], mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [ch_fx, ch_y]}), [constant(force_n), y_sp],
           #{inputs: ["u1", "u2"]});
 
 window("learning", 0.0, 5.0);

@@ -86,7 +86,7 @@ pub fn figures() -> Vec<Figure> {
                     change oscillates (Fig. 4-20).",
             setting: "`fig4-9.rhai` (GPC) and `fig4-20.rhai` (MVC): identical 15° steps at 2 s \
                       (no load), 6 s (40 kg) and 10 s (no load); constant set-point over the \
-                      change windows [4, 6) s and [8, 10) s.",
+                      change windows [4, 5.9) s and [8, 9.9) s.",
             runs: &["fig4-9", "fig4-20"],
             eval: |c| eval_change(c, "fig4-9", "fig4-20", "step loaded", "40 kg"),
             plot: |c, p| {
@@ -333,7 +333,7 @@ fn eval_4_19(c: &Ctx<'_>) -> Eval {
 /// GPC vs MVC over the change windows, and GPC's step with the change vs without.
 fn eval_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str, what: &str) -> Eval {
     let crit = format!(
-        "GPC's IAE lower than MVC's over each change window present ([4, 6) s and [8, 10) s); \
+        "GPC's IAE lower than MVC's over each change window present ([4, 5.9) s and [8, 9.9) s); \
          GPC's step with {what} (\"{changed_step}\") overshoots < 2 % and has an IAE at most \
          1.25× that of the same step before the change (\"step unloaded\")."
     );
