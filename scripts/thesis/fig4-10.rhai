@@ -24,13 +24,20 @@ let lambda_r = param("lambda_r", 0.4);
 let lambda_f = param("lambda_f", 0.99);
 let t_filter = param("t_filter", 0.0);
 let tf = if t_filter != 0.0 { [t_filter] } else { [] };
+// Initial covariance P0 = p0 * I (not stated in the thesis; 1000 is our default) and the
+// U-D regularization (3-22) d_i = min(c_i, d_i) with every c_i = dcap (no value in the
+// thesis; 0 = off).
+let p0 = param("p0", 1000.0);
+let dcap = param("dcap", 0.0);
+let model = #{na: 3, nb: 2, lambda_f: lambda_f, p0_diag: p0};
+if dcap > 0.0 { model.d_cap = [dcap, dcap, dcap, dcap, dcap, dcap, dcap]; }
 // The law is SISO GPC (3-8), run as a one-channel `mimo_gpc`: (3-12) with one output and
 // one input is (3-8). hydrac's `gpc` kind holds its command whenever the b0 estimate has
 // the opposite sign of the initial b0 = 1; with the third-order joint model, b0 (0.003)
 // is the smallest b-coefficient and its estimate crosses zero while the model is learnt,
 // which stalls the loop. The MIMO form has no such guard. Model (4-4): na = 3, nb = 2, h.
 let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
-    lambda_r: lambda_r, t_filter: tf, model: #{na: 3, nb: 2, lambda_f: lambda_f}}]});
+    lambda_r: lambda_r, t_filter: tf, model: model}]});
 
 let sp = steps([[0.0, -60.0], [0.5, -75.0], [2.0, -60.0], [3.0, -75.0],
                 [6.0, -60.0], [7.0, -75.0], [10.0, -60.0], [11.0, -75.0]]);

@@ -12,8 +12,8 @@
 // - The start. The text puts the wall at x = 0.61116 m, 0.2 m from the start, which with
 //   k_ex = 1e4 N/m is 2000 N, not the 1500 N it states. We keep the start and the
 //   stiffness and move the wall to x = 0.66116 m (0.15 m into the start), so the initial
-//   deformation gives exactly the 1500 N set-point. The wall pushes the tip towards
-//   -x... i.e. the contact force fx is positive while the tip is past the wall.
+//   deformation gives exactly the 1500 N set-point. The environment fills x > wall_x; fx
+//   is the (positive) force of the deformed environment on the tip.
 // - The y trajectory (described only in words): from 5 s, 0.1 m up along the wall in 4 s,
 //   back down in 4 s, then a hold; piecewise linear.
 // - No friction between tip and wall (the plant models none); cylinder Coulomb friction
@@ -44,7 +44,13 @@ let lambda_r_y = param("lambda_r_y", 0.3);
 let lambda_f = param("lambda_f", 0.999);
 let t_filter = param("t_filter", 0.0);      // beyond the thesis; 0 = none
 
-let model = #{na: 6, nb: 5, lambda_f: lambda_f};
+// Initial covariance P0 = p0 * I (the thesis does not state it; 1000 is our default) and
+// the U-D regularization (3-22) d_i = min(c_i, d_i) with c_i = dcap (the thesis gives no
+// value; 0 = off).
+let p0 = param("p0", 1000.0);
+let dcap = param("dcap", 0.0);
+let model = #{na: 6, nb: 5, lambda_f: lambda_f, p0_diag: p0};
+if dcap > 0.0 { let caps = []; for i in 0..19 { caps.push(dcap); } model.d_cap = caps; }
 let ch_fx = #{n1: n1, n2: n2_fx, lambda_c: lambda_c_fx, lambda_r: lambda_r_fx, model: model};
 let ch_y = #{n1: n1, n2: n2_y, lambda_c: lambda_c_y, lambda_r: lambda_r_y, model: model};
 if t_filter != 0.0 { ch_fx.t_filter = [t_filter]; ch_y.t_filter = [t_filter]; }
@@ -53,8 +59,13 @@ let force_n = param("force_n", 1500.0);
 let y0 = 1.15846;
 let dy = param("dy_m", 0.1);
 let y_sp = waypoints([[0.0, y0], [5.0, y0], [9.0, y0 + dy], [13.0, y0], [16.0, y0]]);
-loop_mimo(["fx", "y"], mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [ch_fx, ch_y]}), [constant(force_n), y_sp],
-          #{inputs: ["u1", "u2"]});
+// Units the controller sees (the thesis does not state them): force in N, position in mm
+// (its Fig. 5-33 gives the position error in mm). The tuning lambda_c = 1 weighs spool
+// increments in m against these errors; with y in m instead (`--set y_scale=1`), the
+// position channel is 1e6 times less important and the task fails.
+let y_scale = param("y_scale", 1000.0);
+loop_mimo(["fx", "y"], mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [ch_fx, ch_y]}),
+          [constant(force_n), y_sp], #{inputs: ["u1", "u2"], scale: [1.0, y_scale]});
 
 window("learning", 0.0, 5.0);
 window("after learning", 5.0, 16.0);

@@ -202,7 +202,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // The plot: the figure's own comparison plot, else the main run's response.
         let png = format!("{}.png", f.id);
         let dst = args.out.join("plots").join(&png);
-        let drawn = (f.plot)(&ctx, &dst);
+        let drawn = (f.plot)(&ctx, &dst, f.runs);
         match drawn {
             Ok(true) => md.push_str(&format!("![{}](plots/{png})\n\n", f.id)),
             Ok(false) => {}

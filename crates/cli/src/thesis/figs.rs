@@ -38,7 +38,35 @@ pub fn runs() -> Vec<RunDef> {
         r("fig4-12", "fig4-12.rhai", &[], 9.0),
         r("fig4-22", "fig4-22.rhai", &[], 9.0),
         r("fig5-31", "fig5-31.rhai", &[], 10.0),
-        r("best-fig5-31", "best/fig5-31.rhai", &[], 10.0),
+        // Table 4-3: one setting of (4-8) changed at a time.
+        r("fig4-4-n2-20", "fig4-2.rhai", &[("n2", "20")], 4.0),
+        r("fig4-4-n2-80", "fig4-2.rhai", &[("n2", "80")], 4.0),
+        r("fig4-5-nu-4", "fig4-2.rhai", &[("nu", "4")], 4.0),
+        r(
+            "fig4-6-lc-100",
+            "fig4-2.rhai",
+            &[("lambda_c", "100.0")],
+            4.0,
+        ),
+        r(
+            "fig4-6-lc-20000",
+            "fig4-2.rhai",
+            &[("lambda_c", "20000.0")],
+            4.0,
+        ),
+        r("fig4-7-lr-0.5", "fig4-2.rhai", &[("lambda_r", "0.5")], 4.0),
+        r("fig4-7-lr-0.1", "fig4-2.rhai", &[("lambda_r", "0.1")], 4.0),
+        r(
+            "fig4-8-lf-0.95",
+            "fig4-2.rhai",
+            &[("lambda_f", "0.95")],
+            4.0,
+        ),
+        // Beyond the thesis: hydrac's best joint tuning, N2 = 60 (the thesis' own link-1
+        // horizon (4-9b)) on link 2.
+        r("best-fig4-2", "fig4-2.rhai", &[("n2", "60")], 4.0),
+        r("best-fig4-9", "fig4-9.rhai", &[("n2", "60")], 7.0),
+        r("best-fig4-10", "fig4-10.rhai", &[("n2", "60")], 7.0),
     ]
 }
 
@@ -57,7 +85,7 @@ pub fn figures() -> Vec<Figure> {
                       then steps of 20°, 20°, 10° and 20°; link 1 unactuated (spool 0).",
             runs: &["fig4-2"],
             eval: eval_4_2,
-            plot: |c, p| plot_compare(c, p, "Fig. 4-2: SISO GPC, link 2", &[("fig4-2", "theta2", "GPC theta2")]),
+            plot: |c, p, _| plot_compare(c, p, "Fig. 4-2: SISO GPC, link 2", &[("fig4-2", "theta2", "GPC theta2")]),
         },
         Figure {
             id: "fig4-19",
@@ -68,7 +96,7 @@ pub fn figures() -> Vec<Figure> {
             setting: "`scripts/thesis/fig4-19.rhai`: the set-points of fig4-2.rhai.",
             runs: &["fig4-19", "fig4-2"],
             eval: eval_4_19,
-            plot: |c, p| {
+            plot: |c, p, _| {
                 plot_compare(
                     c,
                     p,
@@ -89,7 +117,7 @@ pub fn figures() -> Vec<Figure> {
                       change windows [4, 5.9) s and [8, 9.9) s.",
             runs: &["fig4-9", "fig4-20"],
             eval: |c| eval_change(c, "fig4-9", "fig4-20", "step loaded", "40 kg"),
-            plot: |c, p| {
+            plot: |c, p, _| {
                 plot_compare(
                     c,
                     p,
@@ -108,7 +136,7 @@ pub fn figures() -> Vec<Figure> {
                       C2 changed at 4 s and 8 s.",
             runs: &["fig4-10", "fig4-21"],
             eval: |c| eval_change(c, "fig4-10", "fig4-21", "step soft", "C2 = 4.4e-11"),
-            plot: |c, p| {
+            plot: |c, p, _| {
                 plot_compare(
                     c,
                     p,
@@ -128,7 +156,7 @@ pub fn figures() -> Vec<Figure> {
                       [5, 9) s.",
             runs: &["fig4-12", "fig4-22"],
             eval: eval_ramp,
-            plot: |c, p| {
+            plot: |c, p, _| {
                 plot_compare(
                     c,
                     p,
@@ -150,20 +178,260 @@ pub fn figures() -> Vec<Figure> {
                       in 4 s and back in 4 s from t = 5 s.",
             runs: &["fig5-31"],
             eval: |c| eval_hybrid(c, "fig5-31"),
-            plot: |c, p| plot_hybrid(c, p, "fig5-31"),
+            plot: |c, p, _| plot_hybrid(c, p, "fig5-31"),
+        },
+        variant(
+            "fig4-4",
+            "N2 = 20 and N2 = 80 (Fig. 4-4)",
+            "A shorter horizon N2 = 20 responds faster but overshoots; a longer N2 = 80 is sluggish.",
+            &["fig4-4-n2-20", "fig4-4-n2-80", "fig4-2"],
+            |c| {
+                eval_variant(
+                    c,
+                    &[
+                        ("fig4-4-n2-20", Trend::Faster),
+                        ("fig4-4-n2-20", Trend::MoreOvershoot),
+                        ("fig4-4-n2-80", Trend::Slower),
+                    ],
+                )
+            },
+        ),
+        variant(
+            "fig4-5",
+            "Nu = 4 (Fig. 4-5)",
+            "A control horizon Nu = 4 gives a faster response with overshoot.",
+            &["fig4-5-nu-4", "fig4-2"],
+            |c| eval_variant(c, &[("fig4-5-nu-4", Trend::Faster), ("fig4-5-nu-4", Trend::MoreOvershoot)]),
+        ),
+        variant(
+            "fig4-6",
+            "λc = 100 and λc = 20000 (Fig. 4-6)",
+            "Changing the control weighting from 1000 (to 100, and to 20000) gives a response \
+             with overshoot and oscillation; the thesis blames the larger value.",
+            &["fig4-6-lc-100", "fig4-6-lc-20000", "fig4-2"],
+            |c| eval_variant(c, &[("fig4-6-lc-20000", Trend::MoreOvershoot)]),
+        ),
+        variant(
+            "fig4-7",
+            "λr = 0.5 and λr = 0.1 (Fig. 4-7)",
+            "A larger relaxing factor 0.5 acts harder and worsens the response while the model \
+             is still wrong; a smaller 0.1 gives overshoot and oscillation.",
+            &["fig4-7-lr-0.5", "fig4-7-lr-0.1", "fig4-2"],
+            |c| {
+                eval_variant(
+                    c,
+                    &[
+                        ("fig4-7-lr-0.5", Trend::WorseLearning),
+                        ("fig4-7-lr-0.1", Trend::MoreOvershoot),
+                    ],
+                )
+            },
+        ),
+        variant(
+            "fig4-8",
+            "λf = 0.95 (Fig. 4-8)",
+            "A smaller forgetting factor makes the estimates converge faster and the response \
+             more sensitive to errors.",
+            &["fig4-8-lf-0.95", "fig4-2"],
+            |c| eval_variant(c, &[("fig4-8-lf-0.95", Trend::MoreSensitive)]),
+        ),
+        Figure {
+            id: "best-fig4-2",
+            title: "Beyond the thesis: fig4-2 with N2 = 60",
+            short: "as fig4-2, hydrac's tuning",
+            claim: "Not a thesis claim: Fig. 4-2's criteria with N2 = 60 instead of 40.",
+            setting: "`fig4-2.rhai --set n2=60`.",
+            runs: &["best-fig4-2"],
+            eval: |c| eval_4_2_of(c, "best-fig4-2"),
+            plot: |c, p, _| plot_compare(c, p, "fig4-2 with N2 = 60", &[("best-fig4-2", "theta2", "GPC N2=60")]),
         },
         Figure {
-            id: "best-fig5-31",
-            title: "Beyond the thesis: the hybrid task with hydrac's own settings",
-            short: "hydrac's best: within 10 N and 0.5 mm?",
-            claim: "Not a thesis claim: the same hybrid task and bounds as Fig. 5-31, with \
-                    hydrac's own settings (see the script), aiming at 10 N and 0.5 mm.",
-            setting: "`scripts/thesis/best/fig5-31.rhai`.",
-            runs: &["best-fig5-31"],
-            eval: |c| eval_hybrid(c, "best-fig5-31"),
-            plot: |c, p| plot_hybrid(c, p, "best-fig5-31"),
+            id: "best-fig4-9",
+            title: "Beyond the thesis: the payload change with N2 = 60",
+            short: "as fig4-9, hydrac's tuning",
+            claim: "Not a thesis claim: Fig. 4-9's criteria with N2 = 60 (MVC as in Fig. 4-20).",
+            setting: "`fig4-9.rhai --set n2=60` vs `fig4-20.rhai`.",
+            runs: &["best-fig4-9", "fig4-20"],
+            eval: |c| eval_change(c, "best-fig4-9", "fig4-20", "step loaded", "40 kg"),
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "payload change, GPC N2 = 60 vs MVC",
+                    &[("best-fig4-9", "theta2", "GPC N2=60"), ("fig4-20", "theta2", "MVC")],
+                )
+            },
+        },
+        Figure {
+            id: "best-fig4-10",
+            title: "Beyond the thesis: the compliance changes with N2 = 60",
+            short: "as fig4-10, hydrac's tuning",
+            claim: "Not a thesis claim: Fig. 4-10's criteria with N2 = 60 (MVC as in Fig. 4-21).",
+            setting: "`fig4-10.rhai --set n2=60` vs `fig4-21.rhai`.",
+            runs: &["best-fig4-10", "fig4-21"],
+            eval: |c| eval_change(c, "best-fig4-10", "fig4-21", "step soft", "C2 = 4.4e-11"),
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "compliance changes, GPC N2 = 60 vs MVC",
+                    &[("best-fig4-10", "theta2", "GPC N2=60"), ("fig4-21", "theta2", "MVC")],
+                )
+            },
         },
     ]
+}
+
+/// A Table 4-3 figure: variants of fig4-2.rhai compared with the standard run.
+fn variant(
+    id: &'static str,
+    title: &'static str,
+    claim: &'static str,
+    runs: &'static [&'static str],
+    eval: fn(&Ctx<'_>) -> Eval,
+) -> Figure {
+    Figure {
+        id,
+        title,
+        short: claim,
+        claim,
+        setting: "`fig4-2.rhai` with one setting changed by `--set` (the run ids name it); \
+                  compared with the standard run over the post-learning steps.",
+        runs,
+        eval,
+        plot: |c, p, runs| {
+            let curves: Vec<(&str, &str, &str)> = runs.iter().map(|r| (*r, "theta2", *r)).collect();
+            plot_compare(c, p, "Table 4-3 variants of fig4-2", &curves)
+        },
+    }
+}
+
+/// The direction a Table 4-3 variant should move a measure, relative to the standard run.
+#[derive(Debug, Clone, Copy)]
+enum Trend {
+    /// Mean 90 % rise time of the post-learning steps shorter.
+    Faster,
+    /// Mean 90 % rise time longer.
+    Slower,
+    /// Worst overshoot ≥ 2 % and above the standard's.
+    MoreOvershoot,
+    /// IAE of the learning window (0–1.9 s) higher.
+    WorseLearning,
+    /// Summed IAE of the post-learning step windows higher.
+    MoreSensitive,
+}
+
+/// Mean time from each post-learning step to 90 % of it, s; and the summed IAE of those
+/// windows.
+fn rise_and_iae(c: &Ctx<'_>, id: &str) -> Option<(f64, f64)> {
+    let v = c.loop_view(id, "theta2")?;
+    let t_end = *v.t_s.last()?;
+    let (mut rise, mut n, mut iae) = (0.0, 0usize, 0.0);
+    for w in POST_STEPS {
+        let Some(m) = c.window(id, "theta2", w) else {
+            continue;
+        };
+        let (t0, t1) = (m["t0_s"].as_f64()?, m["t1_s"].as_f64()?);
+        if t_end < t1 - 0.01 {
+            continue;
+        }
+        iae += m["iae"].as_f64()?;
+        let a = v.t_s.partition_point(|&t| t < t0 - 1e-9);
+        let (y0, w1) = (v.sp[a.checked_sub(1)?], v.sp[a]);
+        let d = w1 - y0;
+        let k = (a..v.t_s.len())
+            .take_while(|&k| v.t_s[k] < t1)
+            .find(|&k| (v.y[k] - y0) * d.signum() >= 0.9 * d.abs())?;
+        rise += v.t_s[k] - t0;
+        n += 1;
+    }
+    (n > 0).then(|| (rise / n as f64, iae))
+}
+
+fn eval_variant(c: &Ctx<'_>, checks: &[(&str, Trend)]) -> Eval {
+    let crit = "against the standard run (fig4-2): Faster/Slower = mean 90 % rise time of the \
+                post-learning steps shorter/longer; MoreOvershoot = worst overshoot ≥ 2 % and \
+                above the standard's; WorseLearning = higher IAE over 0–1.9 s; MoreSensitive = \
+                higher summed IAE over the post-learning steps. Checks: "
+        .to_string()
+        + checks
+            .iter()
+            .map(|(r, t)| format!("{r} {t:?}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+            .as_str();
+    let (Some((rise0, iae0)), Some((os0, _, _)), Some(l0)) = (
+        rise_and_iae(c, "fig4-2"),
+        step_quality(c, "fig4-2"),
+        c.wnum("fig4-2", "theta2", "learning", "iae"),
+    ) else {
+        return Eval::missing(crit, &c.why_missing("fig4-2"));
+    };
+    let mut e = Eval::new(crit);
+    e.row(
+        "standard: rise / overshoot / learning IAE / step IAE",
+        format!(
+            "{} s / {} % / {} / {} deg·s",
+            sig(rise0),
+            sig(os0),
+            sig(l0),
+            sig(iae0)
+        ),
+    );
+    let mut all = true;
+    let mut failed = Vec::new();
+    let mut shown: Vec<&str> = Vec::new();
+    for (id, trend) in checks {
+        let got = (|| {
+            let (rise, iae) = rise_and_iae(c, id)?;
+            let (os, _, _) = step_quality(c, id)?;
+            let l = c.wnum(id, "theta2", "learning", "iae")?;
+            Some((rise, iae, os, l))
+        })();
+        let Some((rise, iae, os, l)) = got else {
+            all = false;
+            failed.push(format!("{id}: not measurable ({})", c.end_note(id)));
+            continue;
+        };
+        if !shown.contains(id) {
+            e.row(
+                &format!("{id}: rise / overshoot / learning IAE / step IAE"),
+                format!(
+                    "{} s / {} % / {} / {} deg·s",
+                    sig(rise),
+                    sig(os),
+                    sig(l),
+                    sig(iae)
+                ),
+            );
+            e.values.insert(format!("{id}_rise_s"), rise);
+            e.values.insert(format!("{id}_overshoot_pct"), os);
+            shown.push(id);
+        }
+        let ok = match trend {
+            Trend::Faster => rise < rise0,
+            Trend::Slower => rise > rise0,
+            Trend::MoreOvershoot => os >= 2.0 && os > os0,
+            Trend::WorseLearning => l > l0,
+            Trend::MoreSensitive => iae > iae0,
+        };
+        if !ok {
+            all = false;
+            failed.push(format!("{id} is not {trend:?}"));
+        }
+    }
+    e.verdict = Verdict::from(all, false);
+    e.headline = if all {
+        "every trend as the thesis says".into()
+    } else {
+        failed.join("; ")
+    };
+    e.why = if all {
+        "each changed setting moves the response the way the thesis describes.".into()
+    } else {
+        format!("{}.", failed.join("; "))
+    };
+    e
 }
 
 const POST_STEPS: [&str; 4] = ["step 2 s", "step 4 s", "step 6 s", "step 8 s"];
@@ -193,12 +461,16 @@ fn step_quality(c: &Ctx<'_>, id: &str) -> Option<(f64, f64, usize)> {
 }
 
 fn eval_4_2(c: &Ctx<'_>) -> Eval {
+    eval_4_2_of(c, "fig4-2")
+}
+
+fn eval_4_2_of(c: &Ctx<'_>, id: &str) -> Eval {
     let crit = "overshoot < 2 % and |steady-state error| < 0.1 % of the step on every \
                 post-learning step (t > 2 s); every estimate a1..b2 within 10 % of (4-7) \
                 (the loop sees rad and spool m, (4-7)'s units) at t = 2 s. Better: the estimates \
                 are within 10 % already at t = 1.5 s.";
-    let Some((os, sse, n)) = step_quality(c, "fig4-2") else {
-        return Eval::missing(crit, &c.why_missing("fig4-2"));
+    let Some((os, sse, n)) = step_quality(c, id) else {
+        return Eval::missing(crit, &c.why_missing(id));
     };
     let mut e = Eval::new(crit);
     e.num(
@@ -209,7 +481,7 @@ fn eval_4_2(c: &Ctx<'_>) -> Eval {
     );
     e.num("sse_pct", "worst |steady-state error| / step", sse, "%");
     let est_ok = |t_s: f64, e: &mut Eval, rows: bool| -> Option<(bool, f64)> {
-        let th = c.theta_at("fig4-2", "theta2", t_s)?;
+        let th = c.theta_at(id, "theta2", t_s)?;
         let mut worst = 0.0f64;
         for (label, reference) in ARX_4_7 {
             // The loop sees radians (scale π/180) and the spool in metres: (4-7)'s units.
@@ -242,7 +514,7 @@ fn eval_4_2(c: &Ctx<'_>) -> Eval {
         100.0 * worst15,
         "%",
     );
-    if let Some(l) = c.wnum("fig4-2", "theta2", "learning", "max_abs_error") {
+    if let Some(l) = c.wnum(id, "theta2", "learning", "max_abs_error") {
         e.num(
             "learning_max_err",
             "max |error| while learning (0–2 s)",
@@ -268,9 +540,11 @@ fn eval_4_2(c: &Ctx<'_>) -> Eval {
             sig(sse)
         ),
         (true, false) => format!(
-            "the steps are clean, but at 2 s the worst estimate is {} % from (4-7): the b-coefficients \
-             of a third-order model of a closed loop with little excitation are weakly determined \
-             (their sum, the DC gain, is what the data pin down).",
+            "the steps are clean and a1..a3 are close, but at 2 s the worst estimate is {} % from (4-7), in \
+             the b-coefficients. (4-7) models link 2 alone; in our arm link 1's locked but compliant \
+             cylinder couples in, and link 2's response is fifth order with a lightly damped 56 rad/s \
+             mode (`hydrac linearize --method numeric-full`), which the third-order model (4-4) can \
+             fit only approximately; the individual b's are weakly determined by closed-loop data.",
             sig(100.0 * worst2)
         ),
     };

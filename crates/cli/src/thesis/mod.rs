@@ -152,8 +152,9 @@ pub struct Figure {
     pub runs: &'static [&'static str],
     /// Measures the claim.
     pub eval: fn(&Ctx<'_>) -> Eval,
-    /// Draws the figure's plot into the path; `false` if there is nothing to draw.
-    pub plot: fn(&Ctx<'_>, &Path) -> anyhow::Result<bool>,
+    /// Draws the figure's plot into the path (given the figure's runs); `false` if there is
+    /// nothing to draw.
+    pub plot: fn(&Ctx<'_>, &Path, &[&str]) -> anyhow::Result<bool>,
 }
 
 /// The finished runs, by id, with accessors for the figures' checks.
