@@ -36,6 +36,10 @@ pub struct Args {
     /// Do not write the MCAP logs (summaries, plots and the report are still written).
     #[arg(long)]
     pub no_log: bool,
+    /// Also write the report for the documentation: DOCS/thesis-report.md with its plots in
+    /// DOCS/thesis-report/ (e.g. `--docs docs`).
+    #[arg(long)]
+    pub docs: Option<PathBuf>,
 }
 
 /// A recorder that keeps nothing (for `--no-log`).
@@ -117,6 +121,25 @@ fn fmt_ns(v: &Value) -> String {
     }
 }
 
+/// Writes `docs/thesis-report.md` (links into `thesis-report/`) and copies the plots.
+fn write_docs(docs: &Path, out: &Path, md: &str) -> anyhow::Result<()> {
+    let plots = docs.join("thesis-report");
+    std::fs::create_dir_all(&plots)
+        .with_context(|| format!("cannot create {}", plots.display()))?;
+    for entry in std::fs::read_dir(out.join("plots"))? {
+        let p = entry?.path();
+        if p.extension().is_some_and(|e| e == "png") {
+            if let Some(name) = p.file_name() {
+                std::fs::copy(&p, plots.join(name))
+                    .with_context(|| format!("cannot copy {}", p.display()))?;
+            }
+        }
+    }
+    let text = md.replace("](plots/", "](thesis-report/");
+    std::fs::write(docs.join("thesis-report.md"), text)
+        .with_context(|| format!("cannot write {}/thesis-report.md", docs.display()))
+}
+
 /// Runs `hydrac thesis`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let figs = figures();
@@ -161,7 +184,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
          below is computed from the runs, every verdict from the stated criterion. \
          *Reproduced*: the thesis' claim holds in our simulation. *Better*: it holds and a \
          stricter bound, stated per figure, holds too. *Worse*: the claim does not hold; the \
-         reason is given.\n\n",
+         reason is given. Regenerate with `hydrac thesis --out runs/thesis --docs docs` \
+         (release build); `--quick` shortens every run.\n\n",
     );
     if args.quick {
         md.push_str(
@@ -183,6 +207,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         evals.push((f, e));
     }
     md.push('\n');
+    md.push_str(crate::thesis::notes());
 
     let mut json_figs = serde_json::Map::new();
     for (f, e) in &evals {
@@ -243,8 +268,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     md.push_str(&crate::thesis::machine_note());
-    std::fs::write(args.out.join("REPORT.md"), md)
+    std::fs::write(args.out.join("REPORT.md"), &md)
         .with_context(|| format!("cannot write {}/REPORT.md", args.out.display()))?;
+    if let Some(docs) = &args.docs {
+        write_docs(docs, &args.out, &md)?;
+    }
     let mut runs_json = serde_json::Map::new();
     for (id, r) in &results {
         runs_json.insert(

@@ -36,6 +36,9 @@ pub fn runs() -> Vec<RunDef> {
         r("fig4-10", "fig4-10.rhai", &[], 7.0),
         r("fig4-21", "fig4-21.rhai", &[], 7.0),
         r("fig4-12", "fig4-12.rhai", &[], 9.0),
+        r("fig4-13", "fig4-13.rhai", &[], 11.0),
+        r("fig4-23", "fig4-23.rhai", &[], 11.0),
+        r("fig5-2", "fig5-2.rhai", &[], 5.5),
         r("fig4-22", "fig4-22.rhai", &[], 9.0),
         r("fig5-31", "fig5-31.rhai", &[], 10.0),
         // Table 4-3: one setting of (4-8) changed at a time.
@@ -164,6 +167,37 @@ pub fn figures() -> Vec<Figure> {
                     &[("fig4-12", "theta2", "GPC"), ("fig4-22", "theta2", "MVC")],
                 )
             },
+        },
+        Figure {
+            id: "fig4-13",
+            title: "Cosine tracking, link 2: GPC (Fig. 4-13) vs MVC (Fig. 4-23)",
+            short: "GPC tracks a cosine well, better than MVC",
+            claim: "GPC with (4-8) follows a cosine set-point closely; the thesis shows MVC \
+                    (4-14) on the same set-point for comparison.",
+            setting: "`fig4-13.rhai` (GPC), `fig4-23.rhai` (MVC): 10° learning step, then a \
+                      20° peak-to-peak cosine of period 4 s from 3 s to 11 s; measured over \
+                      [5, 11) s.",
+            runs: &["fig4-13", "fig4-23"],
+            eval: eval_cosine,
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Figs. 4-13 / 4-23: cosine tracking",
+                    &[("fig4-13", "theta2", "GPC"), ("fig4-23", "theta2", "MVC")],
+                )
+            },
+        },
+        Figure {
+            id: "fig5-2",
+            title: "SISO GPC force step, link 2, no prior model (Figs. 5-2, 5-3)",
+            short: "force steps without overshoot or offset",
+            claim: "With (5-6) GPC steps the contact force fast, without overshoot and without \
+                    offset, after a learning phase of about 1.1 s.",
+            setting: "`fig5-2.rhai`: 100 N at 0.5 s (learning), then 200 N, 50 N and 150 N.",
+            runs: &["fig5-2"],
+            eval: eval_force_step,
+            plot: |c, p, _| plot_compare(c, p, "Fig. 5-2: SISO GPC force", &[("fig5-2", "fx", "GPC fx")]),
         },
         Figure {
             id: "fig5-31",
@@ -348,6 +382,14 @@ fn rise_and_iae(c: &Ctx<'_>, id: &str) -> Option<(f64, f64)> {
     (n > 0).then(|| (rise / n as f64, iae))
 }
 
+/// (rise time, step IAE, overshoot, learning IAE) of a variant run.
+fn variant_measures(c: &Ctx<'_>, id: &str) -> Option<(f64, f64, f64, f64)> {
+    let (rise, iae) = rise_and_iae(c, id)?;
+    let (os, _, _) = step_quality(c, id)?;
+    let l = c.wnum(id, "theta2", "learning", "iae")?;
+    Some((rise, iae, os, l))
+}
+
 fn eval_variant(c: &Ctx<'_>, checks: &[(&str, Trend)]) -> Eval {
     let crit = "against the standard run (fig4-2): Faster/Slower = mean 90 % rise time of the \
                 post-learning steps shorter/longer; MoreOvershoot = worst overshoot ≥ 2 % and \
@@ -382,12 +424,7 @@ fn eval_variant(c: &Ctx<'_>, checks: &[(&str, Trend)]) -> Eval {
     let mut failed = Vec::new();
     let mut shown: Vec<&str> = Vec::new();
     for (id, trend) in checks {
-        let got = (|| {
-            let (rise, iae) = rise_and_iae(c, id)?;
-            let (os, _, _) = step_quality(c, id)?;
-            let l = c.wnum(id, "theta2", "learning", "iae")?;
-            Some((rise, iae, os, l))
-        })();
+        let got = variant_measures(c, id);
         let Some((rise, iae, os, l)) = got else {
             all = false;
             failed.push(format!("{id}: not measurable ({})", c.end_note(id)));
@@ -439,12 +476,17 @@ const POST_STEPS: [&str; 4] = ["step 2 s", "step 4 s", "step 6 s", "step 8 s"];
 /// Worst overshoot and worst steady-state error relative to the step over the post-learning
 /// step windows of a run; (overshoot %, |sse|/|step| %, number of steps).
 fn step_quality(c: &Ctx<'_>, id: &str) -> Option<(f64, f64, usize)> {
-    let v = c.loop_view(id, "theta2")?;
+    steps_of(c, id, "theta2", &POST_STEPS)
+}
+
+/// [`step_quality`] of any loop over the named step windows.
+fn steps_of(c: &Ctx<'_>, id: &str, signal: &str, windows: &[&str]) -> Option<(f64, f64, usize)> {
+    let v = c.loop_view(id, signal)?;
     let mut os = 0.0f64;
     let mut sse = 0.0f64;
     let mut n = 0;
-    for w in POST_STEPS {
-        let Some(m) = c.window(id, "theta2", w) else {
+    for w in windows {
+        let Some(m) = c.window(id, signal, w) else {
             continue;
         };
         let (t0, t1) = (m["t0_s"].as_f64()?, m["t1_s"].as_f64()?);
@@ -483,18 +525,25 @@ fn eval_4_2_of(c: &Ctx<'_>, id: &str) -> Eval {
     let est_ok = |t_s: f64, e: &mut Eval, rows: bool| -> Option<(bool, f64)> {
         let th = c.theta_at(id, "theta2", t_s)?;
         let mut worst = 0.0f64;
+        let mut worst_a = 0.0f64;
         for (label, reference) in ARX_4_7 {
             // The loop sees radians (scale π/180) and the spool in metres: (4-7)'s units.
             let want = reference;
             let got = th.iter().find(|(l, _)| l == label)?.1;
             let rel = (got - want).abs() / want.abs();
             worst = worst.max(rel);
+            if label.starts_with('a') {
+                worst_a = worst_a.max(rel);
+            }
             if rows {
                 e.row(
                     &format!("{label} at {t_s} s (ref {})", sig(want)),
                     format!("{} ({:+.1} %)", sig(got), 100.0 * (got - want) / want.abs()),
                 );
             }
+        }
+        if rows {
+            e.values.insert(format!("est_worst_a_rel_{t_s}s"), worst_a);
         }
         Some((worst <= 0.10, worst))
     };
@@ -750,6 +799,75 @@ fn eval_ramp(c: &Ctx<'_>) -> Eval {
     e
 }
 
+fn eval_cosine(c: &Ctx<'_>) -> Eval {
+    let crit = "GPC's max |error| over the cosine [5, 11) s below MVC's, and below 1 % of the \
+                cosine's 20° swing (0.2°).";
+    let (Some(g), Some(m)) = (
+        c.wnum("fig4-13", "theta2", "cosine", "max_abs_error"),
+        c.wnum("fig4-23", "theta2", "cosine", "max_abs_error"),
+    ) else {
+        return Eval::missing(
+            crit,
+            &format!("{}; {}", c.end_note("fig4-13"), c.end_note("fig4-23")),
+        );
+    };
+    let mut e = Eval::new(crit);
+    e.num("gpc_cos_max_err", "GPC max |error| on the cosine", g, "deg");
+    e.num("mvc_cos_max_err", "MVC max |error| on the cosine", m, "deg");
+    let ok = g < m && g < 0.2;
+    e.verdict = Verdict::from(ok, false);
+    e.headline = format!("max error GPC {} deg, MVC {} deg", sig(g), sig(m));
+    e.why = if ok {
+        "GPC follows the cosine within a small fraction of a degree, far closer than MVC.".into()
+    } else {
+        "GPC does not track the cosine better than the bound.".into()
+    };
+    e
+}
+
+fn eval_force_step(c: &Ctx<'_>) -> Eval {
+    let crit = "overshoot < 2 % and |steady-state error| < 0.1 % of the step on every \
+                post-learning force step (windows from 3 s).";
+    let Some((os, sse, n)) = steps_of(c, "fig5-2", "fx", &["step 3 s", "step 5.5 s", "step 8 s"])
+    else {
+        return Eval::missing(crit, &c.why_missing("fig5-2"));
+    };
+    let mut e = Eval::new(crit);
+    e.num(
+        "overshoot_pct",
+        &format!("worst overshoot over {n} steps"),
+        os,
+        "%",
+    );
+    e.num("sse_pct", "worst |steady-state error| / step", sse, "%");
+    for w in ["step 3 s", "step 5.5 s", "step 8 s"] {
+        if let (Some(o), Some(mx)) = (
+            c.wnum("fig5-2", "fx", w, "overshoot_pct"),
+            c.wnum("fig5-2", "fx", w, "max_abs_error"),
+        ) {
+            e.row(
+                &format!("{w}: overshoot / max |error|"),
+                format!("{} % / {} N", sig(o), sig(mx)),
+            );
+        }
+    }
+    let ok = os < 2.0 && sse < 0.1;
+    e.verdict = Verdict::from(ok, false);
+    e.headline = format!("overshoot {}%, offset {}% of step", sig(os), sig(sse));
+    e.why = if ok {
+        "every post-learning force step is clean.".into()
+    } else {
+        format!(
+            "the worst post-learning step overshoots {} % with an offset of {} % of the step; \
+             the tip can leave the environment (fx = 0, no information for the estimator) when \
+             the force is lowered, and the model relearns from there.",
+            sig(os),
+            sig(sse)
+        )
+    };
+    e
+}
+
 /// After t = 5 s: max force error and max y error.
 fn hybrid_errors(c: &Ctx<'_>, id: &str) -> Option<(f64, f64, f64, f64)> {
     let fx = c.loop_view(id, "fx")?;
@@ -758,8 +876,6 @@ fn hybrid_errors(c: &Ctx<'_>, id: &str) -> Option<(f64, f64, f64, f64)> {
     let f_max = max_err(&fx, 5.0, t_end)?;
     let y_max = max_err(&y, 5.0, t_end)?;
     let f_learn = max_err(&fx, 0.0, 5.0)?;
-    let t_end_y = t_end;
-    let _ = t_end_y;
     let y_rms = rms_err(&y, 5.0, t_end)?;
     Some((f_max, y_max, f_learn, y_rms))
 }

@@ -398,6 +398,33 @@ pub fn plot_compare(
     Ok(true)
 }
 
+/// What the scenarios do differently from the thesis, and why (the report's second section).
+pub fn notes() -> &'static str {
+    "## How the simulation differs from the thesis\n\n\
+     - **Units the controllers see.** Joint loops use radians (the log stays in degrees) and \
+     spool displacement in metres, the units of (4-7); force loops newtons; the hybrid \
+     position channel millimetres (the unit of the thesis' Fig. 5-33). The thesis' weights \
+     (λc) are only meaningful in some unit, and it does not name it; these are the ones for \
+     which its tuning works here.\n\
+     - **SISO GPC runs as a one-channel `mimo_gpc`.** The equations are the same ((3-12) with \
+     one output is (3-8)), but hydrac's `gpc` kind holds its command whenever the b0 estimate \
+     changes sign from (4-8a)'s b0 = 1, and for the third-order joint model b0 is the smallest \
+     b and crosses zero while learning; the held command then faults the run.\n\
+     - **The controllers know the ±5 mm spool limit** (`u_limits`). Without it the runner \
+     saturates the command but the estimator regresses on the unsaturated one, and the model \
+     diverges on the first large step.\n\
+     - **MVC uses the measured joint velocity** (the thesis allows a measurement or a \
+     calculation); with the backward difference, its b0 estimate changes sign while learning \
+     and hydrac's MVC holds its command until the run faults.\n\
+     - **The plant.** Link 1 has no control effort in the single-link runs: its closed-centre \
+     valve locks the cylinder, whose compliant lines make link 2's response fifth order with a \
+     lightly damped 56 rad/s mode (`hydrac linearize --method numeric-full`), not the \
+     third-order (4-5). There is no sensor noise. Coulomb friction (not given in the thesis) \
+     is 50 N per cylinder, a parameter of every script (`--set coulomb_n=...`).\n\
+     - **Trajectories, step sizes and the start of Fig. 5-31** are ours where the text gives \
+     none; each script documents its choices.\n\n"
+}
+
 /// The note on the machine and the build, for the report's end.
 pub fn machine_note() -> String {
     let cores = std::thread::available_parallelism()

@@ -1,0 +1,54 @@
+// Figs. 5-2 / 5-3 (and, through --set, Table 5-2's Figs. 5-4 .. 5-9): SISO adaptive GPC
+// of the contact force along x with link 2, starting with no model of the plant.
+//
+// Thesis settings used as given: Table 4-1 arm, T = 1 ms, link 1 fixed at 70 deg (its
+// spool held at 0: the closed-centre valve locks the cylinder), link 2 starting at
+// -100 deg, environment m_ex = 0, d_ex = 80 N s/m, k_ex = 5000 N/m along x, spool limit
+// +-5 mm, model (5-2) (na = 3, nb = 2, forcing term h) from (5-6a) a = 0, b0 = 1, h = 0,
+// tuning (5-6b) N1 = 1, N2 = 60, Nu = 1, lambda_c = 1, lambda_r = 0.06, lambda_f = 0.99.
+//
+// Choices where the text is silent (ours):
+// - The environment's surface is at the tip's starting x (x = cos 70 + cos -30 = 1.20805 m),
+//   so the force starts at 0 N; the environment fills x > wall_x.
+// - Set-points: 100 N at 0.5 s (learning), then 200 N at 3 s, 50 N at 5.5 s and 150 N at
+//   8 s; --set force_scale=2.5 gives Fig. 5-4's 2.5 times larger set-points.
+// - The loop sees newtons and metres of spool; the law is run as a one-channel mimo_gpc
+//   for the reason given in fig4-2.rhai.
+
+let arm = plant("arm");
+arm.initial(#{theta1: 70.0, theta2: -100.0});
+let coulomb_n = param("coulomb_n", 50.0);
+arm.set("coulomb1", coulomb_n);
+arm.set("coulomb2", coulomb_n);
+arm.set("contact_x", 1.0);
+arm.set("wall_x", param("wall_x", 1.20805));
+arm.set("kx", param("k_ex", 5000.0));
+arm.set("dx", param("d_ex", 80.0));
+arm.set("mx", 0.0);
+sample_time(0.001);
+duration(param("duration_s", 10.5));
+seed(1);
+
+let n1 = param("n1", 1);
+let n2 = param("n2", 60);
+let nu = param("nu", 1);
+let lambda_c = param("lambda_c", 1.0);
+let lambda_r = param("lambda_r", 0.06);
+let lambda_f = param("lambda_f", 0.99);
+let t_filter = param("t_filter", 0.0);
+let tf = if t_filter != 0.0 { [t_filter] } else { [] };
+let p0 = param("p0", 1000.0);
+let model = #{na: 3, nb: 2, lambda_f: lambda_f, p0_diag: p0};
+let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2: n2,
+    lambda_c: lambda_c, lambda_r: lambda_r, t_filter: tf, model: model}]});
+
+let k = param("force_scale", 1.0);
+let sp = steps([[0.0, 0.0], [0.5, 100.0 * k], [3.0, 200.0 * k], [5.5, 50.0 * k], [8.0, 150.0 * k]]);
+loop_siso("fx", law, sp, #{input: "u2"});
+hold("u1", 0.0);
+
+window("learning", 0.0, 2.9);
+window("step 3 s", 3.0, 5.4);
+window("step 5.5 s", 5.5, 7.9);
+window("step 8 s", 8.0, 10.5);
+record(["theta1", "theta2", "x", "y", "fx", "p_i2", "p_o2"]);

@@ -1,0 +1,126 @@
+//! End-to-end checks of `hydrac thesis`: a shortened run of the key figures through the
+//! binary, asserting the thesis' claims that hydrac reproduces, from the numbers the command
+//! computes and writes to `results.json`. A regression in the arm's physics, the estimator
+//! or the controllers moves these numbers and fails the test.
+//!
+//! Claims the report marks "worse" (e.g. Fig. 4-3's b-estimates within 10 % of (4-7)) are
+//! not asserted; the a-coefficients, which hydrac does reproduce, are.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn scripts() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scripts/thesis")
+}
+
+/// Runs `hydrac thesis --quick --no-log --only FIGS` and returns results.json.
+fn thesis(figs: &str) -> (serde_json::Value, tempfile::TempDir) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = Command::new(env!("CARGO_BIN_EXE_hydrac"))
+        .args(["thesis", "--quick", "--no-log", "--only", figs, "--scripts"])
+        .arg(scripts())
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .expect("run hydrac");
+    assert!(
+        out.status.success(),
+        "hydrac thesis failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.path().join("results.json")).expect("results.json");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
+    assert!(dir.path().join("REPORT.md").exists());
+    (v, dir)
+}
+
+fn num(v: &serde_json::Value, fig: &str, key: &str) -> f64 {
+    v["figures"][fig]["values"][key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{fig}.{key} missing in {}", v["figures"][fig]))
+}
+
+#[test]
+fn key_claims_hold_in_a_shortened_run() {
+    let (v, dir) = thesis("fig4-2,fig4-9,fig4-12,fig5-31");
+
+    // Fig. 4-2: no overshoot (< 2 %), no offset (< 0.1 % of the step) after learning, and
+    // a1..a3 within 10 % of (4-7) at t = 2 s.
+    assert!(
+        num(&v, "fig4-2", "overshoot_pct") < 2.0,
+        "{}",
+        v["figures"]["fig4-2"]
+    );
+    assert!(
+        num(&v, "fig4-2", "sse_pct") < 0.1,
+        "{}",
+        v["figures"]["fig4-2"]
+    );
+    assert!(
+        num(&v, "fig4-2", "est_worst_a_rel_2s") < 0.10,
+        "{}",
+        v["figures"]["fig4-2"]
+    );
+
+    // Fig. 4-9 vs 4-20: GPC's IAE over the payload change at 4 s is below MVC's, and GPC's
+    // step with 40 kg does not overshoot.
+    let g = num(&v, "fig4-9", "gpc_iae_change_4_s");
+    let m = num(&v, "fig4-9", "mvc_iae_change_4_s");
+    assert!(g < m, "GPC IAE {g} not below MVC IAE {m}");
+    assert!(num(&v, "fig4-9", "gpc_step_overshoot_changed") < 2.0);
+
+    // Figs. 4-12 vs 4-22: GPC's ramp error is under 1 % of MVC's.
+    assert!(
+        num(&v, "fig4-12", "ratio_pct") < 1.0,
+        "{}",
+        v["figures"]["fig4-12"]
+    );
+    assert_eq!(v["figures"]["fig4-12"]["verdict"], "reproduced");
+
+    // Fig. 5-31: after t = 5 s, |fx - 1500 N| <= 20 N and |y - y_ref| <= 1 mm.
+    assert!(
+        num(&v, "fig5-31", "fx_max_err_n") <= 20.0,
+        "{}",
+        v["figures"]["fig5-31"]
+    );
+    assert!(
+        num(&v, "fig5-31", "y_max_err_mm") <= 1.0,
+        "{}",
+        v["figures"]["fig5-31"]
+    );
+    assert_ne!(v["figures"]["fig5-31"]["verdict"], "worse");
+
+    // Every run completed and reported its controller compute time.
+    for (id, r) in v["runs"].as_object().expect("runs") {
+        assert_eq!(r["end"]["status"], "completed", "run {id}: {}", r["end"]);
+        assert!(
+            r["controller_ns"]["mean_ns"].as_f64().unwrap_or(0.0) > 0.0,
+            "run {id}"
+        );
+    }
+    // One small plot per figure.
+    for fig in ["fig4-2", "fig4-9", "fig4-12", "fig5-31"] {
+        let png = dir.path().join("plots").join(format!("{fig}.png"));
+        let len = std::fs::metadata(&png).map(|m| m.len()).unwrap_or(0);
+        assert!(
+            len > 1000 && len < 200_000,
+            "{}: {len} bytes",
+            png.display()
+        );
+    }
+}
+
+#[test]
+fn unknown_figure_is_an_error_listing_the_figures() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = Command::new(env!("CARGO_BIN_EXE_hydrac"))
+        .args(["thesis", "--quick", "--only", "fig9-99", "--scripts"])
+        .arg(scripts())
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .expect("run hydrac");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("fig9-99") && err.contains("fig4-2"), "{err}");
+}
