@@ -42,7 +42,7 @@ fn num(v: &serde_json::Value, fig: &str, key: &str) -> f64 {
 
 #[test]
 fn key_claims_hold_in_a_shortened_run() {
-    let (v, dir) = thesis("fig4-2,fig4-9,fig4-12,fig5-31");
+    let (v, dir) = thesis("fig4-2,fig4-9,fig4-12,fig4-25,fig5-31");
 
     // Fig. 4-2: no overshoot (< 2 %), no offset (< 0.1 % of the step) after learning, and
     // a1..a3 within 10 % of (4-7) at t = 2 s.
@@ -76,6 +76,12 @@ fn key_claims_hold_in_a_shortened_run() {
         v["figures"]["fig4-12"]
     );
     assert_eq!(v["figures"]["fig4-12"]["verdict"], "reproduced");
+
+    // Figs. 4-16 vs 4-25: the MIMO GPC's RMS tip error on the square is below the SISO pair's.
+    let mimo = num(&v, "fig4-25", "mimo_rms_mm");
+    let siso = num(&v, "fig4-25", "siso_rms_mm");
+    assert!(mimo < siso, "MIMO {mimo} mm not below SISO {siso} mm");
+    assert!(mimo < 5.0, "MIMO RMS tip error {mimo} mm");
 
     // Fig. 5-31: after t = 5 s, |fx - 1500 N| <= 20 N and |y - y_ref| <= 1 mm.
     assert!(

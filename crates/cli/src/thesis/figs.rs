@@ -39,6 +39,8 @@ pub fn runs() -> Vec<RunDef> {
         r("fig4-13", "fig4-13.rhai", &[], 11.0),
         r("fig4-23", "fig4-23.rhai", &[], 11.0),
         r("fig5-2", "fig5-2.rhai", &[], 5.5),
+        r("fig4-16", "fig4-16.rhai", &[], 14.0),
+        r("fig4-25", "fig4-25.rhai", &[], 14.0),
         r("fig4-22", "fig4-22.rhai", &[], 9.0),
         r("fig5-31", "fig5-31.rhai", &[], 10.0),
         // Table 4-3: one setting of (4-8) changed at a time.
@@ -185,6 +187,28 @@ pub fn figures() -> Vec<Figure> {
                     p,
                     "Figs. 4-13 / 4-23: cosine tracking",
                     &[("fig4-13", "theta2", "GPC"), ("fig4-23", "theta2", "MVC")],
+                )
+            },
+        },
+        Figure {
+            id: "fig4-25",
+            title: "Cartesian square with 40 kg at 12 s: two SISO joint GPCs (Fig. 4-16) vs MIMO GPC (Fig. 4-25)",
+            short: "MIMO GPC tracks the square better than two SISO GPCs",
+            claim: "Controlling (x, y) with one MIMO GPC that models the coupling between the \
+                    links tracks the 0.5 m square much better than two independent SISO joint \
+                    GPCs.",
+            setting: "`fig4-16.rhai` (SISO, joint set-points by inverse kinematics) and \
+                      `fig4-25.rhai` (MIMO on x, y); RMS of the Euclidean tip error over \
+                      [3, 22) s (the SISO reference is the forward kinematics of its joint \
+                      set-points).",
+            runs: &["fig4-16", "fig4-25"],
+            eval: eval_square,
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Fig. 4-25: MIMO GPC on the square (y)",
+                    &[("fig4-25", "y", "MIMO y")],
                 )
             },
         },
@@ -864,6 +888,114 @@ fn eval_force_step(c: &Ctx<'_>) -> Eval {
             sig(os),
             sig(sse)
         )
+    };
+    e
+}
+
+/// RMS Euclidean tip error over [t0, t1) from reference and measured (x, y) series.
+fn rms_xy(
+    t: &[f64],
+    xr: &[f64],
+    yr: &[f64],
+    x: &[f64],
+    y: &[f64],
+    t0: f64,
+    t1: f64,
+) -> Option<f64> {
+    let (mut s, mut n) = (0.0, 0usize);
+    for k in 0..t.len() {
+        if t[k] >= t0 - 1e-9 && t[k] < t1 - 1e-9 {
+            s += (xr[k] - x[k]).powi(2) + (yr[k] - y[k]).powi(2);
+            n += 1;
+        }
+    }
+    (n > 0).then(|| (s / n as f64).sqrt())
+}
+
+/// The two-link forward kinematics (1 m links), angles in degrees.
+fn fk(theta1_deg: f64, theta2_deg: f64) -> (f64, f64) {
+    let (t1, t12) = (
+        theta1_deg.to_radians(),
+        (theta1_deg + theta2_deg).to_radians(),
+    );
+    (t1.cos() + t12.cos(), t1.sin() + t12.sin())
+}
+
+fn eval_square(c: &Ctx<'_>) -> Eval {
+    let crit = "RMS Euclidean tip error of the MIMO run (fig4-25) over [3, 22) s (or to the \
+                run's end) below that of the SISO run (fig4-16).";
+    let siso = siso_rms(c);
+    let mimo = mimo_rms(c);
+    let (Some(s), Some(m)) = (siso, mimo) else {
+        return Eval::missing(
+            crit,
+            &format!("{}; {}", c.end_note("fig4-16"), c.end_note("fig4-25")),
+        );
+    };
+    eval_square_rest(c, crit, s, m)
+}
+
+fn siso_rms(c: &Ctx<'_>) -> Option<f64> {
+    {
+        let j1 = c.loop_view("fig4-16", "theta1")?;
+        let j2 = c.loop_view("fig4-16", "theta2")?;
+        let (xr, yr): (Vec<f64>, Vec<f64>) =
+            j1.sp.iter().zip(j2.sp).map(|(a, b)| fk(*a, *b)).unzip();
+        let (x, y) = (c.plant("fig4-16", "x")?, c.plant("fig4-16", "y")?);
+        rms_xy(j1.t_s, &xr, &yr, x, y, 3.0, 22.0)
+    }
+}
+
+fn mimo_rms(c: &Ctx<'_>) -> Option<f64> {
+    let (x, y) = (c.loop_view("fig4-25", "x")?, c.loop_view("fig4-25", "y")?);
+    rms_xy(x.t_s, x.sp, y.sp, x.y, y.y, 3.0, 22.0)
+}
+
+fn eval_square_rest(c: &Ctx<'_>, crit: &str, s: f64, m: f64) -> Eval {
+    let mut e = Eval::new(crit);
+    e.num(
+        "siso_rms_mm",
+        "SISO (fig4-16) RMS tip error",
+        1000.0 * s,
+        "mm",
+    );
+    e.num(
+        "mimo_rms_mm",
+        "MIMO (fig4-25) RMS tip error",
+        1000.0 * m,
+        "mm",
+    );
+    for (id, sigl) in [
+        ("fig4-16", "theta1"),
+        ("fig4-16", "theta2"),
+        ("fig4-25", "x"),
+        ("fig4-25", "y"),
+    ] {
+        if let Some(v) = c.wnum(id, sigl, "tracking", "max_abs_error") {
+            let unit = if sigl.starts_with("theta") {
+                "deg"
+            } else {
+                "m"
+            };
+            e.row(
+                &format!("{id} {sigl} max |error|"),
+                format!("{} {unit}", sig(v)),
+            );
+        }
+    }
+    e.verdict = Verdict::from(m < s, false);
+    e.headline = format!(
+        "RMS tip error SISO {} mm, MIMO {} mm",
+        sig(1000.0 * s),
+        sig(1000.0 * m)
+    );
+    e.why = if m < s {
+        "the MIMO GPC's tip error is the smaller. Note that in our arm the SISO link-1 loop \
+         (4-9b) loses the path (see the theta1 row), so the margin is larger than the \
+         thesis' coupling argument alone would give."
+            .into()
+    } else {
+        "the SISO pair tracks no worse than the MIMO GPC here.".into()
     };
     e
 }
