@@ -39,6 +39,7 @@ pub fn runs() -> Vec<RunDef> {
         r("fig4-13", "fig4-13.rhai", &[], 11.0),
         r("fig4-23", "fig4-23.rhai", &[], 11.0),
         r("fig5-2", "fig5-2.rhai", &[], 5.5),
+        r("fig5-15", "fig5-15.rhai", &[], 11.0),
         r("fig4-16", "fig4-16.rhai", &[], 14.0),
         r("fig4-25", "fig4-25.rhai", &[], 14.0),
         r("fig4-22", "fig4-22.rhai", &[], 9.0),
@@ -222,6 +223,18 @@ pub fn figures() -> Vec<Figure> {
             runs: &["fig5-2"],
             eval: eval_force_step,
             plot: |c, p, _| plot_compare(c, p, "Fig. 5-2: SISO GPC force", &[("fig5-2", "fx", "GPC fx")]),
+        },
+        Figure {
+            id: "fig5-15",
+            title: "Environment changes under SISO GPC force control (Fig. 5-15)",
+            short: "GPC recovers from k_ex × 4 in about 1 s; d_ex change has no effect",
+            claim: "When the environment stiffens four-fold at 4.5 s the GPC force loop needs \
+                    about a second to settle again; the damping change at 8.5 s hardly shows.",
+            setting: "`fig5-15.rhai`: 100 N held from 0.5 s; k_ex 5000 → 20000 N/m at 4.5 s, \
+                      d_ex 80 → 20 N s/m at 8.5 s.",
+            runs: &["fig5-15"],
+            eval: eval_env,
+            plot: |c, p, _| plot_compare(c, p, "Fig. 5-15: environment changes", &[("fig5-15", "fx", "GPC fx")]),
         },
         Figure {
             id: "fig5-31",
@@ -888,6 +901,57 @@ fn eval_force_step(c: &Ctx<'_>) -> Eval {
             sig(os),
             sig(sse)
         )
+    };
+    e
+}
+
+fn eval_env(c: &Ctx<'_>) -> Eval {
+    let crit = "max |error| over [5.5, 8.5) s (from 1 s after the stiffening) and over \
+                [8.5, 11) s (after the damping change) below 5 % of the 100 N set-point.";
+    let (Some(r), Some(d), Some(s0)) = (
+        c.wnum("fig5-15", "fx", "recovered", "max_abs_error"),
+        c.wnum("fig5-15", "fx", "less damped", "max_abs_error"),
+        c.wnum("fig5-15", "fx", "stiffer", "max_abs_error"),
+    ) else {
+        return Eval::missing(crit, &c.end_note("fig5-15"));
+    };
+    let mut e = Eval::new(crit);
+    e.num(
+        "max_err_stiffer_n",
+        "max |error| over [4.5, 8.5) s",
+        s0,
+        "N",
+    );
+    e.num(
+        "max_err_recovered_n",
+        "max |error| over [5.5, 8.5) s",
+        r,
+        "N",
+    );
+    e.num(
+        "max_err_less_damped_n",
+        "max |error| over [8.5, 11) s",
+        d,
+        "N",
+    );
+    let ok = r < 5.0 && d < 5.0;
+    e.verdict = Verdict::from(ok, false);
+    e.headline = format!(
+        "1 s after stiffening: {} N; after the damping change: {} N",
+        sig(r),
+        sig(d)
+    );
+    e.why = if ok {
+        "the loop has settled within a second of the stiffening and ignores the damping change."
+            .into()
+    } else if r >= 5.0 {
+        format!(
+            "one second after the stiffening the force error still reaches {} N: the loop takes \
+             longer than the thesis' second to re-learn the four times stiffer environment.",
+            sig(r)
+        )
+    } else {
+        format!("the damping change disturbs the force by {} N.", sig(d))
     };
     e
 }

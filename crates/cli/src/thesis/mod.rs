@@ -422,7 +422,11 @@ pub fn notes() -> &'static str {
      third-order (4-5). There is no sensor noise. Coulomb friction (not given in the thesis) \
      is 50 N per cylinder, a parameter of every script (`--set coulomb_n=...`).\n\
      - **Trajectories, step sizes and the start of Fig. 5-31** are ours where the text gives \
-     none; each script documents its choices.\n\n"
+     none; each script documents its choices.\n\
+     - **Not yet scripted:** Fig. 4-14 (both links stepped together), Table 5-2's variants \
+     (Figs. 5-4 .. 5-9), the MVC force figures \
+     5-17 .. 5-23, and the MIMO Cartesian force figures 5-25 and 5-28. They are absent from \
+     this report rather than reported without evidence.\n\n"
 }
 
 /// The note on the machine and the build, for the report's end.

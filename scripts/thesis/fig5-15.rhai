@@ -1,0 +1,45 @@
+// Fig. 5-15: robustness of the SISO GPC force loop of fig5-2.rhai (same start, model,
+// tuning (5-6) and environment) to environment changes: k_ex 5000 -> 20000 N/m at 4.5 s
+// and d_ex 80 -> 20 N s/m at 8.5 s, with the force set-point held at 100 N (ours; the
+// text gives no value).
+
+let arm = plant("arm");
+arm.initial(#{theta1: 70.0, theta2: -100.0});
+let coulomb_n = param("coulomb_n", 50.0);
+arm.set("coulomb1", coulomb_n);
+arm.set("coulomb2", coulomb_n);
+arm.set("contact_x", 1.0);
+arm.set("wall_x", param("wall_x", 1.20805));
+arm.set("kx", param("k_ex", 5000.0));
+arm.set("dx", param("d_ex", 80.0));
+arm.set("mx", 0.0);
+sample_time(0.001);
+duration(param("duration_s", 11.0));
+seed(1);
+
+let n1 = param("n1", 1);
+let n2 = param("n2", 60);
+let nu = param("nu", 1);
+let lambda_c = param("lambda_c", 1.0);
+let lambda_r = param("lambda_r", 0.06);
+let lambda_f = param("lambda_f", 0.99);
+let t_filter = param("t_filter", 0.0);
+let tf = if t_filter != 0.0 { [t_filter] } else { [] };
+let p0 = param("p0", 1000.0);
+let model = #{na: 3, nb: 2, lambda_f: lambda_f, p0_diag: p0};
+let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2: n2,
+    lambda_c: lambda_c, lambda_r: lambda_r, t_filter: tf, model: model}]});
+
+// Set-point: 100 N from 0.5 s, held; the environment stiffens four-fold at 4.5 s
+// (k_ex 5000 -> 20000 N/m) and its damping drops at 8.5 s (d_ex 80 -> 20 N s/m).
+let sp = steps([[0.0, 0.0], [0.5, param("force_n", 100.0)]]);
+loop_siso("fx", law, sp, #{input: "u2"});
+hold("u1", 0.0);
+at(4.5, set_plant("kx", 20000.0));
+at(8.5, set_plant("dx", 20.0));
+
+window("before", 2.5, 4.5);
+window("stiffer", 4.5, 8.5);
+window("recovered", 5.5, 8.5);
+window("less damped", 8.5, 11.0);
+record(["theta1", "theta2", "x", "y", "fx", "p_i2", "p_o2"]);
