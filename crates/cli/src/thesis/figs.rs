@@ -784,7 +784,10 @@ fn eval_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str, what: &str
     );
     e.why = match (all_lower, as_good) {
         (true, true) => "GPC does better than MVC over every change window, and its step with the change is as good as before it.".into(),
-        (false, _) => "MVC's IAE is not higher than GPC's over every change window.".into(),
+        (false, _) => format!(
+            "MVC's IAE is not higher than GPC's over every change window present (MVC run: {}).",
+            c.end_note(mvc)
+        ),
         (true, false) => format!(
             "GPC beats MVC over the change windows, but its step with {what} is worse than before it (IAE ×{:.2}, overshoot {} %).",
             iae1 / iae0,
@@ -1116,7 +1119,11 @@ fn eval_hybrid(c: &Ctx<'_>, id: &str) -> Eval {
     e.verdict = Verdict::from(claim, better);
     e.headline = format!("{} N, {} mm", sig(f), sig(1000.0 * y));
     e.why = match (claim, better) {
-        (true, true) => "both errors are within the stricter 10 N / 0.5 mm bounds.".into(),
+        (true, true) => {
+            "both errors are within the stricter 10 N / 0.5 mm bounds. The simulation \
+                         has no force or position sensor noise, which the thesis' 20 N may include."
+                .into()
+        }
         (true, false) => "both errors are within the thesis' bounds.".into(),
         _ => format!(
             "{}{}",

@@ -186,8 +186,8 @@ impl<'a> Ctx<'a> {
             Some(r) => match r.summary["end"]["status"].as_str() {
                 Some("completed") => "completed".into(),
                 Some(st) => format!(
-                    "{st} at t = {} s: {}",
-                    r.summary["end"]["t_s"],
+                    "{st} at t = {:.3} s: {}",
+                    r.summary["end"]["t_s"].as_f64().unwrap_or(f64::NAN),
                     r.summary["end"]["message"].as_str().unwrap_or("")
                 ),
                 None => "unknown".into(),
