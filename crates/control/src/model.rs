@@ -7,13 +7,61 @@ use hydrac_estim::{ArxRegressor, ArxSpec, Estimator, Rls, RlsConfig, UdRls, UdRl
 use crate::config::{check_forgetting, invalid, EstimatorKind, ModelConfig};
 use crate::Result;
 
+/// The estimator of an [`OnlineModel`], statically dispatched (an enum rather than a
+/// `Box<dyn Estimator>`: the controllers call it several times per sample, and the
+/// indirect calls cost a measurable share of an MVC step).
+// One per model, never in a hot array: the size difference does not matter, an indirection
+// would.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug)]
+enum ModelEstimator {
+    Ud(UdRls),
+    Rls(Rls),
+}
+
+impl ModelEstimator {
+    #[inline]
+    fn as_dyn(&self) -> &dyn Estimator {
+        match self {
+            Self::Ud(e) => e,
+            Self::Rls(e) => e,
+        }
+    }
+    #[inline]
+    fn as_dyn_mut(&mut self) -> &mut dyn Estimator {
+        match self {
+            Self::Ud(e) => e,
+            Self::Rls(e) => e,
+        }
+    }
+    #[inline]
+    fn theta(&self) -> &[f64] {
+        match self {
+            Self::Ud(e) => e.theta(),
+            Self::Rls(e) => e.theta(),
+        }
+    }
+    #[inline]
+    fn update(&mut self, phi: &[f64], y: f64) -> f64 {
+        match self {
+            Self::Ud(e) => e.update(phi, y),
+            Self::Rls(e) => e.update(phi, y),
+        }
+    }
+}
+
 /// An ARX model of one output, estimated on-line (or fixed, in fixed-gain mode).
 pub struct OnlineModel {
     name: String,
     spec: ArxSpec,
     labels: Vec<String>,
     reg: ArxRegressor,
-    est: Box<dyn Estimator>,
+    est: ModelEstimator,
+    /// Cached layout of theta (a1..a_na, then b0..b_nb per input, then h), so the
+    /// per-sample accessors index directly.
+    na: usize,
+    nb1: usize,
+    h_idx: Option<usize>,
     adapt: bool,
     last_error: f64,
 }
@@ -97,13 +145,13 @@ impl OnlineModel {
         let map = |e: hydrac_estim::EstimError| {
             invalid(&format!("{prefix}estimator"), e, "valid estimator settings")
         };
-        let mut est: Box<dyn Estimator> = match cfg.estimator {
+        let mut est = match cfg.estimator {
             EstimatorKind::UdRls => {
                 let mut c = UdRlsConfig::new(cfg.lambda_f, cfg.p0_diag, theta0);
                 c.d_cap = cfg.d_cap.clone();
-                Box::new(UdRls::new(c).map_err(map)?)
+                ModelEstimator::Ud(UdRls::new(c).map_err(map)?)
             }
-            EstimatorKind::Rls => Box::new(
+            EstimatorKind::Rls => ModelEstimator::Rls(
                 Rls::new(RlsConfig {
                     lambda: cfg.lambda_f,
                     p0_diag: cfg.p0_diag,
@@ -113,12 +161,15 @@ impl OnlineModel {
             ),
         };
         if !cfg.adapt {
-            est.set_enabled(false);
+            est.as_dyn_mut().set_enabled(false);
         }
         let labels = spec.labels();
         let reg = ArxRegressor::new(spec.clone()).map_err(map)?;
         Ok(Self {
             name: name.to_string(),
+            na: spec.na,
+            nb1: spec.nb + 1,
+            h_idx: spec.index_h(),
             spec,
             labels,
             reg,
@@ -155,7 +206,7 @@ impl OnlineModel {
 
     /// The estimator, for inspection (covariance, forgetting).
     pub fn estimator(&self) -> &dyn Estimator {
-        self.est.as_ref()
+        self.est.as_dyn()
     }
 
     /// Whether the model adapts (false = fixed-gain mode).
@@ -166,19 +217,31 @@ impl OnlineModel {
     /// a_i, i = 1..=na.
     #[inline]
     pub fn a(&self, i: usize) -> f64 {
-        self.est.theta()[self.spec.index_a(i)]
+        debug_assert!(i >= 1 && i <= self.na, "a_{i} does not exist");
+        self.est.theta()[i - 1]
     }
 
     /// b_i of input k.
     #[inline]
     pub fn b(&self, k: usize, i: usize) -> f64 {
-        self.est.theta()[self.spec.index_b(k, i)]
+        debug_assert!(
+            k < self.spec.n_inputs && i < self.nb1,
+            "b_{i} of {k} does not exist"
+        );
+        self.est.theta()[self.na + k * self.nb1 + i]
     }
 
     /// The forcing term h (0 without offset).
     #[inline]
     pub fn h(&self) -> f64 {
-        self.spec.index_h().map_or(0.0, |i| self.est.theta()[i])
+        self.h_idx.map_or(0.0, |i| self.est.theta()[i])
+    }
+
+    /// The regressor φ(t−1) of the next update (laid out like theta: φ of a_i is
+    /// −y(t−i), φ of b_i of input k is u_k(t−delay−i), φ of h is 1).
+    #[inline]
+    pub fn phi(&self) -> &[f64] {
+        self.reg.phi()
     }
 
     /// Fills the regressor history with a plant at rest.
@@ -213,7 +276,7 @@ impl OnlineModel {
     /// The dead-band gate; ignored in fixed-gain mode.
     pub fn set_enabled(&mut self, on: bool) {
         if self.adapt {
-            self.est.set_enabled(on);
+            self.est.as_dyn_mut().set_enabled(on);
         }
     }
 
@@ -221,6 +284,7 @@ impl OnlineModel {
     pub fn set_forgetting(&mut self, lambda: f64) -> Result<()> {
         check_forgetting("lambda_f", lambda)?;
         self.est
+            .as_dyn_mut()
             .set_forgetting(lambda)
             .map_err(|e| invalid("lambda_f", e, "a forgetting factor in (0, 1]"))
     }
@@ -228,6 +292,6 @@ impl OnlineModel {
     /// Switches adaptation on or off (fixed-gain mode).
     pub fn set_adapt(&mut self, adapt: bool) {
         self.adapt = adapt;
-        self.est.set_enabled(adapt);
+        self.est.as_dyn_mut().set_enabled(adapt);
     }
 }

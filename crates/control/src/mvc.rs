@@ -185,18 +185,24 @@ impl Controller for Mvc {
         }
         let den = b0 * b0 + b0_star * b0_star;
         // Bracket of (4-13)/(5-8): y_d(t+1) + Σ a_i y(t+1−i) − Σ_{i≥1} b_i u(t−i) − h.
+        // The past values are read from φ(t−1) (delay 1): φ[a_i] = −y(t−i) and
+        // φ[b_i] = u(t−1−i), so y(t+1−i) = −φ[a_{i−1}] for i ≥ 2 and
+        // u(t−i) = φ[b_{i−1}] for i ≥ 1.
         let m = &self.model;
         let na = m.spec().na;
         let nb = m.spec().nb;
-        let mut s = yd;
-        for i in 1..=na {
-            let yi = if i == 1 { yt } else { m.past_y(i - 2) };
-            s += m.a(i) * yi;
+        let th = m.theta();
+        let phi = m.phi();
+        let mut s = yd - m.h();
+        if na >= 1 {
+            s += th[0] * yt;
+            for i in 2..=na {
+                s -= th[i - 1] * phi[i - 2];
+            }
         }
         for i in 1..=nb {
-            s -= m.b(0, i) * m.past_u(0, i - 1);
+            s -= th[na + i] * phi[na + i - 1];
         }
-        s -= m.h();
         let mut ut = self.cfg.lambda_r * b0 / den * s;
         if let Some([lo, hi]) = self.cfg.u_limits {
             ut = ut.clamp(lo, hi);

@@ -349,8 +349,41 @@ fn mvc_force_law_equals_5_8_with_corrected_sign() {
 }
 
 #[test]
+fn gpc_keeps_controlling_when_b0_estimate_crosses_zero() {
+    // A plant whose b0 is slightly negative while b1, b2 carry the (positive) gain, as
+    // in the thesis' third-order joint model; the (4-8a) start has b0 = +1. The b0
+    // estimate must cross zero, and GPC must not hold for it: every step after the first
+    // few updates is Ok, and the output tracks the square wave.
+    let mut g = GpcSiso::new(siso_cfg()).unwrap();
+    let mut p = ArxPlant::new(&[-1.2, 0.5, -0.1], &[vec![-0.003, 0.05, 0.03]], 0.0, 0.0, 3);
+    g.start(&[0.0], &[0.0]);
+    let mut u = [0.0];
+    let (mut b0_neg, mut held, mut err_late) = (false, 0, 0.0_f64);
+    for t in 0..3000 {
+        let w = square_wave(t, 25, 1.0);
+        let st = g.step(&[p.y()], &w, &mut u);
+        assert!(u[0].is_finite());
+        if st != StepStatus::Ok {
+            held += 1;
+            // The first few updates may briefly reverse the model; never afterwards.
+            assert!(t < 20, "held at t = {t}: {st:?}");
+        }
+        b0_neg |= g.online_model().b(0, 0) < 0.0;
+        // Settled half of the last period, before GPC pre-acts on the next edge (N2 = 25).
+        if t >= 2700 && (150..270).contains(&((t + 1) % 300)) {
+            err_late = err_late.max((p.y() - w[0]).abs());
+        }
+        p.advance(&[u[0] + 0.001 * ((t as f64) * 1.3).sin()]);
+    }
+    assert!(b0_neg, "the b0 estimate must have crossed zero");
+    assert!(held <= 5, "GPC held {held} times in the start-up");
+    assert!(err_late < 0.05, "late tracking error {err_late}");
+}
+
+#[test]
 fn degenerate_b0_holds_and_never_outputs_nan() {
-    // b0 = 0 in a fixed model: GPC and MVC hold the last command.
+    // b = 0 in a fixed model: GPC (zero step response) and MVC (b0 = 0) hold the last
+    // command.
     let mut g = GpcSiso::new(GpcConfig {
         model: ModelConfig {
             theta0: Some(vec![0.1, 0.0, 0.0, 0.0, 0.2, 0.0, 0.0]),
@@ -362,15 +395,30 @@ fn degenerate_b0_holds_and_never_outputs_nan() {
     .unwrap();
     g.start(&[0.0], &[0.002]);
     let mut u = [f64::NAN];
+    // b0 = 0 but b1 = 0.2: a valid model (one more sample of delay), GPC controls.
     let st = g.step(&[0.0], &vec![1.0; 40], &mut u);
-    assert_eq!(st, StepStatus::Held("b0 is zero"));
+    assert_eq!(st, StepStatus::Ok);
+    assert!(u[0].is_finite() && u[0] > 0.002, "u = {}", u[0]);
+    // Every b = 0: the model says u has no effect, GPC holds.
+    let mut g = GpcSiso::new(GpcConfig {
+        model: ModelConfig {
+            theta0: Some(vec![0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            adapt: false,
+            ..ModelConfig::default()
+        },
+        ..GpcConfig::default()
+    })
+    .unwrap();
+    g.start(&[0.0], &[0.002]);
+    let st = g.step(&[0.0], &vec![1.0; 40], &mut u);
+    assert_eq!(st, StepStatus::Held("model step response is zero"));
     assert_eq!(u[0], 0.002);
     // A measurement NaN holds too.
     let st = g.step(&[f64::NAN], &vec![1.0; 40], &mut u);
     assert!(matches!(st, StepStatus::Held(_)) && u[0] == 0.002);
 
-    // Sign flip: start with b0 = +1, then the plant's true b0 is negative; the estimate
-    // crosses zero and the controller holds instead of dividing by it.
+    // Sign flip: start with b0 = +1, then the plant's gain is negative; the model's step
+    // response over the horizon changes sign and GPC holds instead of pushing the wrong way.
     let mut g = GpcSiso::new(siso_cfg()).unwrap();
     let mut p = ArxPlant::new(&[-0.5], &[vec![-0.8, 0.0, 0.0]], 0.0, 0.01, 5);
     g.start(&[0.0], &[0.0]);
@@ -378,7 +426,7 @@ fn degenerate_b0_holds_and_never_outputs_nan() {
     for t in 0..300 {
         let st = g.step(&[p.y()], &square_wave(t, 25, 1.0), &mut u);
         assert!(u[0].is_finite());
-        if st == StepStatus::Held("b0 changed sign") {
+        if st == StepStatus::Held("model step response changed sign") {
             held += 1;
         }
         p.advance(&[u[0] + 0.01 * ((t as f64) * 1.3).sin()]);
