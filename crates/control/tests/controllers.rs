@@ -352,22 +352,18 @@ fn mvc_force_law_equals_5_8_with_corrected_sign() {
 fn gpc_keeps_controlling_when_b0_estimate_crosses_zero() {
     // A plant whose b0 is slightly negative while b1, b2 carry the (positive) gain, as
     // in the thesis' third-order joint model; the (4-8a) start has b0 = +1. The b0
-    // estimate must cross zero, and GPC must not hold for it: every step after the first
-    // few updates is Ok, and the output tracks the square wave.
+    // estimate must cross zero, and GPC must not hold for it: every step is Ok, and the
+    // output tracks the square wave.
     let mut g = GpcSiso::new(siso_cfg()).unwrap();
     let mut p = ArxPlant::new(&[-1.2, 0.5, -0.1], &[vec![-0.003, 0.05, 0.03]], 0.0, 0.0, 3);
     g.start(&[0.0], &[0.0]);
     let mut u = [0.0];
-    let (mut b0_neg, mut held, mut err_late) = (false, 0, 0.0_f64);
+    let (mut b0_neg, mut err_late) = (false, 0.0_f64);
     for t in 0..3000 {
         let w = square_wave(t, 25, 1.0);
         let st = g.step(&[p.y()], &w, &mut u);
         assert!(u[0].is_finite());
-        if st != StepStatus::Ok {
-            held += 1;
-            // The first few updates may briefly reverse the model; never afterwards.
-            assert!(t < 20, "held at t = {t}: {st:?}");
-        }
+        assert_eq!(st, StepStatus::Ok, "t = {t}");
         b0_neg |= g.online_model().b(0, 0) < 0.0;
         // Settled half of the last period, before GPC pre-acts on the next edge (N2 = 25).
         if t >= 2700 && (150..270).contains(&((t + 1) % 300)) {
@@ -376,7 +372,6 @@ fn gpc_keeps_controlling_when_b0_estimate_crosses_zero() {
         p.advance(&[u[0] + 0.001 * ((t as f64) * 1.3).sin()]);
     }
     assert!(b0_neg, "the b0 estimate must have crossed zero");
-    assert!(held <= 5, "GPC held {held} times in the start-up");
     assert!(err_late < 0.05, "late tracking error {err_late}");
 }
 
@@ -417,21 +412,28 @@ fn degenerate_b0_holds_and_never_outputs_nan() {
     let st = g.step(&[f64::NAN], &vec![1.0; 40], &mut u);
     assert!(matches!(st, StepStatus::Held(_)) && u[0] == 0.002);
 
-    // Sign flip: start with b0 = +1, then the plant's gain is negative; the model's step
-    // response over the horizon changes sign and GPC holds instead of pushing the wrong way.
+    // Sign flip: start with b0 = +1 on a plant whose gain is negative. GPC does not hold
+    // (its law never divides by b0); the estimate learns the negative gain, every command
+    // is finite, and the output ends up tracking.
     let mut g = GpcSiso::new(siso_cfg()).unwrap();
     let mut p = ArxPlant::new(&[-0.5], &[vec![-0.8, 0.0, 0.0]], 0.0, 0.01, 5);
     g.start(&[0.0], &[0.0]);
-    let mut held = 0;
-    for t in 0..300 {
-        let st = g.step(&[p.y()], &square_wave(t, 25, 1.0), &mut u);
+    let mut err_late = 0.0_f64;
+    for t in 0..1500 {
+        let w = square_wave(t, 25, 1.0);
+        let st = g.step(&[p.y()], &w, &mut u);
         assert!(u[0].is_finite());
-        if st == StepStatus::Held("model step response changed sign") {
-            held += 1;
+        assert!(!matches!(st, StepStatus::Held(_)), "t = {t}: {st:?}");
+        if t >= 1200 && (150..270).contains(&((t + 1) % 300)) {
+            err_late = err_late.max((p.y() - w[0]).abs());
         }
         p.advance(&[u[0] + 0.01 * ((t as f64) * 1.3).sin()]);
     }
-    assert!(held > 0, "the sign flip must be flagged");
+    assert!(
+        g.online_model().b(0, 0) < 0.0,
+        "the negative gain must be learnt"
+    );
+    assert!(err_late < 0.1, "late tracking error {err_late}");
 
     let mut m = Mvc::new(MvcConfig {
         mode: MvcMode::Force,

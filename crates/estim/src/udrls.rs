@@ -150,6 +150,8 @@ pub struct UdRls {
     g: Vec<f64>,
     k: Vec<f64>,
     row_sum: Vec<f64>,
+    /// Scratch: 1/alpha_j of (3-21d) for j = 0..=n (alpha_0 = lambda R).
+    inv_alpha: Vec<f64>,
     last_lambda: f64,
 }
 
@@ -247,6 +249,7 @@ impl UdRls {
             g: vec![0.0; n],
             k: vec![0.0; n],
             row_sum: vec![0.0; n],
+            inv_alpha: vec![0.0; n + 1],
             last_lambda: cfg.lambda,
         };
         for i in 0..n {
@@ -410,18 +413,31 @@ impl Estimator for UdRls {
         // (3-21c..g) with alpha_0 = lambda R; one division per column. The row sums of the
         // new strictly-upper U are accumulated on the way for the chapter-6 U bound.
         let track_u = self.u_sum_bounds.is_some();
-        self.row_sum.fill(0.0);
+        if track_u {
+            self.row_sum.fill(0.0);
+        }
+        // alpha_j = alpha_{j-1} + f_j g_j is a chain of additions only; computing every
+        // alpha first makes the n + 1 divisions independent of each other (they overlap
+        // in the pipeline instead of each waiting for the last). Same operations, same
+        // order, so the result is bit-identical to the fused loop.
         let mut alpha = lam * self.r;
-        let mut inv_old = 1.0 / alpha;
+        self.inv_alpha[0] = alpha;
+        for j in 0..n {
+            alpha += self.f[j] * self.g[j];
+            self.inv_alpha[j + 1] = alpha;
+        }
+        for a in self.inv_alpha.iter_mut() {
+            *a = 1.0 / *a;
+        }
+        let mut alpha = lam * self.r;
         for j in 0..n {
             let fj = self.f[j];
             let gj = self.g[j];
             let a_old = alpha;
             alpha = a_old + fj * gj;
-            let inv = 1.0 / alpha;
+            let inv = self.inv_alpha[j + 1];
             self.d[j] *= a_old * inv;
-            let mu = -fj * inv_old;
-            inv_old = inv;
+            let mu = -fj * self.inv_alpha[j];
             let col = &mut self.u[j * n..j * n + j];
             let k = &mut self.k[..j];
             if track_u {
@@ -446,7 +462,7 @@ impl Estimator for UdRls {
             self.k[j] = gj;
         }
         // theta += K e / alpha_n, applied only if every increment is finite.
-        let gain = err * inv_old;
+        let gain = err * self.inv_alpha[n];
         let mut check = 0.0;
         for k in self.k.iter_mut() {
             *k *= gain;

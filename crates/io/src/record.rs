@@ -164,11 +164,11 @@ impl McapRecorder {
     }
 
     /// Writes one message whose JSON is already serialized, stamped `log_time_ns`.
+    /// Allocation-free on success (the path is cloned only to build an error).
     pub fn write_bytes(&mut self, channel: ChannelId, log_time_ns: u64, json: &[u8]) -> Result<()> {
-        let path = self.path.clone();
         let Some(state) = self.channels.get_mut(channel.0 as usize) else {
             return Err(Error::UnknownChannel {
-                path,
+                path: self.path.clone(),
                 channel: channel.0,
             });
         };
@@ -179,12 +179,18 @@ impl McapRecorder {
             publish_time: log_time_ns,
         };
         state.sequence = state.sequence.wrapping_add(1);
-        let w = self.writer.as_mut().ok_or_else(|| Error::Record {
-            path: path.clone(),
-            source: mcap::McapError::AttemptedWriteAfterFailure,
-        })?;
-        w.write_to_known_channel(&header, json)
-            .map_err(|source| Error::Record { path, source })?;
+        let Some(w) = self.writer.as_mut() else {
+            return Err(Error::Record {
+                path: self.path.clone(),
+                source: mcap::McapError::AttemptedWriteAfterFailure,
+            });
+        };
+        if let Err(source) = w.write_to_known_channel(&header, json) {
+            return Err(Error::Record {
+                path: self.path.clone(),
+                source,
+            });
+        }
         if let Some(every) = self.flush_every_ns {
             if log_time_ns >= self.last_flush_ns.saturating_add(every) {
                 self.flush()?;

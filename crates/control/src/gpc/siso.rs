@@ -21,32 +21,25 @@ use crate::{Controller, ModelView, Result, StepStatus};
 /// factor; (5) constraints, if configured and broken, re-solve (4) as a QP.
 ///
 /// Degenerate model: the last command is held and [`StepStatus::Held`] returned (the
-/// estimator keeps running, so the model can recover) only when the law is undefined or
-/// would push the wrong way:
+/// estimator keeps running, so the model can recover) only when the law is undefined:
 /// - a non-finite estimate, a non-positive-definite normal matrix (Nu > 1; for Nu = 1 a
 ///   zero `Σg_j² + λc`), or a non-finite increment or command ("never NaN to the valve");
-/// - the model's step response over the horizon, `s = Σ_{j=N1..N2} g_{j−1}`, is zero or
-///   not finite: the model says u has no effect on the predicted outputs, so Δu would be
-///   0 (λc > 0) or undefined (λc = 0);
-/// - `s` has the opposite sign to the step response of the prior (`theta0`, the thesis'
-///   (4-8a) start by default) over the same horizon. The prior encodes which way the
-///   valve moves the output; a model that reverses it would drive the output away from
-///   the set-point (positive feedback) while the estimate is wrong. If the prior's step
-///   response is zero it gives no direction and only the zero check applies.
+/// - a model step response over the horizon, `s = Σ_{j=N1..N2} g_{j−1}`, that is zero or
+///   not finite: the model says u has no effect on the predicted outputs.
 ///
-/// There is no check on the sign of b0 alone: with λc > 0 the law (3-8) never divides
-/// by b0, and in a higher-order model b0 may be the smallest b coefficient, so its
-/// estimate may cross zero during learning while the step response keeps its sign.
+/// There is no check on the sign of b0: with λc > 0 the law (3-8) never divides by b0,
+/// and in a higher-order model b0 may be the smallest b coefficient, so its estimate may
+/// cross zero during learning. Nor is there a check on the sign of `s` against the prior:
+/// tried and measured on the thesis' joint step (`scripts/examples/gpc_joint_step.rhai`,
+/// (4-8a) start), the learning model's `s` reverses for a while and a hold removes the
+/// excitation the estimator needs to correct it, so the hold never ends. The law stays
+/// well defined there (λc > 0, relaxed by λr) and the estimate recovers.
 /// (MVC keeps its b0 rule: (4-13) divides by b0² + b0*².)
 pub struct GpcSiso {
     cfg: GpcConfig,
     model: OnlineModel,
     design: ChannelDesign,
     horizon: [ChannelHorizon; 1],
-    /// The prior's step-response design (model loaded from theta0), for the sign rule.
-    prior: ChannelDesign,
-    /// Sign of the prior's Σ_{j=N1..N2} g_{j−1}: +1, −1, or 0 (no direction).
-    prior_sign: f64,
     u_prev: f64,
     last_du: f64,
     last_du_free: f64,
@@ -120,17 +113,12 @@ impl GpcSiso {
             cfg.n2,
             &cfg.t_filter,
         );
-        let mut prior = design.clone();
-        prior.set_model(|i| model.a(i), |k, i| model.b(k, i));
-        let prior_sign = prior_step_sign(&mut prior, cfg.n1, cfg.n2);
         let nu = cfg.nu;
         Ok(Self {
             horizon: [ChannelHorizon {
                 n1: cfg.n1,
                 n2: cfg.n2,
             }],
-            prior,
-            prior_sign,
             cfg,
             model,
             design,
@@ -196,9 +184,6 @@ impl GpcSiso {
         if !s.is_finite() || s == 0.0 || s.abs() < 1e-300 {
             return Some("model step response is zero");
         }
-        if self.prior_sign * s < 0.0 {
-            return Some("model step response changed sign");
-        }
         None
     }
 
@@ -245,8 +230,6 @@ impl GpcSiso {
         self.cfg.nu = nu;
         self.horizon = [ChannelHorizon { n1, n2 }];
         self.design = self.design.with_horizon(n2);
-        self.prior = self.prior.with_horizon(n2);
-        self.prior_sign = prior_step_sign(&mut self.prior, n1, n2);
         self.hbuf = vec![0.0; nu * nu];
         self.rbuf = vec![0.0; nu];
         self.hfac = vec![0.0; nu * nu];
@@ -258,19 +241,6 @@ impl GpcSiso {
 /// Σ_{j=N1..N2} g_{j−1}: the predicted outputs' summed response to a unit Δu(t).
 fn horizon_sum(g: &[f64], n1: usize, n2: usize) -> f64 {
     g[n1 - 1..n2].iter().sum()
-}
-
-/// Designs `prior` (its model already loaded) and returns the sign of its horizon sum.
-fn prior_step_sign(prior: &mut ChannelDesign, n1: usize, n2: usize) -> f64 {
-    prior.design();
-    let s = horizon_sum(prior.step_response(0), n1, n2);
-    if s > 0.0 {
-        1.0
-    } else if s < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
 }
 
 /// Clamps the applied command to the configured saturation and hard limits.
