@@ -20,15 +20,26 @@ use crate::{Controller, ModelView, Result, StepStatus};
 /// division when Nu = 1); (4) u(t) = u(t−1) + λr·Δu(t), eq. (3-9) with the relaxing
 /// factor; (5) constraints, if configured and broken, re-solve (4) as a QP.
 ///
-/// Degenerate model: if b0 is zero, not finite, or of the opposite sign to b0 of `theta0`,
-/// or if the law yields a non-finite value, the last command is held and
-/// [`StepStatus::Held`] returned.
+/// Degenerate model: the last command is held and [`StepStatus::Held`] returned (the
+/// estimator keeps running, so the model can recover) only when the law is undefined:
+/// - a non-finite estimate, a non-positive-definite normal matrix (Nu > 1; for Nu = 1 a
+///   zero `Σg_j² + λc`), or a non-finite increment or command ("never NaN to the valve");
+/// - a model step response over the horizon, `s = Σ_{j=N1..N2} g_{j−1}`, that is zero or
+///   not finite: the model says u has no effect on the predicted outputs.
+///
+/// There is no check on the sign of b0: with λc > 0 the law (3-8) never divides by b0,
+/// and in a higher-order model b0 may be the smallest b coefficient, so its estimate may
+/// cross zero during learning. Nor is there a check on the sign of `s` against the prior:
+/// tried and measured on the thesis' joint step (`scripts/examples/gpc_joint_step.rhai`,
+/// (4-8a) start), the learning model's `s` reverses for a while and a hold removes the
+/// excitation the estimator needs to correct it, so the hold never ends. The law stays
+/// well defined there (λc > 0, relaxed by λr) and the estimate recovers.
+/// (MVC keeps its b0 rule: (4-13) divides by b0² + b0*².)
 pub struct GpcSiso {
     cfg: GpcConfig,
     model: OnlineModel,
     design: ChannelDesign,
     horizon: [ChannelHorizon; 1],
-    b0_sign: f64,
     u_prev: f64,
     last_du: f64,
     last_du_free: f64,
@@ -102,20 +113,12 @@ impl GpcSiso {
             cfg.n2,
             &cfg.t_filter,
         );
-        let b0 = model.b(0, 0);
         let nu = cfg.nu;
         Ok(Self {
             horizon: [ChannelHorizon {
                 n1: cfg.n1,
                 n2: cfg.n2,
             }],
-            b0_sign: if b0 > 0.0 {
-                1.0
-            } else if b0 < 0.0 {
-                -1.0
-            } else {
-                0.0
-            },
             cfg,
             model,
             design,
@@ -169,15 +172,17 @@ impl GpcSiso {
     }
 
     fn model_degenerate(&self) -> Option<&'static str> {
-        let b0 = self.model.b(0, 0);
         if self.model.theta().iter().any(|v| !v.is_finite()) {
             return Some("non-finite model estimate");
         }
-        if b0 == 0.0 || b0.abs() < 1e-300 {
-            return Some("b0 is zero");
-        }
-        if self.b0_sign * b0 < 0.0 {
-            return Some("b0 changed sign");
+        None
+    }
+
+    /// The step-response rule of the type doc, on the designed g (after `design()`).
+    fn step_response_degenerate(&self) -> Option<&'static str> {
+        let s = horizon_sum(self.design.step_response(0), self.cfg.n1, self.cfg.n2);
+        if !s.is_finite() || s == 0.0 || s.abs() < 1e-300 {
+            return Some("model step response is zero");
         }
         None
     }
@@ -231,6 +236,11 @@ impl GpcSiso {
         self.rfac = vec![0.0; nu];
         Ok(())
     }
+}
+
+/// Σ_{j=N1..N2} g_{j−1}: the predicted outputs' summed response to a unit Δu(t).
+fn horizon_sum(g: &[f64], n1: usize, n2: usize) -> f64 {
+    g[n1 - 1..n2].iter().sum()
 }
 
 /// Clamps the applied command to the configured saturation and hard limits.
@@ -295,6 +305,9 @@ impl Controller for GpcSiso {
             self.design.set_model(|i| m.a(i), |k, i| m.b(k, i));
         }
         self.design.design();
+        if let Some(why) = self.step_response_degenerate() {
+            return self.hold(yt, u, why);
+        }
         let mut du = self.unconstrained_plan(w);
         if self.cfg.nu > 1 {
             let nu = self.cfg.nu;
