@@ -18,4 +18,10 @@ if ! "$venv/bin/python" -c 'import mcap' 2>/dev/null; then
 fi
 export HYDRAC_PYTHON="$PWD/$venv/bin/python"
 
+# Property tests explore new random cases on every developer run; CI pins the seed so a
+# submission's result does not depend on the draw (a regression still fails it).
+if [[ ${CI:-} == true ]]; then
+  export PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261213}"
+fi
+
 cargo test --workspace "$@"

@@ -40,21 +40,34 @@ fn max_rel(a: &[f64], b: &[f64]) -> f64 {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
-    /// RLS (3-19) with λ = 1, theta0 = 0 and P0 = 1e8 I minimises the batch criterion plus
-    /// the prior term |theta|^2 / 1e8. With at least 20n standard-normal rows, the smallest
-    /// eigenvalue of Phi^T Phi is ≳ 10 n, so the prior shifts theta by ≲ 1e-9 relative;
-    /// the tolerance 1e-9 covers that bias plus round-off.
+    /// RLS (3-19) with λ = 1, theta0 = 0 and P0 = 1e6 I minimises the batch criterion plus
+    /// the prior term |theta|^2 / 1e6 exactly. So it must equal batch least squares on the
+    /// data with the prior written as n extra rows (1e-3 e_i, target 0) to round-off: 1e-9
+    /// relative. (With P0 = 1e8 the covariance form's round-off alone reaches 2.5e-9.)
+    /// Against batch least squares on the data alone the prior's bias, about
+    /// 1/(P0 λmin(ΦᵀΦ)) ≲ 1e-7 for these sizes, is the difference: 1e-5 relative bounds it.
     #[test]
     fn rls_lambda_one_equals_batch(seed in any::<u64>(), n in 1usize..10, extra in 0usize..200) {
         let rows = 20 * n + extra;
         let (phis, ys, _) = data(seed, rows, n);
         let fit = batch_least_squares(&phis, &ys, n, 1.0).unwrap();
-        let mut rls = Rls::new(RlsConfig { lambda: 1.0, p0_diag: 1e8, theta0: vec![0.0; n] }).unwrap();
+        let p0: f64 = 1e6;
+        let mut rls = Rls::new(RlsConfig { lambda: 1.0, p0_diag: p0, theta0: vec![0.0; n] }).unwrap();
         for t in 0..rows {
             rls.update(&phis[t * n..(t + 1) * n], ys[t]);
         }
-        let rel = max_rel(rls.theta(), &fit.theta);
-        prop_assert!(rel < 1e-9, "relative difference {rel:e} (n = {n}, rows = {rows})");
+        let mut phis_aug = vec![0.0; n * n];
+        for i in 0..n {
+            phis_aug[i * n + i] = 1.0 / p0.sqrt();
+        }
+        phis_aug.extend_from_slice(&phis);
+        let mut ys_aug = vec![0.0; n];
+        ys_aug.extend_from_slice(&ys);
+        let fit_prior = batch_least_squares(&phis_aug, &ys_aug, n, 1.0).unwrap();
+        let rel = max_rel(rls.theta(), &fit_prior.theta);
+        prop_assert!(rel < 1e-9, "vs batch with prior rows: {rel:e} (n = {n}, rows = {rows})");
+        let rel_plain = max_rel(rls.theta(), &fit.theta);
+        prop_assert!(rel_plain < 1e-5, "vs plain batch: {rel_plain:e} (n = {n}, rows = {rows})");
     }
 }
 
