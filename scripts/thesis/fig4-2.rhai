@@ -46,10 +46,9 @@ let dcap = param("dcap", 0.0);
 let model = #{na: 3, nb: 2, lambda_f: lambda_f, p0_diag: p0};
 if dcap > 0.0 { model.d_cap = [dcap, dcap, dcap, dcap, dcap, dcap, dcap]; }
 // The law is SISO GPC (3-8), run as a one-channel `mimo_gpc`: (3-12) with one output and
-// one input is (3-8). hydrac's `gpc` kind holds its command whenever the b0 estimate has
-// the opposite sign of the initial b0 = 1; with the third-order joint model, b0 (0.003)
-// is the smallest b-coefficient and its estimate crosses zero while the model is learnt,
-// which stalls the loop. The MIMO form has no such guard. Model (4-4): na = 3, nb = 2, h.
+// one input is (3-8), and the control crate's tests show it equals the `gpc` kind step for
+// step (the scripts were written when `gpc` still held on a b0 sign flip, which stalled
+// the (4-8a) start; it no longer does). Model (4-4): na = 3, nb = 2, h.
 let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
     lambda_r: lambda_r, t_filter: tf, model: model}]});
 

@@ -407,9 +407,9 @@ pub fn notes() -> &'static str {
      (λc) are only meaningful in some unit, and it does not name it; these are the ones for \
      which its tuning works here.\n\
      - **SISO GPC runs as a one-channel `mimo_gpc`.** The equations are the same ((3-12) with \
-     one output is (3-8)), but hydrac's `gpc` kind holds its command whenever the b0 estimate \
-     changes sign from (4-8a)'s b0 = 1, and for the third-order joint model b0 is the smallest \
-     b and crosses zero while learning; the held command then faults the run.\n\
+     one output is (3-8)) and the two agree step for step (a control-crate test); the scripts \
+     chose it when `gpc` still held its command on a b0 sign flip, which faulted the (4-8a) \
+     start. `gpc` now holds only on a genuinely undefined law.\n\
      - **The controllers know the ±5 mm spool limit** (`u_limits`). Without it the runner \
      saturates the command but the estimator regresses on the unsaturated one, and the model \
      diverges on the first large step.\n\
