@@ -37,6 +37,7 @@ mod batch;
 mod excitation;
 mod identify;
 mod rls;
+mod stream;
 mod udrls;
 
 pub use arx::{ArxPolynomials, ArxRegressor, ArxSpec};
@@ -44,6 +45,7 @@ pub use batch::{batch_least_squares, BatchFit, BatchLs, BATCH_MAX_CONDITION};
 pub use excitation::{MultiSine, MultiSineConfig, MultiSinePhases, Prbs, PrbsConfig};
 pub use identify::{identify_series, Identification, IdentifyMethod};
 pub use rls::{Rls, RlsConfig};
+pub use stream::StreamingLs;
 pub use udrls::{UdRls, UdRlsConfig, WindupGuard, D_CEIL, D_FLOOR};
 
 /// Errors of the estimation crate. Every variant names the offending field or index and

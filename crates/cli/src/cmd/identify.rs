@@ -12,14 +12,15 @@
 //! `rms(y - yhat) / rms(y - mean(y))` over the regression rows, with `yhat = phi^T theta`
 //! the one-step-ahead prediction of the final theta, for every method.
 //!
-//! Memory: the log is streamed, but identify keeps the regression rows (N × n numbers) for
-//! the batch fit and the nrmse; `hydrac replay` is the command whose memory is flat.
+//! Memory is O(n²) whatever the log's length: the log is streamed twice, once into the
+//! estimator (for batch, a Givens QR, `hydrac_estim::StreamingLs`) and once for the
+//! residuals of the final estimate that give the nrmse.
 
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
 use hydrac_estim::{
-    batch_least_squares, ArxRegressor, ArxSpec, Estimator, Rls, RlsConfig, UdRls, UdRlsConfig,
+    ArxRegressor, ArxSpec, Estimator, Rls, RlsConfig, StreamingLs, UdRls, UdRlsConfig,
 };
 use hydrac_io::read::{NonFinitePolicy, ReaderConfig, SignalReader};
 use serde_json::{json, Map, Value};
@@ -290,19 +291,38 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 pub fn identify(args: &Args) -> anyhow::Result<Value> {
     let spec = args.arx.spec()?;
     let n = spec.n_params();
-    let mut rows = ArxRows::open(&args.arx, &spec)?;
-    let mut phis: Vec<f64> = Vec::new();
-    let mut ys: Vec<f64> = Vec::new();
-    while let Some(row) = rows.next_row()? {
-        phis.extend_from_slice(row.phi);
-        ys.push(row.y);
-    }
     let log = args.arx.log.display();
+    // Pass 1 streams the log into the estimator (a Givens QR for batch, the recursion for
+    // rls/ud-rls); pass 2 streams it again for the residuals of the final theta. Memory is
+    // O(n²) whatever the log's length.
+    let mut rows = ArxRows::open(&args.arx, &spec)?;
+    let mut est: Option<Box<dyn Estimator>> = match args.method {
+        Method::Batch => None,
+        Method::Rls => Some(Box::new(Rls::new(RlsConfig {
+            lambda: args.forgetting,
+            p0_diag: args.p0,
+            theta0: vec![0.0; n],
+        })?)),
+        Method::UdRls => Some(Box::new(UdRls::new(UdRlsConfig::new(
+            args.forgetting,
+            args.p0,
+            vec![0.0; n],
+        ))?)),
+    };
+    let mut qr = StreamingLs::new(n, args.forgetting)?;
+    let (mut count, mut y_sum) = (0usize, 0.0);
+    while let Some(row) = rows.next_row()? {
+        match est.as_mut() {
+            Some(e) => {
+                e.update(row.phi, row.y);
+            }
+            None => qr.push(row.phi, row.y)?,
+        }
+        count += 1;
+        y_sum += row.y;
+    }
     if let Some(warning) = &rows.truncated {
-        eprintln!(
-            "warning: {warning}; identifying from the {} rows before the damage",
-            ys.len()
-        );
+        eprintln!("warning: {warning}; identifying from the {count} rows before the damage");
     }
     if rows.skipped > 0 {
         eprintln!(
@@ -310,47 +330,39 @@ pub fn identify(args: &Args) -> anyhow::Result<Value> {
             rows.skipped
         );
     }
-    if ys.len() < n {
+    if count < n {
         bail!(
             "{log}: only {} regression rows for {n} parameters ({}): need at least {n}; \
              the log gave {} samples, of which the first {} of each stretch fill the regressor history{}",
-            ys.len(),
+            count,
             spec.labels().join(", "),
             rows.samples_read(),
             rows.history_len() + usize::from(args.arx.y_derivative),
             if rows.skipped > 0 { " (and bad samples were skipped)" } else { "" }
         );
     }
-    let (theta, condition) = match args.method {
-        Method::Batch => {
-            let fit = batch_least_squares(&phis, &ys, n, args.forgetting)
-                .with_context(|| format!("{log}: batch least squares over {} rows", ys.len()))?;
-            (fit.theta, Some(fit.condition))
+    let (theta, condition) = match est {
+        None => {
+            let (theta, condition) = qr
+                .solve()
+                .with_context(|| format!("{log}: batch least squares over {count} rows"))?;
+            (theta, Some(condition))
         }
-        Method::Rls | Method::UdRls => {
-            let mut est: Box<dyn Estimator> = if args.method == Method::Rls {
-                Box::new(Rls::new(RlsConfig {
-                    lambda: args.forgetting,
-                    p0_diag: args.p0,
-                    theta0: vec![0.0; n],
-                })?)
-            } else {
-                Box::new(UdRls::new(UdRlsConfig::new(
-                    args.forgetting,
-                    args.p0,
-                    vec![0.0; n],
-                ))?)
-            };
-            for (phi, &y) in phis.chunks_exact(n).zip(&ys) {
-                est.update(phi, y);
-            }
-            (est.theta().to_vec(), None)
-        }
+        Some(e) => (e.theta().to_vec(), None),
     };
-    let nrmse = nrmse(&phis, &ys, &theta);
+    // Pass 2: the same rows again, for the one-step-ahead residuals of the final theta.
+    let mean = y_sum / count as f64;
+    let mut again = ArxRows::open(&args.arx, &spec)?;
+    let (mut se, mut sv) = (0.0, 0.0);
+    while let Some(row) = again.next_row()? {
+        let yhat: f64 = row.phi.iter().zip(&theta).map(|(p, t)| p * t).sum();
+        se += (row.y - yhat).powi(2);
+        sv += (row.y - mean).powi(2);
+    }
+    let nrmse = nrmse_from_sums(se, sv);
     let mut out = model_json(&spec, &theta)?;
     out.insert("nrmse".into(), json!(nrmse));
-    out.insert("samples".into(), json!(ys.len()));
+    out.insert("samples".into(), json!(count));
     out.insert("skipped".into(), json!(rows.skipped));
     out.insert("method".into(), json!(args.method.name()));
     out.insert("delay".into(), json!(spec.delay));
@@ -396,6 +408,12 @@ pub fn nrmse(phis: &[f64], ys: &[f64], theta: &[f64]) -> f64 {
         se += (y - yhat).powi(2);
         sv += (y - mean).powi(2);
     }
+    nrmse_from_sums(se, sv)
+}
+
+/// The NRMSE from the residual sum of squares `se` and the sum of squared deviations of y
+/// from its mean `sv`.
+pub fn nrmse_from_sums(se: f64, sv: f64) -> f64 {
     if sv > 0.0 {
         (se / sv).sqrt()
     } else if se == 0.0 {
