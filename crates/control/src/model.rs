@@ -5,7 +5,7 @@
 use hydrac_estim::{ArxRegressor, ArxSpec, Estimator, Rls, RlsConfig, UdRls, UdRlsConfig};
 
 use crate::config::{check_forgetting, invalid, EstimatorKind, ModelConfig};
-use crate::Result;
+use crate::{ModelView, Result};
 
 /// The estimator of an [`OnlineModel`], statically dispatched (an enum rather than a
 /// `Box<dyn Estimator>`: the controllers call it several times per sample, and the
@@ -197,6 +197,15 @@ impl OnlineModel {
     /// The model's name.
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// The read-only view the [`crate::Controller::model`] implementations hand out.
+    pub fn view(&self) -> ModelView<'_> {
+        ModelView {
+            name: self.name(),
+            labels: self.labels(),
+            theta: self.theta(),
+        }
     }
 
     /// The a-priori prediction error of the last update.

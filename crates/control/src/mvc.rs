@@ -226,11 +226,7 @@ impl Controller for Mvc {
         1
     }
     fn model(&self, k: usize) -> Option<ModelView<'_>> {
-        (k == 0).then(|| ModelView {
-            name: self.model.name(),
-            labels: self.model.labels(),
-            theta: self.model.theta(),
-        })
+        (k == 0).then(|| self.model.view())
     }
     fn param_names(&self) -> Vec<String> {
         ["lambda_r", "lambda_f", "c", "adapt"]

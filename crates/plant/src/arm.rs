@@ -794,20 +794,7 @@ impl Plant for Arm {
     }
 
     fn advance(&mut self, u: &[f64], dt_s: f64) -> Result<()> {
-        if u.len() != 2 {
-            return Err(PlantError::Dimension {
-                what: "inputs",
-                expected: 2,
-                got: u.len(),
-            });
-        }
-        if !(dt_s.is_finite() && dt_s > 0.0) {
-            return Err(PlantError::OutOfRange {
-                name: "dt_s".into(),
-                value: dt_s,
-                valid: "finite, > 0 s".into(),
-            });
-        }
+        crate::check_advance_args(u, 2, dt_s)?;
         let mut spool = [0.0; 2];
         for i in 0..2 {
             if !u[i].is_finite() {

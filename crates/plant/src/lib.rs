@@ -145,3 +145,23 @@ pub trait Plant: Send {
             })
     }
 }
+
+/// The argument checks every [`Plant::advance`] starts with: `expected` inputs and a
+/// finite, positive period.
+pub(crate) fn check_advance_args(u: &[f64], expected: usize, dt_s: f64) -> Result<()> {
+    if u.len() != expected {
+        return Err(PlantError::Dimension {
+            what: "inputs",
+            expected,
+            got: u.len(),
+        });
+    }
+    if !(dt_s.is_finite() && dt_s > 0.0) {
+        return Err(PlantError::OutOfRange {
+            name: "dt_s".into(),
+            value: dt_s,
+            valid: "finite, > 0 s".into(),
+        });
+    }
+    Ok(())
+}

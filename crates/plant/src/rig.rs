@@ -429,20 +429,7 @@ impl Plant for Rig {
     }
 
     fn advance(&mut self, u: &[f64], dt_s: f64) -> Result<()> {
-        if u.len() != 1 {
-            return Err(PlantError::Dimension {
-                what: "inputs",
-                expected: 1,
-                got: u.len(),
-            });
-        }
-        if !(dt_s.is_finite() && dt_s > 0.0) {
-            return Err(PlantError::OutOfRange {
-                name: "dt_s".into(),
-                value: dt_s,
-                valid: "finite, > 0 s".into(),
-            });
-        }
+        crate::check_advance_args(u, 1, dt_s)?;
         if !u[0].is_finite() {
             return Err(PlantError::OutOfRange {
                 name: "u".into(),

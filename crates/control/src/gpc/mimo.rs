@@ -224,11 +224,7 @@ impl Controller for GpcMimo {
         self.p
     }
     fn model(&self, k: usize) -> Option<ModelView<'_>> {
-        self.models.get(k).map(|m| ModelView {
-            name: m.name(),
-            labels: m.labels(),
-            theta: m.theta(),
-        })
+        self.models.get(k).map(OnlineModel::view)
     }
     fn param_names(&self) -> Vec<String> {
         let mut v = Vec::new();

@@ -397,11 +397,7 @@ impl Controller for GpcSiso {
         1
     }
     fn model(&self, k: usize) -> Option<ModelView<'_>> {
-        (k == 0).then(|| ModelView {
-            name: self.model.name(),
-            labels: self.model.labels(),
-            theta: self.model.theta(),
-        })
+        (k == 0).then(|| self.model.view())
     }
     fn param_names(&self) -> Vec<String> {
         [
