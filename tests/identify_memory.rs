@@ -90,7 +90,8 @@ fn write_mcap(path: &Path, n: usize) {
     let ch = rec.add_channel("/io", "io", &schema).expect("channel");
     for (t, u, y) in samples(n) {
         let msg = serde_json::json!({"u": u, "y": y});
-        rec.write(ch, (t * 1e9).round() as u64, &msg).expect("write");
+        rec.write(ch, (t * 1e9).round() as u64, &msg)
+            .expect("write");
     }
     rec.finish().expect("finish");
 }
@@ -142,7 +143,11 @@ fn identify_memory_does_not_grow_with_the_log() {
         for method in ["batch", "ud-rls"] {
             let (p_short, out_short) = peak_bytes(&paths[0], u, y, method);
             let (p_long, out_long) = peak_bytes(&paths[1], u, y, method);
-            assert_eq!(out_short["samples"], short - 1, "{kind}/{method}: {out_short}");
+            assert_eq!(
+                out_short["samples"],
+                short - 1,
+                "{kind}/{method}: {out_short}"
+            );
             assert_eq!(out_long["samples"], long - 1, "{kind}/{method}: {out_long}");
             // The data are informative: the model is recovered, so the logs were read.
             let a1 = out_long["a"][0].as_f64().expect("a1");
