@@ -29,6 +29,7 @@ pub mod gpc;
 pub mod model;
 pub mod mvc;
 pub mod pid;
+pub mod plugin;
 
 pub use config::{
     EstimatorKind, GpcConfig, GpcConstraints, MimoChannelConfig, MimoGpcConfig, ModelConfig,
