@@ -2,6 +2,7 @@
 //! second pass that turns the script's recorded requests into a checked [`Scenario`].
 
 use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
@@ -45,6 +46,7 @@ const SIGNATURES: &[(&str, &str)] = &[
         "loop_mimo([signals], controller, [setpoints] [, options: map])",
     ),
     ("controller", "controller(kind: string, config: map)"),
+    ("plugin", "plugin(path: string [, config: map])"),
     ("constant", "constant(value: number)"),
     ("steps", "steps([[t_s, value], ...])"),
     ("ramp", "ramp(t0_s, v0, t1_s, v1)"),
@@ -91,6 +93,8 @@ struct CtrlSpec {
     kind: String,
     config: serde_json::Value,
     pos: Position,
+    /// For `plugin(..)`: the library, resolved against the script's directory.
+    library: Option<PathBuf>,
 }
 
 /// An action request, checked when the scenario is finished.
@@ -143,6 +147,8 @@ struct PlantReq {
 
 #[derive(Default)]
 struct Builder {
+    /// The script's directory, against which `plugin(..)` resolves relative paths.
+    script_dir: PathBuf,
     controller_kinds: Vec<&'static str>,
     plant_names: Vec<&'static str>,
     overrides: BTreeMap<String, String>,
@@ -554,7 +560,10 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
 
     // --- controllers: one function per registered kind, plus controller(kind, map) ---
     let kinds = lock(b).controller_kinds.clone();
-    for kind in kinds {
+    if kinds.contains(&PLUGIN_KIND) {
+        register_plugin(engine, b);
+    }
+    for kind in kinds.into_iter().filter(|k| *k != PLUGIN_KIND) {
         engine.register_fn(
             kind,
             move |ctx: NativeCallContext, m: Map| -> RResult<CtrlSpec> {
@@ -562,6 +571,7 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
                     kind: kind.to_string(),
                     config: to_json(&Dynamic::from_map(m), kind)?,
                     pos: ctx.call_position(),
+                    library: None,
                 })
             },
         );
@@ -577,10 +587,16 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
                     g.controller_kinds.join(", ")
                 ));
             }
+            if kind == PLUGIN_KIND {
+                return fail(
+                    "a plugin controller needs its library: plugin(\"path/to/lib\", #{...})",
+                );
+            }
             Ok(CtrlSpec {
                 kind: kind.to_string(),
                 config: to_json(&Dynamic::from_map(m), kind)?,
                 pos: ctx.call_position(),
+                library: None,
             })
         },
     );
@@ -905,6 +921,57 @@ const LOOP_OPTIONS: &str = "input, inputs, scale";
 /// The `inputs` and `scale` options of a loop, if given.
 type LoopOptions = (Option<Vec<String>>, Option<Vec<f64>>);
 
+/// The registry kind of plugin controllers.
+const PLUGIN_KIND: &str = "plugin";
+
+/// Resolves and checks a plugin library path: the one file a scenario may name.
+///
+/// A relative path resolves against the script's directory; the name must end in the
+/// platform's dynamic-library extension, and the file must exist.
+fn plugin_path(script_dir: &Path, path: &str) -> RResult<PathBuf> {
+    let ext = std::env::consts::DLL_EXTENSION;
+    let p = Path::new(path);
+    if p.extension().and_then(|e| e.to_str()) != Some(ext) {
+        return fail(format!(
+            "plugin(\"{path}\"): a plugin library's name must end in .{ext} (this platform's \
+             dynamic libraries); plugin libraries are the only files a scenario may name"
+        ));
+    }
+    let resolved = if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        script_dir.join(p)
+    };
+    if !resolved.is_file() {
+        return fail(format!(
+            "plugin(\"{path}\"): no such file {}\nrelative paths resolve against the script's directory ({}); build the plugin with `cargo build -p <its crate>`",
+            resolved.display(),
+            if script_dir.as_os_str().is_empty() { Path::new(".") } else { script_dir }.display()
+        ));
+    }
+    Ok(resolved)
+}
+
+/// `plugin(path [, config])`: a controller from a plugin library.
+fn register_plugin(engine: &mut Engine, b: &Shared) {
+    let bb = b.clone();
+    let make = move |ctx: NativeCallContext, path: &str, m: Map| -> RResult<CtrlSpec> {
+        let dir = lock(&bb).script_dir.clone();
+        let library = plugin_path(&dir, path)?;
+        Ok(CtrlSpec {
+            kind: PLUGIN_KIND.to_string(),
+            config: to_json(&Dynamic::from_map(m), PLUGIN_KIND)?,
+            pos: ctx.call_position(),
+            library: Some(library),
+        })
+    };
+    let make2 = make.clone();
+    engine.register_fn(PLUGIN_KIND, make);
+    engine.register_fn(PLUGIN_KIND, move |ctx: NativeCallContext, path: &str| {
+        make2(ctx, path, Map::new())
+    });
+}
+
 fn loop_options(opts: &Map, n: usize) -> RResult<LoopOptions> {
     let mut inputs = None;
     let mut scales = None;
@@ -1010,6 +1077,10 @@ pub(super) fn load(
     limits: Limits,
 ) -> Result<Scenario, ScenarioError> {
     let b: Shared = Arc::new(Mutex::new(Builder {
+        script_dir: Path::new(file)
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default(),
         controller_kinds: registry.controllers.iter().map(|e| e.name).collect(),
         plant_names: registry.plants.iter().map(|e| e.name).collect(),
         overrides: overrides.iter().cloned().collect(),
@@ -1190,6 +1261,7 @@ pub(super) fn load(
             input_limits: plant.input_limits(),
             signals: &lr.signals,
             seed: g.seed,
+            library: lr.ctrl.library.as_deref(),
         })
         .map_err(|m| at(lr.ctrl.pos, format!("{}: {m}", lr.ctrl.kind)))?;
         if controller.n_outputs() != lr.signals.len() || controller.n_inputs() != inputs.len() {

@@ -39,6 +39,9 @@ pub struct ControllerRequest<'a> {
     pub signals: &'a [String],
     /// The scenario's seed.
     pub seed: u64,
+    /// For kind `plugin`: the library to load, already resolved against the script's
+    /// directory (see `plugin(path, config)` in docs/scenarios.md).
+    pub library: Option<&'a std::path::Path>,
 }
 
 /// Builds a controller; the error is one line naming what was wrong (for unknown keys,
@@ -143,6 +146,11 @@ impl Registry {
                     name: "pid",
                     about: "discrete PID baseline; keys of hydrac_control::PidConfig",
                     factory: make_pid,
+                },
+                Entry {
+                    name: "plugin",
+                    about: "a controller from a plugin library: plugin(path, #{config}); keys of the plugin's own config",
+                    factory: make_plugin,
                 },
             ],
         }
@@ -285,6 +293,28 @@ fn make_pid(r: &ControllerRequest<'_>) -> Result<Box<dyn Controller>, String> {
     }
     let cfg: hydrac_control::PidConfig = config(limited(v, r))?;
     hydrac_control::Pid::new(cfg)
+        .map(|c| Box::new(c) as Box<dyn Controller>)
+        .map_err(|e| e.to_string())
+}
+
+/// Loads the plugin library (once per process) and creates its controller. The config
+/// map goes to the plugin unchanged; the loop's sample time, command limits and signal
+/// names travel in the [`PluginContext`](hydrac_control::plugin::PluginContext).
+fn make_plugin(r: &ControllerRequest<'_>) -> Result<Box<dyn Controller>, String> {
+    use hydrac_control::plugin::{PluginContext, PluginLibrary};
+    let path = r
+        .library
+        .ok_or_else(|| "give the library's path: plugin(\"path/to/lib\", #{...})".to_string())?;
+    let lib = PluginLibrary::load(path).map_err(|e| e.to_string())?;
+    let context = PluginContext {
+        dt_s: r.dt_s,
+        n_outputs: r.n_outputs,
+        n_inputs: r.n_inputs,
+        input_limits: Some([r.input_limits.0, r.input_limits.1]),
+        signals: r.signals.to_vec(),
+        seed: r.seed,
+    };
+    lib.create(&r.config.to_string(), &context)
         .map(|c| Box::new(c) as Box<dyn Controller>)
         .map_err(|e| e.to_string())
 }
