@@ -2,7 +2,10 @@
 //! [`Scenario`] they build for the runner.
 //!
 //! A script runs once, in a sandbox (no imports, no file access, no `eval`, bounded
-//! operations, call depth, string/array/map sizes and wall-clock time). Its calls only
+//! operations, call depth, string/array/map sizes and wall-clock time). The one explicit
+//! exception to "no file access" is `plugin(path, config)`, which names a controller
+//! plugin library (its name must end in the platform's dynamic-library extension; a
+//! relative path resolves against the script's directory). Its calls only
 //! *record requests* with their source positions; [`load`] then builds the plant and
 //! controllers, checks every name against them, and reports any problem at the line and
 //! column of the call that caused it. Trajectories become native [`Traj`] trees; only
