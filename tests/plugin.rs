@@ -568,3 +568,100 @@ fn steps_through_the_table_allocate_nothing() {
         "loaded library, host side"
     );
 }
+
+/// The adaptive SISO GPC served through the same table (the macro's shims, linked
+/// in-process), so every entry of the trait is exercised against a law that uses them:
+/// the estimation gate, a model that changes every sample, and a `set_param` that
+/// changes the horizon.
+struct GpcFactory;
+
+impl hydrac_control::plugin::guest::Factory for GpcFactory {
+    type Ctrl = hydrac_control::GpcSiso;
+    type Config = hydrac_control::GpcConfig;
+    fn create(config: Self::Config, _: &PluginContext) -> Result<Self::Ctrl, String> {
+        hydrac_control::GpcSiso::new(config).map_err(|e| e.to_string())
+    }
+}
+
+extern "C" fn gpc_abi_version() -> u32 {
+    hydrac_control::plugin::ABI_VERSION
+}
+
+extern "C" fn gpc_vtable() -> *const hydrac_control::plugin::PluginVTable {
+    static TABLE: hydrac_control::plugin::PluginVTable =
+        hydrac_control::plugin::guest::vtable::<GpcFactory>();
+    &TABLE
+}
+
+#[test]
+fn an_adaptive_gpc_through_the_table_equals_the_native_gpc() {
+    // SAFETY: the two functions above follow the export contract.
+    let lib =
+        unsafe { PluginLibrary::from_exports("gpc (in-process)", gpc_abi_version, gpc_vtable) }
+            .unwrap();
+    let json = r#"{"name": "theta2", "n2": 30, "lambda_c": 1000.0, "lambda_r": 0.4,
+                   "gate_band": 1e-5, "u_limits": [-0.005, 0.005]}"#;
+    let mut plug = lib.create(json, &context()).unwrap();
+    let mut nat = hydrac_control::GpcSiso::new(serde_json::from_str(json).unwrap()).unwrap();
+    assert_eq!(plug.estimation_gate_band(), Some(1e-5));
+    assert_eq!(plug.estimation_gate_band(), nat.estimation_gate_band());
+    assert_eq!(plug.param_names(), nat.param_names());
+    assert_eq!(plug.model(0).unwrap().labels, nat.model(0).unwrap().labels);
+
+    let (mut mp, mut mn) = (
+        Arx {
+            y: [0.0; 3],
+            u: [0.0; 3],
+        },
+        Arx {
+            y: [0.0; 3],
+            u: [0.0; 3],
+        },
+    );
+    plug.start(&[0.0], &[0.0]);
+    nat.start(&[0.0], &[0.0]);
+    let (mut up, mut un) = ([0.0], [0.0]);
+    let mut gated = 0;
+    for t in 0..3000 {
+        if t == 1500 {
+            plug.set_param("n2", 60.0).unwrap();
+            nat.set_param("n2", 60.0).unwrap();
+        }
+        assert_eq!(plug.horizon(), nat.horizon(), "t = {t}");
+        let n = nat.horizon();
+        // Set-points 0.1 rad every 500 samples, up and down.
+        let level = if (t / 500) % 2 == 1 { 0.1 } else { 0.0 };
+        let w = vec![level; n];
+        let (yp, yn) = (mp.next(up[0], 2e-4), mn.next(un[0], 2e-4));
+        // The runner's gate: estimate only when the last command left the band.
+        let on = up[0].abs() >= 1e-5;
+        if !on {
+            gated += 1;
+        }
+        plug.set_estimation_enabled(on);
+        nat.set_estimation_enabled(un[0].abs() >= 1e-5);
+        assert_eq!(
+            plug.step(&[yp], &w, &mut up),
+            nat.step(&[yn], &w, &mut un),
+            "t = {t}"
+        );
+        assert!(
+            (up[0] - un[0]).abs() <= 1e-12,
+            "u at t = {t}: {} vs {}",
+            up[0],
+            un[0]
+        );
+        assert!((yp - yn).abs() <= 1e-12, "y at t = {t}");
+        if t % 100 == 0 {
+            let (vp, vn) = (plug.model(0).unwrap(), nat.model(0).unwrap());
+            assert_eq!(vp.theta, vn.theta, "estimates at t = {t}");
+        }
+    }
+    assert!(gated > 0, "the gate closed at least once");
+    assert_eq!(plug.horizon(), 60);
+    let theta = plug.model(0).unwrap().theta.to_vec();
+    assert!(
+        theta.iter().any(|v| *v != 0.0 && *v != 1.0),
+        "the model was learnt: {theta:?}"
+    );
+}
