@@ -342,9 +342,19 @@ pub mod guest {
         config: &str,
         context: &PluginContext,
     ) -> std::result::Result<F::Ctrl, String> {
-        let cfg: F::Config =
-            serde_json::from_str(config).map_err(|e| format!("invalid configuration: {e}"))?;
+        let cfg: F::Config = serde_json::from_str(config)
+            .map_err(|e| format!("invalid configuration: {}", json_message(&e)))?;
         F::create(cfg, context)
+    }
+
+    /// A serde_json error without its " at line 1 column 17": the position is in JSON
+    /// text the host generated, not in anything the user wrote.
+    fn json_message(e: &serde_json::Error) -> String {
+        let text = e.to_string();
+        let suffix = format!(" at line {} column {}", e.line(), e.column());
+        text.strip_suffix(&suffix)
+            .map(str::to_string)
+            .unwrap_or(text)
     }
 
     fn description_of(c: &dyn Controller) -> String {
@@ -727,13 +737,14 @@ impl PluginLibrary {
     /// and the found and expected values.
     pub fn load(path: impl AsRef<Path>) -> Result<PluginLibrary> {
         let path = path.as_ref();
-        let fail = |message: String| ControlError::Plugin {
+        let canon = path.canonicalize().map_err(|e| ControlError::Plugin {
             path: path.display().to_string(),
+            message: format!("cannot open the plugin library: {e}"),
+        })?;
+        let fail = |message: String| ControlError::Plugin {
+            path: canon.display().to_string(),
             message,
         };
-        let canon = path
-            .canonicalize()
-            .map_err(|e| fail(format!("cannot open the plugin library: {e}")))?;
         let mut loaded = LOADED.lock().unwrap_or_else(|p| p.into_inner());
         if let Some((_, lib)) = loaded.iter().find(|(p, _)| *p == canon) {
             return Ok(*lib);
@@ -885,10 +896,12 @@ impl PluginLibrary {
         if c != code::OK || handle.is_null() {
             // SAFETY: a null handle asks for this thread's last create error.
             let why = unsafe { read_error(self.vtable, std::ptr::null_mut()) };
-            return Err(self.error(format!(
-                "creating the controller failed ({}): {why}",
-                code_name(c)
-            )));
+            return Err(self.error(match c {
+                // The plugin's own message says what was wrong (a panic's starts with
+                // "panicked").
+                code::ERROR | code::PANIC => why,
+                _ => format!("creating the controller failed ({}): {why}", code_name(c)),
+            }));
         }
         let mut ctrl = PluginController {
             lib: *self,

@@ -305,7 +305,12 @@ fn make_plugin(r: &ControllerRequest<'_>) -> Result<Box<dyn Controller>, String>
     let path = r
         .library
         .ok_or_else(|| "give the library's path: plugin(\"path/to/lib\", #{...})".to_string())?;
-    let lib = PluginLibrary::load(path).map_err(|e| e.to_string())?;
+    // The scenario error already starts with "plugin: "; say the file once.
+    let text = |e: hydrac_control::ControlError| match e {
+        hydrac_control::ControlError::Plugin { path, message } => format!("{path}: {message}"),
+        other => other.to_string(),
+    };
+    let lib = PluginLibrary::load(path).map_err(text)?;
     let context = PluginContext {
         dt_s: r.dt_s,
         n_outputs: r.n_outputs,
@@ -316,7 +321,7 @@ fn make_plugin(r: &ControllerRequest<'_>) -> Result<Box<dyn Controller>, String>
     };
     lib.create(&r.config.to_string(), &context)
         .map(|c| Box::new(c) as Box<dyn Controller>)
-        .map_err(|e| e.to_string())
+        .map_err(text)
 }
 
 fn names<'a>(it: impl Iterator<Item = &'a str>) -> String {
