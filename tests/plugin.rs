@@ -509,6 +509,24 @@ fn plugin_paths_resolve_against_the_script_and_are_checked() {
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
     assert!(e.contains("no such file") && e.contains("s.rhai:4"), "{e}");
+
+    // controller("plugin", ..) cannot name a library: it says how to.
+    let o = run(body(&local).replace(&format!("plugin(\"{local}\","), "controller(\"plugin\","));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        e.contains("plugin(\"path/to/lib\"") && e.contains("s.rhai:4"),
+        "{e}"
+    );
+
+    // A config the plugin refuses: its message, the file, and the call's line.
+    let o = run(body(&local).replace("poles: [0.97]", "poles: [0.97], gain: 2"));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        e.contains("unknown field `gain`") && e.contains(&local) && e.contains("s.rhai:4"),
+        "{e}"
+    );
 }
 
 /// Allocations made by 1000 steps of `c` on the (4-7) model, with the per-sample

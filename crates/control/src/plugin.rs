@@ -234,14 +234,58 @@ pub struct PluginVTable {
 ///
 /// `export_controller!(Type, Config, constructor)` where `Config: serde::Deserialize` and
 /// `constructor: fn(Config, &PluginContext) -> Result<Type, E>` with `E: Display`. Call
-/// it once, at the root of a `cdylib` crate:
+/// it once, at the root of a `cdylib` crate (`crate-type = ["cdylib"]`). It defines
+/// `hydrac_plugin_abi_version` and `hydrac_plugin_vtable`; every function of the table
+/// wraps its body in `catch_unwind`. A complete plugin:
 ///
-/// ```ignore
-/// hydrac_control::export_controller!(MyLaw, MyLawConfig, MyLaw::from_plugin);
 /// ```
+/// use hydrac_control::plugin::PluginContext;
+/// use hydrac_control::{Controller, StepStatus};
 ///
-/// It defines `hydrac_plugin_abi_version` and `hydrac_plugin_vtable`; every function of
-/// the table wraps its body in `catch_unwind`.
+/// /// A proportional law u(t) = k·(w(t+1) − y(t)).
+/// pub struct Gain {
+///     k: f64,
+/// }
+///
+/// /// Its configuration: the map a scenario passes to `plugin(path, #{k: ..})`.
+/// #[derive(serde::Deserialize)]
+/// pub struct GainConfig {
+///     k: f64,
+/// }
+///
+/// impl Gain {
+///     fn from_plugin(cfg: GainConfig, _loop: &PluginContext) -> Result<Self, String> {
+///         if cfg.k.is_finite() {
+///             Ok(Gain { k: cfg.k })
+///         } else {
+///             Err(format!("k = {} is not a finite gain", cfg.k))
+///         }
+///     }
+/// }
+///
+/// impl Controller for Gain {
+///     fn n_outputs(&self) -> usize { 1 }
+///     fn n_inputs(&self) -> usize { 1 }
+///     fn horizon(&self) -> usize { 1 }
+///     fn step(&mut self, y: &[f64], w: &[f64], u: &mut [f64]) -> StepStatus {
+///         u[0] = self.k * (w[0] - y[0]);
+///         StepStatus::Ok
+///     }
+/// }
+///
+/// hydrac_control::export_controller!(Gain, GainConfig, Gain::from_plugin);
+/// # fn main() {
+/// # use hydrac_control::plugin::PluginLibrary;
+/// # // The host side, here on the exports linked into this program.
+/// # let lib = unsafe { PluginLibrary::from_exports("gain", hydrac_plugin_abi_version, hydrac_plugin_vtable) }.unwrap();
+/// # let mut c = lib.create(r#"{"k": 2.0}"#, &PluginContext::default()).unwrap();
+/// # let mut u = [0.0];
+/// # assert_eq!(c.step(&[1.0], &[1.5], &mut u), StepStatus::Ok);
+/// # assert_eq!(u, [1.0]);
+/// # let e = lib.create("{}", &PluginContext::default()).unwrap_err();
+/// # assert!(e.to_string().contains("missing field `k`"), "{e}");
+/// # }
+/// ```
 #[macro_export]
 macro_rules! export_controller {
     ($ctrl:ty, $config:ty, $ctor:expr) => {
