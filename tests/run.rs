@@ -380,7 +380,23 @@ fn example_scripts_load_and_run() {
         let p = entry.unwrap().path();
         if p.extension().is_some_and(|e| e == "rhai") {
             let dir = tempfile::tempdir().unwrap();
-            let o = run_ok(&p, dir.path(), &["--set", "duration_s=0.05"]);
+            let mut args = vec!["--set".to_string(), "duration_s=0.05".to_string()];
+            if p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("plugin_"))
+            {
+                // Plugin examples take the library's path; cargo built it beside this test
+                // (crates/cli dev-depends on the plugin crates).
+                let lib = format!(
+                    "{}hydrac_plugin_pole_placement{}",
+                    std::env::consts::DLL_PREFIX,
+                    std::env::consts::DLL_SUFFIX
+                );
+                let exe = std::env::current_exe().unwrap();
+                let lib = exe.parent().unwrap().join(lib);
+                args.extend(["--set".to_string(), format!("library={}", lib.display())]);
+            }
+            let args: Vec<&str> = args.iter().map(String::as_str).collect();
+            let o = run_ok(&p, dir.path(), &args);
             assert!(o.stderr.is_empty() || o.status.success());
             let sum: serde_json::Value = serde_json::from_str(
                 &std::fs::read_to_string(dir.path().join("summary.json")).unwrap(),
