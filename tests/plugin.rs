@@ -683,3 +683,64 @@ fn an_adaptive_gpc_through_the_table_equals_the_native_gpc() {
         "the model was learnt: {theta:?}"
     );
 }
+
+/// A plugin that panics in the middle of `hydrac run`: the panic stays inside the
+/// plugin, the valve it drives goes to null, and the run ends as a fault that names the
+/// plugin's failure (here at once, with `--held-limit 0`), with the log kept.
+#[test]
+fn a_panicking_plugin_in_a_run_nulls_its_valve_and_faults() {
+    let lib = cdylib("hydrac_plugin_fixture_panicking");
+    let dir = tempfile::tempdir().unwrap();
+    let s = dir.path().join("panics.rhai");
+    std::fs::write(
+        &s,
+        format!(
+            "let arm = plant(\"arm\");\narm.initial(#{{theta1: 60.0, theta2: -60.0}});\n\
+             duration(0.1);\nhold(\"u1\", 0.0);\n\
+             loop_siso(\"theta2\", plugin({:?}, #{{command: 0.001, panic_at_step: 20}}), -60.0, #{{input: \"u2\"}});\n",
+            lib.display().to_string()
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = hydrac()
+        .arg("run")
+        .arg(&s)
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--no-plots", "--held-limit", "0"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    // An ordinary error exit; an abort would end the process by a signal (no code).
+    assert!(
+        matches!(o.status.code(), Some(c) if c != 0),
+        "{:?}: {stderr}",
+        o.status
+    );
+    assert!(
+        stderr.contains("fault") && stderr.contains("plugin's step failed"),
+        "{stderr}"
+    );
+    // The fault names the static reason; the panic's own text reaches the user through
+    // the plugin's panic hook, on stderr.
+    assert!(stderr.contains("deliberate panic at step 20"), "{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["end"]["status"], "fault");
+    let u2: Vec<f64> = read_json_messages(&out.join("run.mcap"))
+        .unwrap()
+        .iter()
+        .filter(|m| m.topic == "/actuator")
+        .map(|m| m.data["u"][1].as_f64().unwrap())
+        .collect();
+    assert!(u2.len() > 20, "the faulted sample is logged: {u2:?}");
+    assert!(
+        u2[..20].iter().all(|&u| u == 0.001),
+        "the command before the panic: {u2:?}"
+    );
+    assert!(
+        u2[20..].iter().all(|&u| u == 0.0),
+        "null from the panic on: {u2:?}"
+    );
+}
