@@ -39,8 +39,8 @@
 //!
 //! [`PluginController`] serves the whole [`Controller`] trait: dimensions, horizon (asked
 //! live, since a `set_param` may change it), `start`, `step`, the estimation gate, the
-//! on-line models (names and labels are read once at creation; the parameter vector is
-//! read live, without copying), `param_names`, `set_param` and `stop`. A step through the
+//! on-line models (names and labels are read at creation and after each `set_param`; the
+//! parameter vector is read live, without copying), `param_names`, `set_param` and `stop`. A step through the
 //! table allocates nothing on either side.
 
 use std::ffi::c_void;
@@ -1215,7 +1215,11 @@ impl Controller for PluginController {
         let c =
             unsafe { (self.lib.vtable.set_param)(self.handle, name.as_ptr(), name.len(), value) };
         match c {
-            code::OK => Ok(()),
+            code::OK => {
+                // A parameter may reshape the law (e.g. its models): describe it again.
+                self.desc = self.read_description()?;
+                Ok(())
+            }
             code::ERROR => Err(self.lib.error(self.last_error())),
             _ => {
                 self.faulted = true;
