@@ -321,7 +321,9 @@ macro_rules! export_controller {
 }
 
 /// The plugin side: the generic shims [`export_controller!`](crate::export_controller)
-/// puts in the table. Not for direct use.
+/// puts in the table. Plugins use them through the macro; [`guest::vtable`] with a
+/// hand-written [`guest::Factory`] also builds a table inside a host process (the tests
+/// serve `GpcSiso` this way).
 pub mod guest {
     use super::*;
     use std::cell::RefCell;
