@@ -3,12 +3,7 @@
 //! (`thesis-numbers.md`) where it gives one; every other threshold is stated with its
 //! figure.
 
-use std::path::Path;
-
-use super::{
-    decimate, max_err, plot_compare, plot_curves, sig, step_size, Ctx, Eval, Figure, LoopView,
-    RunDef, Verdict,
-};
+use super::{plot_compare, sig, step_size, Ctx, Eval, Figure, RunDef, Verdict};
 
 /// (4-7) recomputed (thesis-numbers.md), for theta in rad and the spool in m.
 const ARX_4_7: [(&str, f64); 6] = [
@@ -38,12 +33,9 @@ pub fn runs() -> Vec<RunDef> {
         r("fig4-12", "fig4-12.rhai", &[], 9.0),
         r("fig4-13", "fig4-13.rhai", &[], 11.0),
         r("fig4-23", "fig4-23.rhai", &[], 11.0),
-        r("fig5-2", "fig5-2.rhai", &[], 5.5),
-        r("fig5-15", "fig5-15.rhai", &[], 11.0),
         r("fig4-16", "fig4-16.rhai", &[], 14.0),
         r("fig4-25", "fig4-25.rhai", &[], 14.0),
         r("fig4-22", "fig4-22.rhai", &[], 9.0),
-        r("fig5-31", "fig5-31.rhai", &[], 10.0),
         // Table 4-3: one setting of (4-8) changed at a time.
         r("fig4-4-n2-20", "fig4-2.rhai", &[("n2", "20")], 4.0),
         r("fig4-4-n2-80", "fig4-2.rhai", &[("n2", "80")], 4.0),
@@ -213,44 +205,6 @@ pub fn figures() -> Vec<Figure> {
                 )
             },
         },
-        Figure {
-            id: "fig5-2",
-            title: "SISO GPC force step, link 2, no prior model (Figs. 5-2, 5-3)",
-            short: "force steps without overshoot or offset",
-            claim: "With (5-6) GPC steps the contact force fast, without overshoot and without \
-                    offset, after a learning phase of about 1.1 s.",
-            setting: "`fig5-2.rhai`: 100 N at 0.5 s (learning), then 200 N, 50 N and 150 N.",
-            runs: &["fig5-2"],
-            eval: eval_force_step,
-            plot: |c, p, _| plot_compare(c, p, "Fig. 5-2: SISO GPC force", &[("fig5-2", "fx", "GPC fx")]),
-        },
-        Figure {
-            id: "fig5-15",
-            title: "Environment changes under SISO GPC force control (Fig. 5-15)",
-            short: "GPC recovers from k_ex × 4 in about 1 s; d_ex change has no effect",
-            claim: "When the environment stiffens four-fold at 4.5 s the GPC force loop needs \
-                    about a second to settle again; the damping change at 8.5 s hardly shows.",
-            setting: "`fig5-15.rhai`: 100 N held from 0.5 s; k_ex 5000 → 20000 N/m at 4.5 s, \
-                      d_ex 80 → 20 N s/m at 8.5 s.",
-            runs: &["fig5-15"],
-            eval: eval_env,
-            plot: |c, p, _| plot_compare(c, p, "Fig. 5-15: environment changes", &[("fig5-15", "fx", "GPC fx")]),
-        },
-        Figure {
-            id: "fig5-31",
-            title: "Hybrid: 1500 N along x, y on a trajectory, MIMO GPC (Figs. 5-31 .. 5-33)",
-            short: "after learning |fx − 1500| ≤ 20 N, |y − y_ref| ≤ 1 mm",
-            claim: "One MIMO GPC on (fx, y), tuned N2 = 17, λc = 1, λr = 0.3, λf = 0.999 for \
-                    both channels, holds 1500 N against a stiff wall (k = 1e4 N/m) while the \
-                    tip moves along the wall from t = 5 s; after the learning phase the force \
-                    error stays within 20 N and the position error within 1 mm.",
-            setting: "`fig5-31.rhai`: the thesis' start (θ1 = 100°, θ2 = −90°) with the wall \
-                      moved to x = 0.66116 m so the start is exactly 1500 N; y goes 0.1 m up \
-                      in 4 s and back in 4 s from t = 5 s.",
-            runs: &["fig5-31"],
-            eval: |c| eval_hybrid(c, "fig5-31"),
-            plot: |c, p, _| plot_hybrid(c, p, "fig5-31"),
-        },
         variant(
             "fig4-4",
             "N2 = 20 and N2 = 80 (Fig. 4-4)",
@@ -377,9 +331,10 @@ fn variant(
     }
 }
 
-/// The direction a Table 4-3 variant should move a measure, relative to the standard run.
+/// The direction a Table 4-3 (or 5-2) variant should move a measure, relative to the
+/// standard run.
 #[derive(Debug, Clone, Copy)]
-enum Trend {
+pub(super) enum Trend {
     /// Mean 90 % rise time of the post-learning steps shorter.
     Faster,
     /// Mean 90 % rise time longer.
@@ -392,14 +347,42 @@ enum Trend {
     MoreSensitive,
 }
 
+/// What a family of variants is compared on: the standard run, its loop, its post-learning
+/// step windows, its learning window (with its span for the criterion text) and the unit of
+/// the loop.
+pub(super) struct VariantBase {
+    /// The standard run's id.
+    pub standard: &'static str,
+    /// The compared loop.
+    pub signal: &'static str,
+    /// The post-learning step windows.
+    pub steps: &'static [&'static str],
+    /// The learning window's name.
+    pub learning: &'static str,
+    /// The learning window's span, for the criterion text.
+    pub learning_span: &'static str,
+    /// The loop's unit.
+    pub unit: &'static str,
+}
+
+/// The Table 4-3 base: fig4-2, theta2.
+const JOINT_BASE: VariantBase = VariantBase {
+    standard: "fig4-2",
+    signal: "theta2",
+    steps: &POST_STEPS,
+    learning: "learning",
+    learning_span: "0–1.9 s",
+    unit: "deg",
+};
+
 /// Mean time from each post-learning step to 90 % of it, s; and the summed IAE of those
 /// windows.
-fn rise_and_iae(c: &Ctx<'_>, id: &str) -> Option<(f64, f64)> {
-    let v = c.loop_view(id, "theta2")?;
+fn rise_and_iae(c: &Ctx<'_>, b: &VariantBase, id: &str) -> Option<(f64, f64)> {
+    let v = c.loop_view(id, b.signal)?;
     let t_end = *v.t_s.last()?;
     let (mut rise, mut n, mut iae) = (0.0, 0usize, 0.0);
-    for w in POST_STEPS {
-        let Some(m) = c.window(id, "theta2", w) else {
+    for w in b.steps {
+        let Some(m) = c.window(id, b.signal, w) else {
             continue;
         };
         let (t0, t1) = (m["t0_s"].as_f64()?, m["t1_s"].as_f64()?);
@@ -420,48 +403,55 @@ fn rise_and_iae(c: &Ctx<'_>, id: &str) -> Option<(f64, f64)> {
 }
 
 /// (rise time, step IAE, overshoot, learning IAE) of a variant run.
-fn variant_measures(c: &Ctx<'_>, id: &str) -> Option<(f64, f64, f64, f64)> {
-    let (rise, iae) = rise_and_iae(c, id)?;
-    let (os, _, _) = step_quality(c, id)?;
-    let l = c.wnum(id, "theta2", "learning", "iae")?;
+fn variant_measures(c: &Ctx<'_>, b: &VariantBase, id: &str) -> Option<(f64, f64, f64, f64)> {
+    let (rise, iae) = rise_and_iae(c, b, id)?;
+    let (os, _, _) = steps_of(c, id, b.signal, b.steps)?;
+    let l = c.wnum(id, b.signal, b.learning, "iae")?;
     Some((rise, iae, os, l))
 }
 
 fn eval_variant(c: &Ctx<'_>, checks: &[(&str, Trend)]) -> Eval {
-    let crit = "against the standard run (fig4-2): Faster/Slower = mean 90 % rise time of the \
-                post-learning steps shorter/longer; MoreOvershoot = worst overshoot ≥ 2 % and \
-                above the standard's; WorseLearning = higher IAE over 0–1.9 s; MoreSensitive = \
-                higher summed IAE over the post-learning steps. Checks: "
-        .to_string()
-        + checks
-            .iter()
-            .map(|(r, t)| format!("{r} {t:?}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-            .as_str();
+    eval_variant_on(c, &JOINT_BASE, checks)
+}
+
+/// The trend checks of a variant family against its standard run.
+pub(super) fn eval_variant_on(c: &Ctx<'_>, b: &VariantBase, checks: &[(&str, Trend)]) -> Eval {
+    let crit = format!(
+        "against the standard run ({}): Faster/Slower = mean 90 % rise time of the \
+         post-learning steps shorter/longer; MoreOvershoot = worst overshoot ≥ 2 % and \
+         above the standard's; WorseLearning = higher IAE over {}; MoreSensitive = \
+         higher summed IAE over the post-learning steps. Checks: ",
+        b.standard, b.learning_span
+    ) + checks
+        .iter()
+        .map(|(r, t)| format!("{r} {t:?}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+        .as_str();
     let (Some((rise0, iae0)), Some((os0, _, _)), Some(l0)) = (
-        rise_and_iae(c, "fig4-2"),
-        step_quality(c, "fig4-2"),
-        c.wnum("fig4-2", "theta2", "learning", "iae"),
+        rise_and_iae(c, b, b.standard),
+        steps_of(c, b.standard, b.signal, b.steps),
+        c.wnum(b.standard, b.signal, b.learning, "iae"),
     ) else {
-        return Eval::missing(crit, &c.why_missing("fig4-2"));
+        return Eval::missing(crit, &c.why_missing(b.standard));
     };
     let mut e = Eval::new(crit);
     e.row(
         "standard: rise / overshoot / learning IAE / step IAE",
         format!(
-            "{} s / {} % / {} / {} deg·s",
+            "{} s / {} % / {} / {} {}·s",
             sig(rise0),
             sig(os0),
             sig(l0),
-            sig(iae0)
+            sig(iae0),
+            b.unit
         ),
     );
     let mut all = true;
     let mut failed = Vec::new();
     let mut shown: Vec<&str> = Vec::new();
     for (id, trend) in checks {
-        let got = variant_measures(c, id);
+        let got = variant_measures(c, b, id);
         let Some((rise, iae, os, l)) = got else {
             all = false;
             failed.push(format!("{id}: not measurable ({})", c.end_note(id)));
@@ -471,11 +461,12 @@ fn eval_variant(c: &Ctx<'_>, checks: &[(&str, Trend)]) -> Eval {
             e.row(
                 &format!("{id}: rise / overshoot / learning IAE / step IAE"),
                 format!(
-                    "{} s / {} % / {} / {} deg·s",
+                    "{} s / {} % / {} / {} {}·s",
                     sig(rise),
                     sig(os),
                     sig(l),
-                    sig(iae)
+                    sig(iae),
+                    b.unit
                 ),
             );
             e.values.insert(format!("{id}_rise_s"), rise);
@@ -517,7 +508,12 @@ fn step_quality(c: &Ctx<'_>, id: &str) -> Option<(f64, f64, usize)> {
 }
 
 /// [`step_quality`] of any loop over the named step windows.
-fn steps_of(c: &Ctx<'_>, id: &str, signal: &str, windows: &[&str]) -> Option<(f64, f64, usize)> {
+pub(super) fn steps_of(
+    c: &Ctx<'_>,
+    id: &str,
+    signal: &str,
+    windows: &[&str],
+) -> Option<(f64, f64, usize)> {
     let v = c.loop_view(id, signal)?;
     let mut os = 0.0f64;
     let mut sse = 0.0f64;
@@ -865,100 +861,6 @@ fn eval_cosine(c: &Ctx<'_>) -> Eval {
     e
 }
 
-fn eval_force_step(c: &Ctx<'_>) -> Eval {
-    let crit = "overshoot < 2 % and |steady-state error| < 0.1 % of the step on every \
-                post-learning force step (windows from 3 s).";
-    let Some((os, sse, n)) = steps_of(c, "fig5-2", "fx", &["step 3 s", "step 5.5 s", "step 8 s"])
-    else {
-        return Eval::missing(crit, &c.why_missing("fig5-2"));
-    };
-    let mut e = Eval::new(crit);
-    e.num(
-        "overshoot_pct",
-        &format!("worst overshoot over {n} steps"),
-        os,
-        "%",
-    );
-    e.num("sse_pct", "worst |steady-state error| / step", sse, "%");
-    for w in ["step 3 s", "step 5.5 s", "step 8 s"] {
-        if let (Some(o), Some(mx)) = (
-            c.wnum("fig5-2", "fx", w, "overshoot_pct"),
-            c.wnum("fig5-2", "fx", w, "max_abs_error"),
-        ) {
-            e.row(
-                &format!("{w}: overshoot / max |error|"),
-                format!("{} % / {} N", sig(o), sig(mx)),
-            );
-        }
-    }
-    let ok = os < 2.0 && sse < 0.1;
-    e.verdict = Verdict::from(ok, false);
-    e.headline = format!("overshoot {}%, offset {}% of step", sig(os), sig(sse));
-    e.why = if ok {
-        "every post-learning force step is clean.".into()
-    } else {
-        format!(
-            "the worst post-learning step overshoots {} % with an offset of {} % of the step; \
-             the tip can leave the environment (fx = 0, no information for the estimator) when \
-             the force is lowered, and the model relearns from there.",
-            sig(os),
-            sig(sse)
-        )
-    };
-    e
-}
-
-fn eval_env(c: &Ctx<'_>) -> Eval {
-    let crit = "max |error| over [5.5, 8.5) s (from 1 s after the stiffening) and over \
-                [8.5, 11) s (after the damping change) below 5 % of the 100 N set-point.";
-    let (Some(r), Some(d), Some(s0)) = (
-        c.wnum("fig5-15", "fx", "recovered", "max_abs_error"),
-        c.wnum("fig5-15", "fx", "less damped", "max_abs_error"),
-        c.wnum("fig5-15", "fx", "stiffer", "max_abs_error"),
-    ) else {
-        return Eval::missing(crit, &c.end_note("fig5-15"));
-    };
-    let mut e = Eval::new(crit);
-    e.num(
-        "max_err_stiffer_n",
-        "max |error| over [4.5, 8.5) s",
-        s0,
-        "N",
-    );
-    e.num(
-        "max_err_recovered_n",
-        "max |error| over [5.5, 8.5) s",
-        r,
-        "N",
-    );
-    e.num(
-        "max_err_less_damped_n",
-        "max |error| over [8.5, 11) s",
-        d,
-        "N",
-    );
-    let ok = r < 5.0 && d < 5.0;
-    e.verdict = Verdict::from(ok, false);
-    e.headline = format!(
-        "1 s after stiffening: {} N; after the damping change: {} N",
-        sig(r),
-        sig(d)
-    );
-    e.why = if ok {
-        "the loop has settled within a second of the stiffening and ignores the damping change."
-            .into()
-    } else if r >= 5.0 {
-        format!(
-            "one second after the stiffening the force error still reaches {} N: the loop takes \
-             longer than the thesis' second to re-learn the four times stiffer environment.",
-            sig(r)
-        )
-    } else {
-        format!("the damping change disturbs the force by {} N.", sig(d))
-    };
-    e
-}
-
 /// RMS Euclidean tip error over [t0, t1) from reference and measured (x, y) series.
 fn rms_xy(
     t: &[f64],
@@ -1065,112 +967,4 @@ fn eval_square_rest(c: &Ctx<'_>, crit: &str, s: f64, m: f64) -> Eval {
         "the SISO pair tracks no worse than the MIMO GPC here.".into()
     };
     e
-}
-
-/// After t = 5 s: max force error and max y error.
-fn hybrid_errors(c: &Ctx<'_>, id: &str) -> Option<(f64, f64, f64, f64)> {
-    let fx = c.loop_view(id, "fx")?;
-    let y = c.loop_view(id, "y")?;
-    let t_end = *fx.t_s.last()? + 1e-3;
-    let f_max = max_err(&fx, 5.0, t_end)?;
-    let y_max = max_err(&y, 5.0, t_end)?;
-    let f_learn = max_err(&fx, 0.0, 5.0)?;
-    let y_rms = rms_err(&y, 5.0, t_end)?;
-    Some((f_max, y_max, f_learn, y_rms))
-}
-
-fn rms_err(v: &LoopView<'_>, t0_s: f64, t1_s: f64) -> Option<f64> {
-    let (mut s, mut n) = (0.0, 0usize);
-    for k in 0..v.t_s.len() {
-        if v.t_s[k] >= t0_s - 1e-9 && v.t_s[k] < t1_s - 1e-9 {
-            s += (v.sp[k] - v.y[k]).powi(2);
-            n += 1;
-        }
-    }
-    (n > 0).then(|| (s / n as f64).sqrt())
-}
-
-fn eval_hybrid(c: &Ctx<'_>, id: &str) -> Eval {
-    let crit = "after t = 5 s: max |fx − 1500 N| ≤ 20 N and max |y − y_ref| ≤ 1 mm (the thesis' \
-                numbers). Better: ≤ 10 N and ≤ 0.5 mm.";
-    let Some((f, y, fl, yr)) = hybrid_errors(c, id) else {
-        return Eval::missing(crit, &c.why_missing(id));
-    };
-    let mut e = Eval::new(crit);
-    e.num("fx_max_err_n", "max |fx − 1500 N| after 5 s", f, "N");
-    e.num(
-        "y_max_err_mm",
-        "max |y − y_ref| after 5 s",
-        1000.0 * y,
-        "mm",
-    );
-    e.num("y_rms_err_mm", "RMS y error after 5 s", 1000.0 * yr, "mm");
-    e.num(
-        "fx_max_err_learning_n",
-        "max |fx − 1500 N| while learning (0–5 s)",
-        fl,
-        "N",
-    );
-    if let Some(ns) = c.ctrl_mean_ns(id) {
-        e.values.insert("ctrl_mean_ns".into(), ns);
-    }
-    let claim = f <= 20.0 && y <= 1e-3;
-    let better = f <= 10.0 && y <= 0.5e-3;
-    e.verdict = Verdict::from(claim, better);
-    e.headline = format!("{} N, {} mm", sig(f), sig(1000.0 * y));
-    e.why = match (claim, better) {
-        (true, true) => {
-            "both errors are within the stricter 10 N / 0.5 mm bounds. The simulation \
-                         has no force or position sensor noise, which the thesis' 20 N may include."
-                .into()
-        }
-        (true, false) => "both errors are within the thesis' bounds.".into(),
-        _ => format!(
-            "{}{}",
-            if f > 20.0 {
-                format!("the force error reaches {} N (> 20 N). ", sig(f))
-            } else {
-                String::new()
-            },
-            if y > 1e-3 {
-                format!(
-                    "The position error reaches {} mm (> 1 mm).",
-                    sig(1000.0 * y)
-                )
-            } else {
-                String::new()
-            }
-        ),
-    };
-    e
-}
-
-fn plot_hybrid(c: &Ctx<'_>, dst: &Path, id: &str) -> anyhow::Result<bool> {
-    let (Some(fx), Some(y)) = (c.loop_view(id, "fx"), c.loop_view(id, "y")) else {
-        return Ok(false);
-    };
-    let t = decimate(fx.t_s);
-    let ey_mm: Vec<f64> =
-        y.sp.iter()
-            .zip(y.y)
-            .map(|(s, m)| 1000.0 * (s - m))
-            .collect();
-    plot_curves(
-        dst,
-        &format!("{id}: hybrid force (x) / position (y), MIMO GPC"),
-        &[
-            (
-                "fx: set-point and contact force (N)".into(),
-                vec![
-                    ("set-point".into(), t.clone(), decimate(fx.sp)),
-                    ("fx".into(), t.clone(), decimate(fx.y)),
-                ],
-            ),
-            (
-                "y tracking error y_ref - y (mm)".into(),
-                vec![("y error".into(), t, decimate(&ey_mm))],
-            ),
-        ],
-    )?;
-    Ok(true)
 }

@@ -6,6 +6,7 @@
 //! force); commands are spool displacements in metres. Criteria are stated in those units.
 
 mod figs;
+mod force;
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -15,7 +16,19 @@ use serde_json::Value;
 use crate::runner::Outcome;
 use crate::runplot::{plot_panels, Line, Panel};
 
-pub use figs::{figures, runs};
+/// Every run of the report: the joint figures' (chapter 4), then the force figures'.
+pub fn runs() -> Vec<RunDef> {
+    let mut v = figs::runs();
+    v.extend(force::force_runs());
+    v
+}
+
+/// Every figure of the report, in order: chapter 4, then chapter 5.
+pub fn figures() -> Vec<Figure> {
+    let mut v = figs::figures();
+    v.extend(force::force_figures());
+    v
+}
 
 /// One run of the table: a script with overrides.
 #[derive(Debug, Clone, Copy)]
