@@ -1,14 +1,16 @@
 // Fig. 5-15: robustness of the SISO GPC force loop of fig5-2.rhai (same start, model,
 // tuning (5-6) and environment) to environment changes: k_ex 5000 -> 20000 N/m at 4.5 s
 // and d_ex 80 -> 20 N s/m at 8.5 s, with the force set-point held at 100 N (ours; the
-// text gives no value).
+// text gives no value). The environment (attached, contact_x = 2), the start (no preload)
+// and the estimator start (P0 = 1e7 I, (3-22) caps c_i = P0) are fig5-2.rhai's choices,
+// for the reasons given there.
 
 let arm = plant("arm");
 arm.initial(#{theta1: 70.0, theta2: -100.0});
 let coulomb_n = param("coulomb_n", 50.0);
 arm.set("coulomb1", coulomb_n);
 arm.set("coulomb2", coulomb_n);
-arm.set("contact_x", 1.0);
+arm.set("contact_x", param("contact", 2.0));
 arm.set("wall_x", param("wall_x", 1.20805));
 arm.set("kx", param("k_ex", 5000.0));
 arm.set("dx", param("d_ex", 80.0));
@@ -25,8 +27,10 @@ let lambda_r = param("lambda_r", 0.06);
 let lambda_f = param("lambda_f", 0.99);
 let t_filter = param("t_filter", 0.0);
 let tf = if t_filter != 0.0 { [t_filter] } else { [] };
-let p0 = param("p0", 1000.0);
+let p0 = param("p0", 1.0e7);
+let dcap = param("dcap", p0);          // (3-22) caps c_i; 0 = off
 let model = #{na: 3, nb: 2, lambda_f: lambda_f, p0_diag: p0};
+if dcap > 0.0 { let caps = []; for i in 0..7 { caps.push(dcap); } model.d_cap = caps; }
 let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2: n2,
     lambda_c: lambda_c, lambda_r: lambda_r, t_filter: tf, model: model}]});
 

@@ -850,12 +850,12 @@ impl Plant for Arm {
             "coulomb2" => cyl(1).coulomb_n,
             "damping1" => cyl(0).damping_n_s_per_m,
             "damping2" => cyl(1).damping_n_s_per_m,
-            "contact_x" => f64::from(u8::from(c.contact_x.enabled)),
+            "contact_x" => contact_mode(&c.contact_x),
             "kx" => c.contact_x.k_n_per_m,
             "dx" => c.contact_x.d_n_s_per_m,
             "mx" => c.contact_x.m_kg,
             "wall_x" => c.contact_x.wall_m,
-            "contact_y" => f64::from(u8::from(c.contact_y.enabled)),
+            "contact_y" => contact_mode(&c.contact_y),
             "ky" => c.contact_y.k_n_per_m,
             "dy" => c.contact_y.d_n_s_per_m,
             "my" => c.contact_y.m_kg,
@@ -909,12 +909,19 @@ impl Plant for Arm {
                 }
             }
             "contact_x" | "contact_y" => {
-                let on = match value {
-                    0.0 => false,
-                    1.0 => true,
-                    _ => return Err(bad("0 (off) or 1 (on)")),
+                let (on, attached) = match value {
+                    0.0 => (false, false),
+                    1.0 => (true, false),
+                    2.0 => (true, true),
+                    _ => {
+                        return Err(bad(
+                            "0 (off), 1 (one-sided contact) or 2 (attached: two-sided, (2-18))",
+                        ))
+                    }
                 };
-                self.axis_mut(name.chars().last().unwrap_or('x')).enabled = on;
+                let axis = self.axis_mut(name.chars().last().unwrap_or('x'));
+                axis.enabled = on;
+                axis.attached = attached;
             }
             "kx" | "ky" => {
                 self.axis_mut(name.chars().last().unwrap_or('x')).k_n_per_m = nonneg(value)?
@@ -942,6 +949,15 @@ impl Plant for Arm {
         }
         self.refresh();
         Ok(())
+    }
+}
+
+/// The `contact_x`/`contact_y` parameter value of an axis: 0 off, 1 one-sided, 2 attached.
+fn contact_mode(axis: &ContactAxis) -> f64 {
+    match (axis.enabled, axis.attached) {
+        (false, _) => 0.0,
+        (true, false) => 1.0,
+        (true, true) => 2.0,
     }
 }
 

@@ -7,6 +7,10 @@
 //! environment mass riding with the tip; it never pulls. The force the tip exerts on the
 //! environment along the axis, `side * f`, is the measured `fx`/`fy`; its reaction acts on
 //! the arm through `J^T` (2-35).
+//!
+//! An **attached** axis is the thesis' environment (2-18) taken literally: the linear
+//! `f = k delta + d delta' + m delta''` at every penetration, negative ones included (the tip
+//! is fixed to the environment, which can pull). The linear models (2-33), (2-46) assume it.
 
 /// One contact axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,6 +27,9 @@ pub struct ContactAxis {
     pub d_n_s_per_m: f64,
     /// Mass `m_e`, kg.
     pub m_kg: f64,
+    /// Two-sided: the tip is attached to the environment, which pulls as well as pushes
+    /// (the linear (2-18) everywhere); `false` is the one-sided contact that never pulls.
+    pub attached: bool,
 }
 
 impl Default for ContactAxis {
@@ -34,6 +41,7 @@ impl Default for ContactAxis {
             k_n_per_m: 5000.0,
             d_n_s_per_m: 80.0,
             m_kg: 0.0,
+            attached: false,
         }
     }
 }
@@ -45,10 +53,10 @@ impl ContactAxis {
         self.side * (pos_m - self.wall_m)
     }
 
-    /// Whether the tip is in contact at `pos_m`.
+    /// Whether the tip is in contact at `pos_m` (always, on an enabled attached axis).
     #[inline]
     pub fn in_contact(&self, pos_m: f64) -> bool {
-        self.enabled && self.penetration(pos_m) > 0.0
+        self.enabled && (self.attached || self.penetration(pos_m) > 0.0)
     }
 
     /// Spring-damper part of the force the tip exerts along the axis (signed by `side`),
@@ -60,7 +68,8 @@ impl ContactAxis {
         }
         let delta = self.penetration(pos_m);
         let ddelta = self.side * vel_m_s;
-        self.side * (self.k_n_per_m * delta + self.d_n_s_per_m * ddelta).max(0.0)
+        let f = self.k_n_per_m * delta + self.d_n_s_per_m * ddelta;
+        self.side * if self.attached { f } else { f.max(0.0) }
     }
 
     /// Mass in contact (kg): `m_e` while in contact, else 0.
@@ -71,5 +80,46 @@ impl ContactAxis {
         } else {
             0.0
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ContactAxis;
+
+    fn axis(attached: bool) -> ContactAxis {
+        ContactAxis {
+            enabled: true,
+            wall_m: 1.0,
+            side: 1.0,
+            k_n_per_m: 5000.0,
+            d_n_s_per_m: 80.0,
+            m_kg: 2.0,
+            attached,
+        }
+    }
+
+    #[test]
+    fn one_sided_contact_never_pulls_but_an_attached_one_does() {
+        // 10 mm in, retracting at 1 m/s: k delta + d delta' = 50 - 80 = -30 N.
+        let (pos, vel) = (1.01, -1.0);
+        assert_eq!(axis(false).spring_damper_force(pos, vel), 0.0);
+        assert!((axis(true).spring_damper_force(pos, vel) - (-30.0)).abs() < 1e-12);
+        // Pushing in, both give the linear (2-18) force: 50 + 80 * 0.5 = 90 N.
+        for a in [false, true] {
+            assert!((axis(a).spring_damper_force(pos, 0.5) - 90.0).abs() < 1e-12);
+        }
+        // 5 mm outside the wall: only the attached environment acts (a pull of 25 N) and
+        // carries its mass.
+        assert_eq!(axis(false).spring_damper_force(0.995, 0.0), 0.0);
+        assert!((axis(true).spring_damper_force(0.995, 0.0) - (-25.0)).abs() < 1e-12);
+        assert_eq!(axis(false).mass_in_contact(0.995), 0.0);
+        assert_eq!(axis(true).mass_in_contact(0.995), 2.0);
+        // A disabled axis does nothing, attached or not.
+        let off = ContactAxis {
+            enabled: false,
+            ..axis(true)
+        };
+        assert_eq!(off.spring_damper_force(1.01, 0.0), 0.0);
     }
 }

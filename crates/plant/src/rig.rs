@@ -150,6 +150,7 @@ impl Default for RigConfig {
                 k_n_per_m: 3404.0,
                 d_n_s_per_m: 0.0,
                 m_kg: 0.0,
+                attached: false,
             },
             initial_x_m: 0.15,
             initial_pressures_pa: None,

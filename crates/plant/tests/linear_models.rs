@@ -47,6 +47,7 @@ fn case2() -> (Arm, ArmOperatingPoint) {
         k_n_per_m: 5000.0,
         d_n_s_per_m: 80.0,
         m_kg: 0.0,
+        attached: false,
     };
     let arm = Arm::new(cfg).unwrap();
     let op = ArmOperatingPoint::new(
@@ -168,6 +169,7 @@ fn numeric_mimo_agrees_with_closed_forms() {
         k_n_per_m: 5000.0,
         d_n_s_per_m: 80.0,
         m_kg: 2.0,
+        attached: false,
     };
     for (form, y_on) in [(MimoForm::Hybrid, false), (MimoForm::Force, true)] {
         cfg.contact_y = ContactAxis {
@@ -177,6 +179,7 @@ fn numeric_mimo_agrees_with_closed_forms() {
             k_n_per_m: 8000.0,
             d_n_s_per_m: 40.0,
             m_kg: 1.0,
+            attached: false,
         };
         let arm = Arm::new(cfg.clone()).unwrap();
         let op = ArmOperatingPoint::new(&arm, [70.0, -100.0], [None; 4], [2e-4, -1e-4]).unwrap();

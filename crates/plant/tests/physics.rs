@@ -194,6 +194,7 @@ fn arm_contact_pushes_but_never_pulls() {
         k_n_per_m: 5000.0,
         d_n_s_per_m: 80.0,
         m_kg: 0.0,
+        attached: false,
     };
     let mut arm = Arm::new(cfg).unwrap();
     let ix = arm.signal_index("fx").unwrap();

@@ -147,6 +147,7 @@ fn linearize_arm(args: &Args, method: Method) -> anyhow::Result<Value> {
                 k_n_per_m: k.unwrap_or(0.0),
                 d_n_s_per_m: d.unwrap_or(0.0),
                 m_kg: m.unwrap_or(0.0),
+                attached: false,
             };
             if a == 0 {
                 cfg.contact_x = c;
