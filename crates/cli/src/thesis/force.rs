@@ -49,6 +49,12 @@ pub fn force_runs() -> Vec<RunDef> {
             &[("lambda_f", "0.98")],
             5.5,
         ),
+        // MVC (5-8) on the same set-ups.
+        r("fig5-17", "fig5-17.rhai", &[], 5.5),
+        r("fig5-23", "fig5-23.rhai", &[], 11.0),
+        // Beyond the thesis: GPC with the T-filter T = 1 - 0.9 z^-1 on the force loop.
+        r("best-fig5-2", "fig5-2.rhai", &[("t_filter", "0.9")], 5.5),
+        r("best-fig5-15", "fig5-15.rhai", &[("t_filter", "0.9")], 11.0),
     ]
 }
 
@@ -113,6 +119,82 @@ pub fn force_figures() -> Vec<Figure> {
             runs: &["fig5-31"],
             eval: |c| eval_hybrid(c, "fig5-31"),
             plot: |c, p, _| plot_hybrid(c, p, "fig5-31"),
+        },
+        Figure {
+            id: "fig5-17",
+            title: "SISO MVC force step, link 2 (Fig. 5-17)",
+            short: "MVC smooth, no overshoot, more sluggish than GPC",
+            claim: "Adaptive MVC with (5-8) and (5-9) steps the contact force smoothly and \
+                    without overshoot, but more sluggishly than GPC in Fig. 5-2.",
+            setting: "`fig5-17.rhai`: fig5-2.rhai's set-up and set-points under MVC \
+                      (λr = 0.01, λf = 0.99, (5-9a) start).",
+            runs: &["fig5-17", "fig5-2"],
+            eval: eval_mvc_step,
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Fig. 5-17: MVC vs GPC force steps",
+                    &[("fig5-17", "fx", "MVC"), ("fig5-2", "fx", "GPC")],
+                )
+            },
+        },
+        Figure {
+            id: "fig5-23",
+            title: "Environment changes: GPC (Fig. 5-15) vs MVC (Fig. 5-23)",
+            short: "MVC adapts to the environment changes less well than GPC",
+            claim: "Under the same stiffening (4.5 s) and damping change (8.5 s) as Fig. 5-15, \
+                    MVC does not adapt as well as GPC.",
+            setting: "`fig5-15.rhai` (GPC) and `fig5-23.rhai` (MVC (5-8), (5-9)).",
+            runs: &["fig5-15", "fig5-23"],
+            eval: |c| eval_env_vs(c, "fig5-15", "fig5-23"),
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Figs. 5-15 / 5-23: environment changes, GPC vs MVC",
+                    &[("fig5-15", "fx", "GPC"), ("fig5-23", "fx", "MVC")],
+                )
+            },
+        },
+        Figure {
+            id: "best-fig5-2",
+            title: "Beyond the thesis: fig5-2 with a T-filter",
+            short: "as fig5-2, with T = 1 − 0.9 z⁻¹",
+            claim: "Not a thesis claim: Fig. 5-2's criteria with the GPC T-filter \
+                    T = 1 − 0.9 z⁻¹ (hydrac's; the thesis has none).",
+            setting: "`fig5-2.rhai --set t_filter=0.9`.",
+            runs: &["best-fig5-2", "fig5-2"],
+            eval: |c| eval_force_step_of(c, "best-fig5-2", None),
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "fig5-2 with T = 1 - 0.9 z^-1",
+                    &[
+                        ("best-fig5-2", "fx", "GPC + T"),
+                        ("fig5-2", "fx", "GPC (5-6)"),
+                    ],
+                )
+            },
+        },
+        Figure {
+            id: "best-fig5-23",
+            title: "Beyond the thesis: the environment changes with a T-filter, GPC vs MVC",
+            short: "as fig5-23, GPC with T = 1 − 0.9 z⁻¹",
+            claim: "Not a thesis claim: Fig. 5-23's comparison with the GPC T-filter \
+                    T = 1 − 0.9 z⁻¹ (MVC as in Fig. 5-23).",
+            setting: "`fig5-15.rhai --set t_filter=0.9` vs `fig5-23.rhai`.",
+            runs: &["best-fig5-15", "fig5-23"],
+            eval: |c| eval_env_vs(c, "best-fig5-15", "fig5-23"),
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "environment changes, GPC + T vs MVC",
+                    &[("best-fig5-15", "fx", "GPC + T"), ("fig5-23", "fx", "MVC")],
+                )
+            },
         },
         variant(
             "fig5-4",
@@ -261,13 +343,24 @@ fn est_5_5(c: &Ctx<'_>, id: &str, t_s: f64, e: &mut Eval) -> Option<(f64, f64)> 
 }
 
 fn eval_force_step(c: &Ctx<'_>) -> Eval {
-    let crit = "overshoot < 2 % and |steady-state error| < 0.1 % of the step on every \
+    eval_force_step_of(c, "fig5-2", Some("fig5-2-onesided"))
+}
+
+/// Fig. 5-2's criteria on run `id`; the stricter bound is the one-sided run's steps when
+/// `onesided` names one, else a worst overshoot below 1 %.
+fn eval_force_step_of(c: &Ctx<'_>, id: &str, onesided: Option<&str>) -> Eval {
+    let stricter = match onesided {
+        Some(o) => format!("the step bounds hold against a one-sided wall too ({o})"),
+        None => "the worst overshoot is below 1 %".into(),
+    };
+    let crit = format!(
+        "overshoot < 2 % and |steady-state error| < 0.1 % of the step on every \
                 post-learning force step (windows from 3 s); at t = 1.1 s a1..a3 within 2 % of \
                 (5-5) and b0..b2 within 20 % of |b0| of (5-5) (the tolerances this run meets; \
-                the thesis gives none). Better: the step bounds hold against a one-sided wall \
-                too (fig5-2-onesided).";
-    let Some((os, sse, n)) = steps_of(c, "fig5-2", "fx", &FORCE_STEPS) else {
-        return Eval::missing(crit, &c.why_missing("fig5-2"));
+                the thesis gives none). Better: {stricter}."
+    );
+    let Some((os, sse, n)) = steps_of(c, id, "fx", &FORCE_STEPS) else {
+        return Eval::missing(crit, &c.why_missing(id));
     };
     let mut e = Eval::new(crit);
     e.num(
@@ -279,8 +372,8 @@ fn eval_force_step(c: &Ctx<'_>) -> Eval {
     e.num("sse_pct", "worst |steady-state error| / step", sse, "%");
     for w in FORCE_STEPS {
         if let (Some(o), Some(mx)) = (
-            c.wnum("fig5-2", "fx", w, "overshoot_pct"),
-            c.wnum("fig5-2", "fx", w, "max_abs_error"),
+            c.wnum(id, "fx", w, "overshoot_pct"),
+            c.wnum(id, "fx", w, "max_abs_error"),
         ) {
             e.row(
                 &format!("{w}: overshoot / max |error|"),
@@ -288,7 +381,7 @@ fn eval_force_step(c: &Ctx<'_>) -> Eval {
             );
         }
     }
-    let Some((wa, wb)) = est_5_5(c, "fig5-2", 1.1, &mut e) else {
+    let Some((wa, wb)) = est_5_5(c, id, 1.1, &mut e) else {
         return Eval::missing(e.criterion, "no estimates of fx at t = 1.1 s");
     };
     e.num(
@@ -303,7 +396,7 @@ fn eval_force_step(c: &Ctx<'_>) -> Eval {
         100.0 * wb,
         "%",
     );
-    let one = steps_of(c, "fig5-2-onesided", "fx", &FORCE_STEPS);
+    let one = onesided.and_then(|o| steps_of(c, o, "fx", &FORCE_STEPS));
     if let Some((o1, s1, _)) = one {
         e.num(
             "onesided_overshoot_pct",
@@ -320,7 +413,10 @@ fn eval_force_step(c: &Ctx<'_>) -> Eval {
     }
     let steps_ok = os < 2.0 && sse < 0.1;
     let est_ok = wa <= 0.02 && wb <= 0.20;
-    let better = one.is_some_and(|(o1, s1, _)| o1 < 2.0 && s1 < 0.1);
+    let better = match onesided {
+        Some(_) => one.is_some_and(|(o1, s1, _)| o1 < 2.0 && s1 < 0.1),
+        None => os < 1.0,
+    };
     e.verdict = Verdict::from(steps_ok && est_ok, better);
     e.headline = format!(
         "overshoot {}%, offset {}% of step; at 1.1 s a within {}%, b within {}% of b0",
@@ -330,10 +426,15 @@ fn eval_force_step(c: &Ctx<'_>) -> Eval {
         sig(100.0 * wb)
     );
     e.why = match (steps_ok, est_ok) {
-        (true, true) if better => "every post-learning force step is clean, the estimates agree \
-            with (5-5) at 1.1 s, and the steps stay clean against a one-sided wall that cannot \
-            pull."
+        (true, true) if better && onesided.is_some() => "every post-learning force step is \
+            clean, the estimates agree with (5-5) at 1.1 s, and the steps stay clean against a \
+            one-sided wall that cannot pull."
             .into(),
+        (true, true) if better => format!(
+            "every post-learning force step is clean (worst overshoot {} %, under 1 %) and the \
+             estimates agree with (5-5) at 1.1 s.",
+            sig(os)
+        ),
         (true, true) => "every post-learning force step is clean and the estimates agree with \
             (5-5) at 1.1 s."
             .into(),
@@ -417,6 +518,137 @@ fn eval_env(c: &Ctx<'_>) -> Eval {
         )
     } else {
         format!("the damping change disturbs the force by {} N.", sig(d))
+    };
+    e
+}
+
+fn eval_mvc_step(c: &Ctx<'_>) -> Eval {
+    let crit = "MVC's worst overshoot < 2 % on the post-learning force steps (fig5-17), and its \
+                IAE summed over those steps higher than GPC's (fig5-2): smooth but more \
+                sluggish.";
+    let (Some((os, sse, n)), Some(gi), Some(mi)) = (
+        steps_of(c, "fig5-17", "fx", &FORCE_STEPS),
+        steps_iae(c, "fig5-2"),
+        steps_iae(c, "fig5-17"),
+    ) else {
+        return Eval::missing(
+            crit,
+            &format!("{}; {}", c.why_missing("fig5-17"), c.why_missing("fig5-2")),
+        );
+    };
+    let mut e = Eval::new(crit);
+    e.num(
+        "mvc_overshoot_pct",
+        &format!("MVC worst overshoot over {n} steps"),
+        os,
+        "%",
+    );
+    e.num(
+        "mvc_sse_pct",
+        "MVC worst |steady-state error| / step",
+        sse,
+        "%",
+    );
+    e.num("mvc_steps_iae", "MVC IAE over the steps", mi, "N·s");
+    e.num("gpc_steps_iae", "GPC IAE over the steps", gi, "N·s");
+    for w in FORCE_STEPS {
+        if let (Some(m), Some(g)) = (
+            c.wnum("fig5-17", "fx", w, "settling_time_s"),
+            c.wnum("fig5-2", "fx", w, "settling_time_s"),
+        ) {
+            e.row(
+                &format!("{w}: 2 % settling time MVC / GPC"),
+                format!("{} / {} s", sig(m), sig(g)),
+            );
+        }
+    }
+    let ok = os < 2.0 && mi > gi;
+    e.verdict = Verdict::from(ok, false);
+    e.headline = format!(
+        "MVC overshoot {}%, step IAE {}× GPC's",
+        sig(os),
+        sig(mi / gi)
+    );
+    e.why = if ok {
+        format!(
+            "MVC steps the force without overshoot, with {:.1}× GPC's error integral.",
+            mi / gi
+        )
+    } else if os >= 2.0 {
+        format!("MVC overshoots by {} %.", sig(os))
+    } else {
+        "MVC is not slower than GPC here.".into()
+    };
+    e
+}
+
+/// Summed IAE of fig5-2.rhai's post-learning step windows of run `id`.
+fn steps_iae(c: &Ctx<'_>, id: &str) -> Option<f64> {
+    FORCE_STEPS
+        .iter()
+        .map(|w| c.wnum(id, "fx", w, "iae"))
+        .sum::<Option<f64>>()
+}
+
+/// GPC vs MVC over fig5-15.rhai's change windows.
+fn eval_env_vs(c: &Ctx<'_>, gpc: &str, mvc: &str) -> Eval {
+    let crit = format!(
+        "GPC's ({gpc}) IAE lower than MVC's ({mvc}) over [4.5, 8.5) s (after the stiffening) \
+         and over [8.5, 11) s (after the damping change)."
+    );
+    let mut e = Eval::new(crit.clone());
+    let mut all = true;
+    for (w, label) in [("stiffer", "[4.5, 8.5) s"), ("less damped", "[8.5, 11) s")] {
+        let (Some(g), Some(m)) = (c.wnum(gpc, "fx", w, "iae"), c.wnum(mvc, "fx", w, "iae")) else {
+            return Eval::missing(
+                crit,
+                &format!("{}; {}", c.why_missing(gpc), c.why_missing(mvc)),
+            );
+        };
+        let key = w.replace(' ', "_");
+        e.num(
+            &format!("gpc_iae_{key}"),
+            &format!("GPC IAE over {label}"),
+            g,
+            "N·s",
+        );
+        e.num(
+            &format!("mvc_iae_{key}"),
+            &format!("MVC IAE over {label}"),
+            m,
+            "N·s",
+        );
+        all &= g < m;
+    }
+    for (id, who) in [(gpc, "gpc"), (mvc, "mvc")] {
+        if let Some(x) = c.wnum(id, "fx", "recovered", "max_abs_error") {
+            e.num(
+                &format!("{who}_max_err_recovered_n"),
+                &format!("{} max |error| over [5.5, 8.5) s", who.to_uppercase()),
+                x,
+                "N",
+            );
+        }
+    }
+    e.verdict = Verdict::from(all, false);
+    let (gs, ms) = (e.values["gpc_iae_stiffer"], e.values["mvc_iae_stiffer"]);
+    e.headline = format!(
+        "IAE after the stiffening: GPC {} N·s, MVC {} N·s",
+        sig(gs),
+        sig(ms)
+    );
+    e.why = if all {
+        "GPC's error integral is the smaller after both changes.".into()
+    } else {
+        format!(
+            "MVC's IAE is not above GPC's after every change ({} vs {} N·s after the \
+             stiffening). The stiffening makes the force jump by 300 N within one sample, \
+             which no (5-2) model explains: GPC's estimates are thrown far off (b0 beyond 2e4) \
+             and its N2 = 60 prediction acts on them, while MVC with λr = 0.01 applies only \
+             1 % of its law.",
+            sig(gs),
+            sig(ms)
+        )
     };
     e
 }

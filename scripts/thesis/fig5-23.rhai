@@ -1,0 +1,41 @@
+// Fig. 5-23: fig5-15.rhai's environment changes (k_ex 5000 -> 20000 N/m at 4.5 s, d_ex
+// 80 -> 20 N s/m at 8.5 s, 100 N held from 0.5 s) under adaptive MVC with law (5-8) and
+// the thesis' tuning (5-9): lambda_r = 0.01, lambda_f = 0.99, model (5-2) from (5-9a).
+// Everything else (environment, start, estimator start, set-point) as fig5-15.rhai.
+
+let arm = plant("arm");
+arm.initial(#{theta1: 70.0, theta2: -100.0});
+let coulomb_n = param("coulomb_n", 50.0);
+arm.set("coulomb1", coulomb_n);
+arm.set("coulomb2", coulomb_n);
+arm.set("contact_x", param("contact", 2.0));
+arm.set("wall_x", param("wall_x", 1.20805));
+arm.set("kx", param("k_ex", 5000.0));
+arm.set("dx", param("d_ex", 80.0));
+arm.set("mx", 0.0);
+sample_time(0.001);
+duration(param("duration_s", 11.0));
+seed(1);
+
+let lambda_r = param("lambda_r", 0.01);
+let lambda_f = param("lambda_f", 0.99);
+let p0 = param("p0", 1.0e7);
+let dcap = param("dcap", p0);          // (3-22) caps c_i; 0 = off
+let model = #{na: 3, nb: 2, lambda_f: lambda_f, p0_diag: p0};
+if dcap > 0.0 { let caps = []; for i in 0..7 { caps.push(dcap); } model.d_cap = caps; }
+let law = mvc(#{mode: #{kind: "force"}, u_limits: [-0.005, 0.005], lambda_r: lambda_r,
+               model: model});
+
+// Set-point: 100 N from 0.5 s, held; the environment stiffens four-fold at 4.5 s
+// (k_ex 5000 -> 20000 N/m) and its damping drops at 8.5 s (d_ex 80 -> 20 N s/m).
+let sp = steps([[0.0, 0.0], [0.5, param("force_n", 100.0)]]);
+loop_siso("fx", law, sp, #{input: "u2"});
+hold("u1", 0.0);
+at(4.5, set_plant("kx", 20000.0));
+at(8.5, set_plant("dx", 20.0));
+
+window("before", 2.5, 4.5);
+window("stiffer", 4.5, 8.5);
+window("recovered", 5.5, 8.5);
+window("less damped", 8.5, 11.0);
+record(["theta1", "theta2", "x", "y", "fx", "p_i2", "p_o2"]);
