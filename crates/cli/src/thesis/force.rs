@@ -49,6 +49,9 @@ pub fn force_runs() -> Vec<RunDef> {
             &[("lambda_f", "0.98")],
             5.5,
         ),
+        // MIMO GPC Cartesian force control.
+        r("fig5-25", "fig5-25.rhai", &[], 12.0),
+        r("fig5-28", "fig5-28.rhai", &[], 20.0),
         // MVC (5-8) on the same set-ups.
         r("fig5-17", "fig5-17.rhai", &[], 5.5),
         r("fig5-23", "fig5-23.rhai", &[], 11.0),
@@ -154,6 +157,41 @@ pub fn force_figures() -> Vec<Figure> {
                     p,
                     "Figs. 5-15 / 5-23: environment changes, GPC vs MVC",
                     &[("fig5-15", "fx", "GPC"), ("fig5-23", "fx", "MVC")],
+                )
+            },
+        },
+        Figure {
+            id: "fig5-25",
+            title: "Cartesian force control in x and y, MIMO GPC (Figs. 5-25 .. 5-27)",
+            short: "MIMO GPC tracks force steps in x and y",
+            claim: "One MIMO GPC on (fx, fy) driving both links, tuned N2 = 17, λc = 1, \
+                    λr = 0.35, λf = 0.99 for both channels and started with no model, tracks \
+                    force steps along both axes; the large overshoot is at the beginning, \
+                    while the model is unknown.",
+            setting: "`fig5-25.rhai`: fig5-2's pose, environments (k = 5000 N/m, d = 80 N s/m) \
+                      attached along x and y; fx 100 N at 0.5 s, 200 N at 4 s, 100 N at 8 s; \
+                      fy 100 N at 0.5 s, 50 N at 6 s, 150 N at 10 s.",
+            runs: &["fig5-25"],
+            eval: eval_cart_steps,
+            plot: |c, p, _| plot_cart(c, p, "fig5-25", "Fig. 5-25: MIMO GPC force in x and y"),
+        },
+        Figure {
+            id: "fig5-28",
+            title: "Cartesian force ramps, stiffness doubled at 15 s, MIMO GPC (Figs. 5-28, 5-29)",
+            short: "MIMO GPC tracks force ramps in x and y and adapts to k_e × 2",
+            claim: "With fig5-25's controller the forces follow step and ramp set-points, and \
+                    the loop adapts when both environments double their stiffness at 15 s.",
+            setting: "`fig5-28.rhai`: fx 100 N at 0.5 s, ramp to 250 N over [4, 8] s; fy 100 N \
+                      at 0.5 s, ramp to 200 N over [5, 9] s, step to 150 N at 12 s; k_e 5000 → \
+                      10000 N/m on both axes at 15 s.",
+            runs: &["fig5-28"],
+            eval: eval_cart_ramp,
+            plot: |c, p, _| {
+                plot_cart(
+                    c,
+                    p,
+                    "fig5-28",
+                    "Fig. 5-28: MIMO GPC force ramps, k x 2 at 15 s",
                 )
             },
         },
@@ -518,6 +556,197 @@ fn eval_env(c: &Ctx<'_>) -> Eval {
         )
     } else {
         format!("the damping change disturbs the force by {} N.", sig(d))
+    };
+    e
+}
+
+/// Draws fx and fy of a Cartesian force run: set-points and forces.
+fn plot_cart(c: &Ctx<'_>, dst: &Path, id: &str, title: &str) -> anyhow::Result<bool> {
+    let (Some(fx), Some(fy)) = (c.loop_view(id, "fx"), c.loop_view(id, "fy")) else {
+        return Ok(false);
+    };
+    let t = decimate(fx.t_s);
+    plot_curves(
+        dst,
+        title,
+        &[
+            (
+                "fx: set-point and contact force (N)".into(),
+                vec![
+                    ("set-point".into(), t.clone(), decimate(fx.sp)),
+                    ("fx".into(), t.clone(), decimate(fx.y)),
+                ],
+            ),
+            (
+                "fy: set-point and contact force (N)".into(),
+                vec![
+                    ("set-point".into(), t.clone(), decimate(fy.sp)),
+                    ("fy".into(), t, decimate(fy.y)),
+                ],
+            ),
+        ],
+    )?;
+    Ok(true)
+}
+
+/// Steps of fig5-25.rhai per channel, and the windows where the other channel steps.
+const CART_X_STEPS: [&str; 2] = ["x step 4 s", "x step 8 s"];
+const CART_Y_STEPS: [&str; 2] = ["y step 6 s", "y step 10 s"];
+
+fn eval_cart_steps(c: &Ctx<'_>) -> Eval {
+    let id = "fig5-25";
+    let crit = "every post-learning step (from 4 s) ends with |steady-state error| < 0.1 % of \
+                the step, in both channels (tracks both), and overshoots less than 10 % (the \
+                thesis places its large overshoot at the beginning only; 10 % is our line \
+                between large and not). Better: below 2 %.";
+    let (Some((osx, ssx, nx)), Some((osy, ssy, ny))) = (
+        steps_of(c, id, "fx", &CART_X_STEPS),
+        steps_of(c, id, "fy", &CART_Y_STEPS),
+    ) else {
+        return Eval::missing(crit, &c.why_missing(id));
+    };
+    let mut e = Eval::new(crit);
+    for (sigl, os, ss, n) in [("fx", osx, ssx, nx), ("fy", osy, ssy, ny)] {
+        e.num(
+            &format!("{sigl}_overshoot_pct"),
+            &format!("{sigl}: worst overshoot over {n} steps"),
+            os,
+            "%",
+        );
+        e.num(
+            &format!("{sigl}_sse_pct"),
+            &format!("{sigl}: worst |steady-state error| / step"),
+            ss,
+            "%",
+        );
+        if let Some(l) = c.wnum(id, sigl, "learning", "max_abs_error") {
+            e.num(
+                &format!("{sigl}_learning_max_err_n"),
+                &format!("{sigl}: max |error| while learning (0–3.9 s)"),
+                l,
+                "N",
+            );
+        }
+    }
+    // Coupling: the held channel's largest error while the other one steps.
+    let cross = |sigl: &str, ws: &[&str]| {
+        ws.iter()
+            .filter_map(|w| c.wnum(id, sigl, w, "max_abs_error"))
+            .fold(f64::NAN, f64::max)
+    };
+    e.num(
+        "fy_max_err_in_x_steps_n",
+        "fy max |error| while fx steps",
+        cross("fy", &CART_X_STEPS),
+        "N",
+    );
+    e.num(
+        "fx_max_err_in_y_steps_n",
+        "fx max |error| while fy steps",
+        cross("fx", &CART_Y_STEPS),
+        "N",
+    );
+    let claim = ssx < 0.1 && ssy < 0.1 && osx < 10.0 && osy < 10.0;
+    let better = osx < 2.0 && osy < 2.0;
+    e.verdict = Verdict::from(claim, better);
+    e.headline = format!(
+        "offset fx {}%, fy {}% of step; overshoot fx {}%, fy {}%",
+        sig(ssx),
+        sig(ssy),
+        sig(osx),
+        sig(osy)
+    );
+    e.why = if claim {
+        format!(
+            "both forces settle on every post-learning step without offset and without a \
+             large overshoot (worst fx {} %, fy {} %).",
+            sig(osx),
+            sig(osy)
+        )
+    } else if ssx < 0.1 && ssy < 0.1 {
+        format!(
+            "both forces settle on every post-learning step without offset, but the steps \
+             after learning still overshoot (worst fx {} %, fy {} %), and a step in one \
+             channel disturbs the other (the coupling rows). The 19-parameter models (5-11), \
+             learnt on the first steps and then held by λf = 0.99 and the (3-22) caps, are \
+             not yet the plant's; other estimator starts (P0 1e5 .. 1e8, caps 1e5, none) move \
+             the overshoot between the channels without removing it.",
+            sig(osx),
+            sig(osy)
+        )
+    } else {
+        format!(
+            "a post-learning step keeps an offset (fx {} %, fy {} % of the step).",
+            sig(ssx),
+            sig(ssy)
+        )
+    };
+    e
+}
+
+fn eval_cart_ramp(c: &Ctx<'_>) -> Eval {
+    let id = "fig5-28";
+    let crit = "max |error| below 1 % of the ramp's rise over the ramps' interiors (fx over \
+                [5, 8) s, 1.5 N; fy over [6, 9) s, 1 N), and max |error| of both forces below \
+                5 N over [16, 20) s, from 1 s after the stiffness doubles.";
+    let (Some(rx), Some(ry), Some(kx), Some(ky)) = (
+        c.wnum(id, "fx", "x ramp", "max_abs_error"),
+        c.wnum(id, "fy", "y ramp", "max_abs_error"),
+        c.wnum(id, "fx", "recovered", "max_abs_error"),
+        c.wnum(id, "fy", "recovered", "max_abs_error"),
+    ) else {
+        return Eval::missing(crit, &c.why_missing(id));
+    };
+    let mut e = Eval::new(crit);
+    e.num("fx_ramp_max_err_n", "fx max |error| on its ramp", rx, "N");
+    e.num("fy_ramp_max_err_n", "fy max |error| on its ramp", ry, "N");
+    for sigl in ["fx", "fy"] {
+        if let Some(v) = c.wnum(id, sigl, "stiffer", "max_abs_error") {
+            e.num(
+                &format!("{sigl}_max_err_stiffer_n"),
+                &format!("{sigl} max |error| over [15, 20) s"),
+                v,
+                "N",
+            );
+        }
+    }
+    e.num(
+        "fx_max_err_recovered_n",
+        "fx max |error| over [16, 20) s",
+        kx,
+        "N",
+    );
+    e.num(
+        "fy_max_err_recovered_n",
+        "fy max |error| over [16, 20) s",
+        ky,
+        "N",
+    );
+    if let (Some(o), Some(x)) = (
+        c.wnum(id, "fy", "y step 12 s", "overshoot_pct"),
+        c.wnum(id, "fx", "y step 12 s", "max_abs_error"),
+    ) {
+        e.row(
+            "fy step at 12 s: overshoot / fx max |error| meanwhile",
+            format!("{} % / {} N", sig(o), sig(x)),
+        );
+    }
+    let ok = rx < 1.5 && ry < 1.0 && kx < 5.0 && ky < 5.0;
+    e.verdict = Verdict::from(ok, false);
+    e.headline = format!(
+        "ramp errors fx {} N, fy {} N; 1 s after k × 2: fx {} N, fy {} N",
+        sig(rx),
+        sig(ry),
+        sig(kx),
+        sig(ky)
+    );
+    e.why = if ok {
+        "both forces follow their ramps within a fraction of a newton and have settled a \
+         second after the stiffness doubles. The fy step at 12 s is not overshoot-free (see \
+         its row), as in fig5-25."
+            .into()
+    } else {
+        "a ramp error or the error after the stiffening exceeds its bound.".into()
     };
     e
 }

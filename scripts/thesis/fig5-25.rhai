@@ -1,0 +1,65 @@
+// Figs. 5-25 .. 5-27: Cartesian force control in x and y with one MIMO adaptive GPC on
+// (fx, fy) driving both links, starting with no model of the plant.
+//
+// Thesis settings used as given: Table 4-1 arm, T = 1 ms, spool limits +-5 mm, an
+// environment along x and one along y with m_e = 0, d_e = 80 N s/m, k_e = 5000 N/m, models
+// (5-11) (na = 6, nb = 5 per input, forcing terms h1, h2) started at a = 0, b_110 = b_120 =
+// b_210 = b_220 = 1, other b's 0, tuning for both channels N1 = 1, N2 = 17, Nu = 1,
+// lambda_c = 1, lambda_r = 0.35, lambda_f = 0.99, and the U-D regularization (3-22).
+//
+// Choices where the text is silent (ours):
+// - The start: fig5-2.rhai's pose (theta1 = 70 deg, theta2 = -100 deg), both links now
+//   controlled, each environment attached to the tip (contact = 2, the linear (2-18)) with
+//   its rest surface at the start (0 N), as in fig5-2.rhai.
+// - Estimator start P0 = 1e7 I with the (3-22) caps c_i = P0, for fig5-2.rhai's reasons.
+// - Set-points: fx 100 N at 0.5 s, 200 N at 4 s, 100 N at 8 s; fy 100 N at 0.5 s, 50 N at
+//   6 s, 150 N at 10 s: one channel steps while the other holds, so the coupling shows.
+// - Coulomb friction as fig4-2.rhai.
+
+let arm = plant("arm");
+arm.initial(#{theta1: 70.0, theta2: -100.0});
+let coulomb_n = param("coulomb_n", 50.0);
+arm.set("coulomb1", coulomb_n);
+arm.set("coulomb2", coulomb_n);
+let contact = param("contact", 2.0);
+let k_ex = param("k_ex", 5000.0);
+arm.set("contact_x", contact);
+arm.set("wall_x", 1.20805);
+arm.set("kx", k_ex);
+arm.set("dx", param("d_ex", 80.0));
+arm.set("mx", 0.0);
+arm.set("contact_y", contact);
+arm.set("wall_y", 0.43969);
+arm.set("ky", k_ex);
+arm.set("dy", param("d_ex", 80.0));
+arm.set("my", 0.0);
+sample_time(0.001);
+duration(param("duration_s", 12.0));
+seed(1);
+
+let nu = param("nu", 1);
+let n1 = param("n1", 1);
+let n2 = param("n2", 17);
+let lambda_c = param("lambda_c", 1.0);
+let lambda_r = param("lambda_r", 0.35);
+let lambda_f = param("lambda_f", 0.99);
+let t_filter = param("t_filter", 0.0);      // beyond the thesis; 0 = none
+let p0 = param("p0", 1.0e7);
+let dcap = param("dcap", p0);               // (3-22) caps c_i; 0 = off
+let model = #{na: 6, nb: 5, lambda_f: lambda_f, p0_diag: p0};
+if dcap > 0.0 { let caps = []; for i in 0..19 { caps.push(dcap); } model.d_cap = caps; }
+let ch_x = #{n1: n1, n2: n2, lambda_c: lambda_c, lambda_r: lambda_r, model: model};
+let ch_y = #{n1: n1, n2: n2, lambda_c: lambda_c, lambda_r: lambda_r, model: model};
+if t_filter != 0.0 { ch_x.t_filter = [t_filter]; ch_y.t_filter = [t_filter]; }
+
+let sp_x = steps([[0.0, 0.0], [0.5, 100.0], [4.0, 200.0], [8.0, 100.0]]);
+let sp_y = steps([[0.0, 0.0], [0.5, 100.0], [6.0, 50.0], [10.0, 150.0]]);
+loop_mimo(["fx", "fy"], mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [ch_x, ch_y]}),
+          [sp_x, sp_y], #{inputs: ["u1", "u2"]});
+
+window("learning", 0.0, 3.9);
+window("x step 4 s", 4.0, 5.9);
+window("y step 6 s", 6.0, 7.9);
+window("x step 8 s", 8.0, 9.9);
+window("y step 10 s", 10.0, 12.0);
+record(["theta1", "theta2", "x", "y", "fx", "fy", "p_i1", "p_o1", "p_i2", "p_o2"]);
