@@ -130,3 +130,105 @@ fn unknown_figure_is_an_error_listing_the_figures() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("fig9-99") && err.contains("fig4-2"), "{err}");
 }
+
+#[test]
+fn force_claims_hold_in_a_shortened_run() {
+    let (v, _dir) = thesis("fig5-2,fig5-15,fig5-17,fig5-28,fig5-8,fig5-9");
+    let fig = |f: &str| v["figures"][f].clone();
+
+    // Fig. 5-2 (8 s: the steps at 3 s and at 5.5 s, the 200 -> 50 N step that used to lose
+    // the contact): no overshoot (< 2 %), no offset (< 0.1 % of the step), and at 1.1 s
+    // a1..a3 within 2 % of (5-5) and b0..b2 within 20 % of |b0| of (5-5); against a
+    // one-sided wall the steps are clean too.
+    assert!(
+        num(&v, "fig5-2", "overshoot_pct") < 2.0,
+        "{}",
+        fig("fig5-2")
+    );
+    assert!(num(&v, "fig5-2", "sse_pct") < 0.1, "{}", fig("fig5-2"));
+    assert!(
+        num(&v, "fig5-2", "est_worst_a_rel_1_1s") <= 2.0,
+        "{}",
+        fig("fig5-2")
+    );
+    assert!(
+        num(&v, "fig5-2", "est_worst_b_rel_1_1s") <= 20.0,
+        "{}",
+        fig("fig5-2")
+    );
+    assert!(
+        num(&v, "fig5-2", "onesided_overshoot_pct") < 2.0,
+        "{}",
+        fig("fig5-2")
+    );
+    assert!(
+        num(&v, "fig5-2", "onesided_sse_pct") < 0.1,
+        "{}",
+        fig("fig5-2")
+    );
+
+    // Fig. 5-15: from 1 s after k_ex x 4 (and after the damping change) the force error
+    // stays below 5 N (5 % of the 100 N set-point); it settles within 1 s.
+    assert!(
+        num(&v, "fig5-15", "max_err_recovered_n") < 5.0,
+        "{}",
+        fig("fig5-15")
+    );
+    assert!(
+        num(&v, "fig5-15", "max_err_less_damped_n") < 5.0,
+        "{}",
+        fig("fig5-15")
+    );
+    assert!(
+        num(&v, "fig5-15", "settle_after_stiffening_s") <= 1.0,
+        "{}",
+        fig("fig5-15")
+    );
+
+    // Fig. 5-17: MVC steps the force without overshoot, with a larger error integral than
+    // GPC's (more sluggish).
+    assert!(
+        num(&v, "fig5-17", "mvc_overshoot_pct") < 2.0,
+        "{}",
+        fig("fig5-17")
+    );
+    assert!(
+        num(&v, "fig5-17", "mvc_steps_iae") > num(&v, "fig5-17", "gpc_steps_iae"),
+        "{}",
+        fig("fig5-17")
+    );
+
+    // Fig. 5-28: MIMO GPC follows both force ramps within 1 % of their rise, and both forces
+    // are within 5 N from 1 s after the stiffness doubles.
+    assert!(
+        num(&v, "fig5-28", "fx_ramp_max_err_n") < 1.5,
+        "{}",
+        fig("fig5-28")
+    );
+    assert!(
+        num(&v, "fig5-28", "fy_ramp_max_err_n") < 1.0,
+        "{}",
+        fig("fig5-28")
+    );
+    assert!(
+        num(&v, "fig5-28", "fx_max_err_recovered_n") < 5.0,
+        "{}",
+        fig("fig5-28")
+    );
+    assert!(
+        num(&v, "fig5-28", "fy_max_err_recovered_n") < 5.0,
+        "{}",
+        fig("fig5-28")
+    );
+
+    // Table 5-2: lambda_r = 0.12 worsens the learning, lambda_f = 0.98 makes the steps more
+    // sensitive (both against fig5-2 over the shortened run).
+    for f in [
+        "fig5-2", "fig5-15", "fig5-17", "fig5-28", "fig5-8", "fig5-9",
+    ] {
+        assert_ne!(fig(f)["verdict"], "worse", "{f}: {}", fig(f));
+    }
+    for (id, r) in v["runs"].as_object().expect("runs") {
+        assert_eq!(r["end"]["status"], "completed", "run {id}: {}", r["end"]);
+    }
+}

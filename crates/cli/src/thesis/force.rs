@@ -18,8 +18,8 @@ pub fn force_runs() -> Vec<RunDef> {
         quick_s,
     };
     vec![
-        r("fig5-2", "fig5-2.rhai", &[], 5.5),
-        r("fig5-2-onesided", "fig5-2.rhai", &[("contact", "1.0")], 5.5),
+        r("fig5-2", "fig5-2.rhai", &[], 8.0),
+        r("fig5-2-onesided", "fig5-2.rhai", &[("contact", "1.0")], 8.0),
         r("fig5-15", "fig5-15.rhai", &[], 11.0),
         r("fig5-31", "fig5-31.rhai", &[], 10.0),
         // Table 5-2: one setting of (5-6) changed at a time.
@@ -27,36 +27,36 @@ pub fn force_runs() -> Vec<RunDef> {
             "fig5-4-scale-2.5",
             "fig5-2.rhai",
             &[("force_scale", "2.5")],
-            5.5,
+            8.0,
         ),
-        r("fig5-5-n2-30", "fig5-2.rhai", &[("n2", "30")], 5.5),
-        r("fig5-6-nu-2", "fig5-2.rhai", &[("nu", "2")], 5.5),
+        r("fig5-5-n2-30", "fig5-2.rhai", &[("n2", "30")], 8.0),
+        r("fig5-6-nu-2", "fig5-2.rhai", &[("nu", "2")], 8.0),
         r(
             "fig5-7-lc-5e11",
             "fig5-2.rhai",
             &[("lambda_c", "5.0e11")],
-            5.5,
+            8.0,
         ),
         r(
             "fig5-8-lr-0.12",
             "fig5-2.rhai",
             &[("lambda_r", "0.12")],
-            5.5,
+            8.0,
         ),
         r(
             "fig5-9-lf-0.98",
             "fig5-2.rhai",
             &[("lambda_f", "0.98")],
-            5.5,
+            8.0,
         ),
         // MIMO GPC Cartesian force control.
         r("fig5-25", "fig5-25.rhai", &[], 12.0),
         r("fig5-28", "fig5-28.rhai", &[], 20.0),
         // MVC (5-8) on the same set-ups.
-        r("fig5-17", "fig5-17.rhai", &[], 5.5),
+        r("fig5-17", "fig5-17.rhai", &[], 8.0),
         r("fig5-23", "fig5-23.rhai", &[], 11.0),
         // Beyond the thesis: GPC with the T-filter T = 1 - 0.9 z^-1 on the force loop.
-        r("best-fig5-2", "fig5-2.rhai", &[("t_filter", "0.9")], 5.5),
+        r("best-fig5-2", "fig5-2.rhai", &[("t_filter", "0.9")], 8.0),
         r("best-fig5-15", "fig5-15.rhai", &[("t_filter", "0.9")], 11.0),
     ]
 }
@@ -755,10 +755,9 @@ fn eval_mvc_step(c: &Ctx<'_>) -> Eval {
     let crit = "MVC's worst overshoot < 2 % on the post-learning force steps (fig5-17), and its \
                 IAE summed over those steps higher than GPC's (fig5-2): smooth but more \
                 sluggish.";
-    let (Some((os, sse, n)), Some(gi), Some(mi)) = (
+    let (Some((os, sse, n)), Some((gi, mi))) = (
         steps_of(c, "fig5-17", "fx", &FORCE_STEPS),
-        steps_iae(c, "fig5-2"),
-        steps_iae(c, "fig5-17"),
+        steps_iae(c, "fig5-2", "fig5-17"),
     ) else {
         return Eval::missing(
             crit,
@@ -811,12 +810,21 @@ fn eval_mvc_step(c: &Ctx<'_>) -> Eval {
     e
 }
 
-/// Summed IAE of fig5-2.rhai's post-learning step windows of run `id`.
-fn steps_iae(c: &Ctx<'_>, id: &str) -> Option<f64> {
-    FORCE_STEPS
+/// Summed IAEs of fig5-2.rhai's post-learning step windows that both runs `a` and `b`
+/// cover (a shortened run covers fewer); `None` if they share none.
+fn steps_iae(c: &Ctx<'_>, a: &str, b: &str) -> Option<(f64, f64)> {
+    let pairs: Vec<(f64, f64)> = FORCE_STEPS
         .iter()
-        .map(|w| c.wnum(id, "fx", w, "iae"))
-        .sum::<Option<f64>>()
+        .filter_map(|w| {
+            let full = |id: &str| {
+                let m = c.window(id, "fx", w)?;
+                let t1 = m["t1_s"].as_f64()?;
+                (c.t(id)?.last().copied()? >= t1 - 0.01).then(|| m["iae"].as_f64())?
+            };
+            Some((full(a)?, full(b)?))
+        })
+        .collect();
+    (!pairs.is_empty()).then(|| pairs.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1)))
 }
 
 /// GPC vs MVC over fig5-15.rhai's change windows.
