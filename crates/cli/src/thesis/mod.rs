@@ -436,10 +436,15 @@ pub fn notes() -> &'static str {
      is 50 N per cylinder, a parameter of every script (`--set coulomb_n=...`).\n\
      - **Trajectories, step sizes and the start of Fig. 5-31** are ours where the text gives \
      none; each script documents its choices.\n\
-     - **Not yet scripted:** Fig. 4-14 (both links stepped together), Table 5-2's variants \
-     (Figs. 5-4 .. 5-9), the MVC force figures \
-     5-17 .. 5-23, and the MIMO Cartesian force figures 5-25 and 5-28. They are absent from \
-     this report rather than reported without evidence.\n\n"
+     - **Force environments and estimator start.** The single-link and Cartesian force \
+     scripts attach the environment to the tip (the linear (2-18), which pulls as well as \
+     pushes; `--set contact=1` gives a one-sided wall) and start the estimator at \
+     P0 = 1e7 I with the thesis' regularization (3-22), caps c_i = P0: with P0 = 1000 the \
+     b's (hundreds of N per m of spool) learn too slowly, and without the caps the \
+     covariance winds up while a force is held.\n\
+     - **Not yet scripted:** Fig. 4-14 (both links stepped together), and the force \
+     tracking figures 5-10 .. 5-14 and 5-18 .. 5-22. They are absent from this report \
+     rather than reported without evidence.\n\n"
 }
 
 /// The note on the machine and the build, for the report's end.
