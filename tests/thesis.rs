@@ -138,7 +138,7 @@ fn force_claims_hold_in_a_shortened_run() {
 
     // Fig. 5-2 (8 s: the steps at 3 s and at 5.5 s, the 200 -> 50 N step that used to lose
     // the contact): no overshoot (< 2 %), no offset (< 0.1 % of the step), and at 1.1 s
-    // a1..a3 within 2 % of (5-5) and b0..b2 within 20 % of |b0| of (5-5); against a
+    // a1..a3 within 1 % of (5-5) and b0..b2 within 12 % of |b0| of (5-5); against a
     // one-sided wall the steps are clean too.
     assert!(
         num(&v, "fig5-2", "overshoot_pct") < 2.0,
@@ -147,12 +147,12 @@ fn force_claims_hold_in_a_shortened_run() {
     );
     assert!(num(&v, "fig5-2", "sse_pct") < 0.1, "{}", fig("fig5-2"));
     assert!(
-        num(&v, "fig5-2", "est_worst_a_rel_1_1s") <= 2.0,
+        num(&v, "fig5-2", "est_worst_a_rel_1_1s") <= 1.0,
         "{}",
         fig("fig5-2")
     );
     assert!(
-        num(&v, "fig5-2", "est_worst_b_rel_1_1s") <= 20.0,
+        num(&v, "fig5-2", "est_worst_b_rel_1_1s") <= 12.0,
         "{}",
         fig("fig5-2")
     );

@@ -1,7 +1,8 @@
 // Fig. 5-15: robustness of the SISO GPC force loop of fig5-2.rhai (same start, model,
 // tuning (5-6) and environment) to environment changes: k_ex 5000 -> 20000 N/m at 4.5 s
 // and d_ex 80 -> 20 N s/m at 8.5 s, with the force set-point held at 100 N (ours; the
-// text gives no value). The environment (attached, contact_x = 2), the start (no preload)
+// text gives no value). Link 1 locked, the environment (attached, contact_x = 2), the
+// start (no preload)
 // and the estimator start (P0 = 1e7 I, (3-22) caps c_i = P0) are fig5-2.rhai's choices,
 // for the reasons given there.
 
@@ -39,6 +40,8 @@ let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2:
 let sp = steps([[0.0, 0.0], [0.5, param("force_n", 100.0)]]);
 loop_siso("fx", law, sp, #{input: "u2"});
 hold("u1", 0.0);
+// Link 1 "fixed at 70 deg" (5.1.1): locked rigidly, as (2-33) assumes (Delta theta1 = 0).
+arm.set("lock1", param("lock1", 1.0));
 at(4.5, set_plant("kx", 20000.0));
 at(8.5, set_plant("dx", 20.0));
 

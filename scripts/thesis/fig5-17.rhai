@@ -6,7 +6,7 @@
 // h = 0; tuning (5-9b) lambda_r = 0.01, lambda_f = 0.99. (5-8) is implemented with its
 // sign misprint fixed (the control crate's mvc.rs: + a3 f(t-2)).
 //
-// Choices where the text is silent (ours): the attached environment, no preload, the
+// Choices where the text is silent (ours): link 1 locked, the attached environment, no preload, the
 // estimator start P0 = 1e7 I with the (3-22) caps c_i = P0 and the set-points, all as
 // fig5-2.rhai, so the two laws see the same plant and the same estimator.
 
@@ -39,6 +39,8 @@ let k = param("force_scale", 1.0);
 let sp = steps([[0.0, preload_n], [0.5, 100.0 * k], [3.0, 200.0 * k], [5.5, 50.0 * k], [8.0, 150.0 * k]]);
 loop_siso("fx", law, sp, #{input: "u2"});
 hold("u1", 0.0);
+// Link 1 "fixed at 70 deg" (5.1.1): locked rigidly, as (2-33) assumes (Delta theta1 = 0).
+arm.set("lock1", param("lock1", 1.0));
 
 window("learning", 0.0, 2.9);
 window("step 3 s", 3.0, 5.4);

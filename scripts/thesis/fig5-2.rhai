@@ -1,9 +1,10 @@
 // Figs. 5-2 / 5-3 (and, through --set, Table 5-2's Figs. 5-4 .. 5-9): SISO adaptive GPC
 // of the contact force along x with link 2, starting with no model of the plant.
 //
-// Thesis settings used as given: Table 4-1 arm, T = 1 ms, link 1 fixed at 70 deg (its
-// spool held at 0: the closed-centre valve locks the cylinder), link 2 starting at
-// -100 deg, environment m_ex = 0, d_ex = 80 N s/m, k_ex = 5000 N/m along x, spool limit
+// Thesis settings used as given: Table 4-1 arm, T = 1 ms, link 1 fixed at 70 deg (locked
+// rigidly, lock1 = 1, and its spool held at 0; (2-33) and (5-5) assume Delta theta1 = 0;
+// --set lock1=0 leaves it held only by its compliant closed-centre cylinder, which adds
+// link 1's mode to the force response), link 2 starting at -100 deg, environment m_ex = 0, d_ex = 80 N s/m, k_ex = 5000 N/m along x, spool limit
 // +-5 mm, model (5-2) (na = 3, nb = 2, forcing term h) from (5-6a) a = 0, b0 = 1, h = 0,
 // tuning (5-6b) N1 = 1, N2 = 60, Nu = 1, lambda_c = 1, lambda_r = 0.06, lambda_f = 0.99,
 // and the U-D regularization (3-22) of the thesis' estimator.
@@ -63,6 +64,8 @@ let k = param("force_scale", 1.0);
 let sp = steps([[0.0, preload_n], [0.5, 100.0 * k], [3.0, 200.0 * k], [5.5, 50.0 * k], [8.0, 150.0 * k]]);
 loop_siso("fx", law, sp, #{input: "u2"});
 hold("u1", 0.0);
+// Link 1 "fixed at 70 deg" (5.1.1): locked rigidly, as (2-33) assumes (Delta theta1 = 0).
+arm.set("lock1", param("lock1", 1.0));
 
 window("learning", 0.0, 2.9);
 window("step 3 s", 3.0, 5.4);

@@ -1,7 +1,8 @@
 // Fig. 5-23: fig5-15.rhai's environment changes (k_ex 5000 -> 20000 N/m at 4.5 s, d_ex
 // 80 -> 20 N s/m at 8.5 s, 100 N held from 0.5 s) under adaptive MVC with law (5-8) and
 // the thesis' tuning (5-9): lambda_r = 0.01, lambda_f = 0.99, model (5-2) from (5-9a).
-// Everything else (environment, start, estimator start, set-point) as fig5-15.rhai.
+// Everything else (link 1 locked, environment, start, estimator start, set-point) as
+// fig5-15.rhai.
 
 let arm = plant("arm");
 arm.initial(#{theta1: 70.0, theta2: -100.0});
@@ -31,6 +32,8 @@ let law = mvc(#{mode: #{kind: "force"}, u_limits: [-0.005, 0.005], lambda_r: lam
 let sp = steps([[0.0, 0.0], [0.5, param("force_n", 100.0)]]);
 loop_siso("fx", law, sp, #{input: "u2"});
 hold("u1", 0.0);
+// Link 1 "fixed at 70 deg" (5.1.1): locked rigidly, as (2-33) assumes (Delta theta1 = 0).
+arm.set("lock1", param("lock1", 1.0));
 at(4.5, set_plant("kx", 20000.0));
 at(8.5, set_plant("dx", 20.0));
 

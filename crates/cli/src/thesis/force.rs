@@ -55,9 +55,6 @@ pub fn force_runs() -> Vec<RunDef> {
         // MVC (5-8) on the same set-ups.
         r("fig5-17", "fig5-17.rhai", &[], 8.0),
         r("fig5-23", "fig5-23.rhai", &[], 11.0),
-        // Beyond the thesis: GPC with the T-filter T = 1 - 0.9 z^-1 on the force loop.
-        r("best-fig5-2", "fig5-2.rhai", &[("t_filter", "0.9")], 8.0),
-        r("best-fig5-15", "fig5-15.rhai", &[("t_filter", "0.9")], 11.0),
     ]
 }
 
@@ -72,7 +69,8 @@ pub fn force_figures() -> Vec<Figure> {
                     offset, after a learning phase of about 1.1 s; by then the estimates agree \
                     with the ZOH model (5-5).",
             setting: "`fig5-2.rhai`: 100 N at 0.5 s (learning), then 200 N, 50 N and 150 N; \
-                      the environment attached to the tip (the linear (2-18)), no preload, \
+                      link 1 locked at 70°, the environment attached to the tip (the linear \
+                      (2-18)), no preload, \
                       estimator P0 = 1e7 I with the (3-22) caps c_i = P0; `fig5-2-onesided` \
                       is the same run against a one-sided wall (`--set contact=1`).",
             runs: &["fig5-2", "fig5-2-onesided"],
@@ -192,45 +190,6 @@ pub fn force_figures() -> Vec<Figure> {
                     p,
                     "fig5-28",
                     "Fig. 5-28: MIMO GPC force ramps, k x 2 at 15 s",
-                )
-            },
-        },
-        Figure {
-            id: "best-fig5-2",
-            title: "Beyond the thesis: fig5-2 with a T-filter",
-            short: "as fig5-2, with T = 1 − 0.9 z⁻¹",
-            claim: "Not a thesis claim: Fig. 5-2's criteria with the GPC T-filter \
-                    T = 1 − 0.9 z⁻¹ (hydrac's; the thesis has none).",
-            setting: "`fig5-2.rhai --set t_filter=0.9`.",
-            runs: &["best-fig5-2", "fig5-2"],
-            eval: |c| eval_force_step_of(c, "best-fig5-2", None),
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "fig5-2 with T = 1 - 0.9 z^-1",
-                    &[
-                        ("best-fig5-2", "fx", "GPC + T"),
-                        ("fig5-2", "fx", "GPC (5-6)"),
-                    ],
-                )
-            },
-        },
-        Figure {
-            id: "best-fig5-23",
-            title: "Beyond the thesis: the environment changes with a T-filter, GPC vs MVC",
-            short: "as fig5-23, GPC with T = 1 − 0.9 z⁻¹",
-            claim: "Not a thesis claim: Fig. 5-23's comparison with the GPC T-filter \
-                    T = 1 − 0.9 z⁻¹ (MVC as in Fig. 5-23).",
-            setting: "`fig5-15.rhai --set t_filter=0.9` vs `fig5-23.rhai`.",
-            runs: &["best-fig5-15", "fig5-23"],
-            eval: |c| eval_env_vs(c, "best-fig5-15", "fig5-23"),
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "environment changes, GPC + T vs MVC",
-                    &[("best-fig5-15", "fx", "GPC + T"), ("fig5-23", "fx", "MVC")],
                 )
             },
         },
@@ -381,21 +340,18 @@ fn est_5_5(c: &Ctx<'_>, id: &str, t_s: f64, e: &mut Eval) -> Option<(f64, f64)> 
 }
 
 fn eval_force_step(c: &Ctx<'_>) -> Eval {
-    eval_force_step_of(c, "fig5-2", Some("fig5-2-onesided"))
+    eval_force_step_of(c, "fig5-2", "fig5-2-onesided")
 }
 
-/// Fig. 5-2's criteria on run `id`; the stricter bound is the one-sided run's steps when
-/// `onesided` names one, else a worst overshoot below 1 %.
-fn eval_force_step_of(c: &Ctx<'_>, id: &str, onesided: Option<&str>) -> Eval {
-    let stricter = match onesided {
-        Some(o) => format!("the step bounds hold against a one-sided wall too ({o})"),
-        None => "the worst overshoot is below 1 %".into(),
-    };
+/// Fig. 5-2's criteria on run `id`; the stricter bound: the steps of run `onesided` (the
+/// same against a one-sided wall) are clean too.
+fn eval_force_step_of(c: &Ctx<'_>, id: &str, onesided: &str) -> Eval {
     let crit = format!(
         "overshoot < 2 % and |steady-state error| < 0.1 % of the step on every \
-                post-learning force step (windows from 3 s); at t = 1.1 s a1..a3 within 2 % of \
-                (5-5) and b0..b2 within 20 % of |b0| of (5-5) (the tolerances this run meets; \
-                the thesis gives none). Better: {stricter}."
+                post-learning force step (windows from 3 s); at t = 1.1 s a1..a3 within 1 % of \
+                (5-5) and b0..b2 within 12 % of |b0| of (5-5) (the tolerances this run meets; \
+                the thesis gives none). Better: the step bounds hold against a one-sided wall \
+         too ({onesided})."
     );
     let Some((os, sse, n)) = steps_of(c, id, "fx", &FORCE_STEPS) else {
         return Eval::missing(crit, &c.why_missing(id));
@@ -419,6 +375,9 @@ fn eval_force_step_of(c: &Ctx<'_>, id: &str, onesided: Option<&str>) -> Eval {
             );
         }
     }
+    if let Some((iae, _)) = steps_iae(c, id, id) {
+        e.num("steps_iae", "IAE summed over the steps", iae, "N·s");
+    }
     let Some((wa, wb)) = est_5_5(c, id, 1.1, &mut e) else {
         return Eval::missing(e.criterion, "no estimates of fx at t = 1.1 s");
     };
@@ -434,7 +393,7 @@ fn eval_force_step_of(c: &Ctx<'_>, id: &str, onesided: Option<&str>) -> Eval {
         100.0 * wb,
         "%",
     );
-    let one = onesided.and_then(|o| steps_of(c, o, "fx", &FORCE_STEPS));
+    let one = steps_of(c, onesided, "fx", &FORCE_STEPS);
     if let Some((o1, s1, _)) = one {
         e.num(
             "onesided_overshoot_pct",
@@ -450,11 +409,8 @@ fn eval_force_step_of(c: &Ctx<'_>, id: &str, onesided: Option<&str>) -> Eval {
         );
     }
     let steps_ok = os < 2.0 && sse < 0.1;
-    let est_ok = wa <= 0.02 && wb <= 0.20;
-    let better = match onesided {
-        Some(_) => one.is_some_and(|(o1, s1, _)| o1 < 2.0 && s1 < 0.1),
-        None => os < 1.0,
-    };
+    let est_ok = wa <= 0.01 && wb <= 0.12;
+    let better = one.is_some_and(|(o1, s1, _)| o1 < 2.0 && s1 < 0.1);
     e.verdict = Verdict::from(steps_ok && est_ok, better);
     e.headline = format!(
         "overshoot {}%, offset {}% of step; at 1.1 s a within {}%, b within {}% of b0",
@@ -464,15 +420,10 @@ fn eval_force_step_of(c: &Ctx<'_>, id: &str, onesided: Option<&str>) -> Eval {
         sig(100.0 * wb)
     );
     e.why = match (steps_ok, est_ok) {
-        (true, true) if better && onesided.is_some() => "every post-learning force step is \
-            clean, the estimates agree with (5-5) at 1.1 s, and the steps stay clean against a \
-            one-sided wall that cannot pull."
+        (true, true) if better => "every post-learning force step is clean, the estimates \
+            agree with (5-5) at 1.1 s, and the steps stay clean against a one-sided wall that \
+            cannot pull."
             .into(),
-        (true, true) if better => format!(
-            "every post-learning force step is clean (worst overshoot {} %, under 1 %) and the \
-             estimates agree with (5-5) at 1.1 s.",
-            sig(os)
-        ),
         (true, true) => "every post-learning force step is clean and the estimates agree with \
             (5-5) at 1.1 s."
             .into(),
@@ -830,8 +781,9 @@ fn steps_iae(c: &Ctx<'_>, a: &str, b: &str) -> Option<(f64, f64)> {
 /// GPC vs MVC over fig5-15.rhai's change windows.
 fn eval_env_vs(c: &Ctx<'_>, gpc: &str, mvc: &str) -> Eval {
     let crit = format!(
-        "GPC's ({gpc}) IAE lower than MVC's ({mvc}) over [4.5, 8.5) s (after the stiffening) \
-         and over [8.5, 11) s (after the damping change)."
+        "GPC's ({gpc}) IAE lower than MVC's ({mvc}) over [4.5, 8.5) s, after the stiffening. \
+         (The damping change at 8.5 s acts on a tip at rest, d_ex times zero velocity, so \
+         [8.5, 11) s is shown but not compared.)"
     );
     let mut e = Eval::new(crit.clone());
     let mut all = true;
@@ -855,7 +807,9 @@ fn eval_env_vs(c: &Ctx<'_>, gpc: &str, mvc: &str) -> Eval {
             m,
             "N·s",
         );
-        all &= g < m;
+        if w == "stiffer" {
+            all &= g < m;
+        }
     }
     for (id, who) in [(gpc, "gpc"), (mvc, "mvc")] {
         if let Some(x) = c.wnum(id, "fx", "recovered", "max_abs_error") {
@@ -875,14 +829,16 @@ fn eval_env_vs(c: &Ctx<'_>, gpc: &str, mvc: &str) -> Eval {
         sig(ms)
     );
     e.why = if all {
-        "GPC's error integral is the smaller after both changes.".into()
+        "GPC's error integral is the smaller after the stiffening.".into()
     } else {
         format!(
-            "MVC's IAE is not above GPC's after every change ({} vs {} N·s after the \
-             stiffening). The stiffening makes the force jump by 300 N within one sample, \
-             which no (5-2) model explains: GPC's estimates are thrown far off (b0 beyond 2e4) \
-             and its N2 = 60 prediction acts on them, while MVC with λr = 0.01 applies only \
-             1 % of its law.",
+            "MVC's IAE after the stiffening is not above GPC's ({} vs {} N·s). The stiffening \
+             makes the force jump by 300 N within one sample, which no (5-2) model explains: \
+             GPC's estimates leave (5-5) at once (b0 changes sign and grows beyond 1e4) and its \
+             N2 = 60 prediction acts on them, while MVC with λr = 0.01 applies only 1 % of its \
+             law. GPC's IAE here is erratic (29 to 261 N·s under small changes of the caps, \
+             λr, λf, N2 or a T-filter), while its recovery a second later is not (below \
+             0.03 N in all of them).",
             sig(gs),
             sig(ms)
         )

@@ -436,8 +436,10 @@ pub fn notes() -> &'static str {
      is 50 N per cylinder, a parameter of every script (`--set coulomb_n=...`).\n\
      - **Trajectories, step sizes and the start of Fig. 5-31** are ours where the text gives \
      none; each script documents its choices.\n\
-     - **Force environments and estimator start.** The single-link and Cartesian force \
-     scripts attach the environment to the tip (the linear (2-18), which pulls as well as \
+     - **Force environments and estimator start.** The single-link force scripts lock link \
+     1 rigidly (the text has it \"fixed at 70°\" there, and (2-33) assumes it: with it locked \
+     the estimated a's match (5-5) within 0.03 %, with only its closed valve within 1.2 %). \
+     The single-link and Cartesian force scripts attach the environment to the tip (the linear (2-18), which pulls as well as \
      pushes; `--set contact=1` gives a one-sided wall) and start the estimator at \
      P0 = 1e7 I with the thesis' regularization (3-22), caps c_i = P0: with P0 = 1000 the \
      b's (hundreds of N per m of spool) learn too slowly, and without the caps the \
