@@ -218,6 +218,56 @@ fn arm_contact_pushes_but_never_pulls() {
 }
 
 #[test]
+fn attached_environment_pulls_with_the_linear_2_18_force() {
+    let mut arm = Arm::new(ArmConfig {
+        initial_theta_deg: [70.0, -100.0],
+        ..ArmConfig::default()
+    })
+    .unwrap();
+    let tip_x = 70f64.to_radians().cos() + (-30f64).to_radians().cos();
+    for (name, v) in [
+        ("contact_x", 2.0),
+        ("wall_x", tip_x),
+        ("kx", 5000.0),
+        ("dx", 80.0),
+        ("mx", 0.0),
+        ("lock1", 1.0),
+    ] {
+        arm.set_param(name, v).unwrap();
+    }
+    assert_eq!(arm.param("contact_x").unwrap(), 2.0);
+    assert!(arm.set_param("contact_x", 3.0).is_err());
+    let names = arm.signal_names().to_vec();
+    let at = |n: &str| names.iter().position(|s| *s == n).unwrap();
+    let (ix, ifx, it1, it2, iw2) = (at("x"), at("fx"), at("theta1"), at("theta2"), at("omega2"));
+    let mut y = vec![0.0; names.len()];
+    let mut min_f: f64 = 0.0;
+    for k in 0..400 {
+        let u2 = if k < 100 { 1e-4 } else { -1e-3 };
+        arm.advance(&[0.0, u2], 1e-3).unwrap();
+        arm.measure(&mut y);
+        // (2-18) with m_e = 0 by hand: k (x - wall) + d x', x' = -l2 sin(th1 + th2) w2
+        // (link 1 locked, l2 = 1 m).
+        let xdot = -(y[it1] + y[it2]).to_radians().sin() * y[iw2].to_radians();
+        let want = 5000.0 * (y[ix] - tip_x) + 80.0 * xdot;
+        assert!(
+            (y[ifx] - want).abs() <= 1e-9 * want.abs().max(1.0),
+            "fx {} vs k delta + d delta' = {want}",
+            y[ifx]
+        );
+        min_f = min_f.min(y[ifx]);
+    }
+    assert!(
+        min_f < -10.0,
+        "retracting must pull on an attached environment, min {min_f}"
+    );
+    assert!(
+        y[ix] < tip_x,
+        "the tip must have retracted past the rest surface"
+    );
+}
+
+#[test]
 fn rig_holds_still_and_respects_the_dead_band() {
     for cfg in [
         RigConfig::default(),
