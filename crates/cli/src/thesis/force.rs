@@ -1,4 +1,5 @@
-//! The force figures of chapter 5 (single-link force control, environment changes, hybrid
+//! The force figures of chapter 5 (single-link GPC and MVC force control, Table 5-2's
+//! variants, environment changes, Cartesian force control in x and y, hybrid
 //! position/force control): their runs, the thesis' claims in our words, the criteria and
 //! the measurements. The joint figures of chapter 4 are in `figs.rs`.
 
@@ -618,10 +619,13 @@ fn eval_cart_steps(c: &Ctx<'_>) -> Eval {
         format!(
             "both forces settle on every post-learning step without offset, but the steps \
              after learning still overshoot (worst fx {} %, fy {} %), and a step in one \
-             channel disturbs the other (the coupling rows). The 19-parameter models (5-11), \
-             learnt on the first steps and then held by λf = 0.99 and the (3-22) caps, are \
-             not yet the plant's; other estimator starts (P0 1e5 .. 1e8, caps 1e5, none) move \
-             the overshoot between the channels without removing it.",
+             channel disturbs the other (the coupling rows). The 19-parameter models (5-11) are \
+             learnt on the first steps, where both channels step together and u1, u2 move \
+             together, and then held by λf = 0.99 and the (3-22) caps: the cross-coupling \
+             b's are weakly determined. In one trial with the channels' learning steps \
+             staggered (fx at 0.5 s, fy at 1.5 s, one more step each) the coupling fell to \
+             4–15 N and the worst overshoot to 10.9 %; other estimator starts (P0 1e5 .. 1e8, \
+             caps 1e5, none) move the overshoot between the channels without removing it.",
             sig(osx),
             sig(osy)
         )
