@@ -133,7 +133,7 @@ fn unknown_figure_is_an_error_listing_the_figures() {
 
 #[test]
 fn force_claims_hold_in_a_shortened_run() {
-    let (v, _dir) = thesis("fig5-2,fig5-15,fig5-17,fig5-28,fig5-8,fig5-9");
+    let (v, _dir) = thesis("fig5-2,fig5-11,fig5-15,fig5-17,fig5-28,fig5-8,fig5-9");
     let fig = |f: &str| v["figures"][f].clone();
 
     // Fig. 5-2 (8 s: the steps at 3 s and at 5.5 s, the 200 -> 50 N step that used to lose
@@ -185,6 +185,14 @@ fn force_claims_hold_in_a_shortened_run() {
         fig("fig5-15")
     );
 
+    // Fig. 5-11: GPC follows the 25 N/s force ramp with a mean error below 0.1 N (0.1 % of
+    // its rise).
+    assert!(
+        num(&v, "fig5-11", "gpc_ramp_sse_n").abs() < 0.1,
+        "{}",
+        fig("fig5-11")
+    );
+
     // Fig. 5-17: MVC steps the force without overshoot, with a larger error integral than
     // GPC's (more sluggish).
     assert!(
@@ -224,7 +232,7 @@ fn force_claims_hold_in_a_shortened_run() {
     // Table 5-2: lambda_r = 0.12 worsens the learning, lambda_f = 0.98 makes the steps more
     // sensitive (both against fig5-2 over the shortened run).
     for f in [
-        "fig5-2", "fig5-15", "fig5-17", "fig5-28", "fig5-8", "fig5-9",
+        "fig5-2", "fig5-11", "fig5-15", "fig5-17", "fig5-28", "fig5-8", "fig5-9",
     ] {
         assert_ne!(fig(f)["verdict"], "worse", "{f}: {}", fig(f));
     }

@@ -50,6 +50,9 @@ pub fn force_runs() -> Vec<RunDef> {
             &[("lambda_f", "0.98")],
             8.0,
         ),
+        // Force ramp: GPC (Fig. 5-11) and MVC (Fig. 5-19).
+        r("fig5-11", "fig5-11.rhai", &[], 9.0),
+        r("fig5-19", "fig5-19.rhai", &[], 9.0),
         // MIMO GPC Cartesian force control.
         r("fig5-25", "fig5-25.rhai", &[], 12.0),
         r("fig5-28", "fig5-28.rhai", &[], 20.0),
@@ -156,6 +159,27 @@ pub fn force_figures() -> Vec<Figure> {
                     p,
                     "Figs. 5-15 / 5-23: environment changes, GPC vs MVC",
                     &[("fig5-15", "fx", "GPC"), ("fig5-23", "fx", "MVC")],
+                )
+            },
+        },
+        Figure {
+            id: "fig5-11",
+            title: "Force ramp: GPC (Figs. 5-10, 5-11) and MVC (Fig. 5-19)",
+            short: "GPC follows a force ramp without steady-state error",
+            claim: "Thanks to its integral action GPC follows a force ramp with no \
+                    steady-state error; the thesis shows MVC on the same kind of set-point \
+                    for comparison (Fig. 5-19).",
+            setting: "`fig5-11.rhai` (GPC, (5-6)) and `fig5-19.rhai` (MVC, (5-9)): 100 N from \
+                      0.5 s, then 25 N/s up to 200 N over [3, 7] s; steady-state error = mean \
+                      error over [4, 7) s.",
+            runs: &["fig5-11", "fig5-19"],
+            eval: eval_force_ramp,
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Figs. 5-11 / 5-19: force ramp, GPC vs MVC",
+                    &[("fig5-11", "fx", "GPC"), ("fig5-19", "fx", "MVC")],
                 )
             },
         },
@@ -702,6 +726,49 @@ fn eval_cart_ramp(c: &Ctx<'_>) -> Eval {
             .into()
     } else {
         "a ramp error or the error after the stiffening exceeds its bound.".into()
+    };
+    e
+}
+
+fn eval_force_ramp(c: &Ctx<'_>) -> Eval {
+    let crit = "|GPC's steady-state (mean) error over the ramp [4, 7) s| below 0.1 % of the \
+                ramp's 100 N rise (0.1 N); MVC's shown for comparison.";
+    let Some(g) = c.wnum("fig5-11", "fx", "ramp", "steady_state_error") else {
+        return Eval::missing(crit, &c.why_missing("fig5-11"));
+    };
+    let mut e = Eval::new(crit);
+    e.num("gpc_ramp_sse_n", "GPC mean error on the ramp", g, "N");
+    if let Some(x) = c.wnum("fig5-11", "fx", "ramp", "max_abs_error") {
+        e.num("gpc_ramp_max_err_n", "GPC max |error| on the ramp", x, "N");
+    }
+    let m = c.wnum("fig5-19", "fx", "ramp", "steady_state_error");
+    if let Some(m) = m {
+        e.num("mvc_ramp_sse_n", "MVC mean error on the ramp", m, "N");
+    }
+    if let Some(x) = c.wnum("fig5-19", "fx", "ramp", "max_abs_error") {
+        e.num("mvc_ramp_max_err_n", "MVC max |error| on the ramp", x, "N");
+    }
+    let ok = g.abs() < 0.1;
+    e.verdict = Verdict::from(ok, false);
+    e.headline = format!(
+        "ramp error GPC {} N, MVC {} N",
+        sig(g),
+        m.map_or("-".into(), sig)
+    );
+    e.why = if ok {
+        format!(
+            "GPC's mean ramp error is {} N, a fraction of a per mille of the rise{}.",
+            sig(g),
+            m.map_or(String::new(), |m| format!(
+                "; MVC lags the ramp by {} N",
+                sig(m)
+            ))
+        )
+    } else {
+        format!(
+            "GPC's mean ramp error is {} N, above the 0.1 N bound.",
+            sig(g)
+        )
     };
     e
 }

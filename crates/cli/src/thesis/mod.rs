@@ -445,7 +445,8 @@ pub fn notes() -> &'static str {
      b's (hundreds of N per m of spool) learn too slowly, and without the caps the \
      covariance winds up while a force is held.\n\
      - **Not yet scripted:** Fig. 4-14 (both links stepped together), and the force \
-     tracking figures 5-10 .. 5-14 and 5-18 .. 5-22. They are absent from this report \
+     cosine tracking figures 5-13, 5-14, 5-21 and 5-22, and Fig. 5-18 (MVC with 2.5 times \
+     larger set-points; the text makes no claim about it). They are absent from this report \
      rather than reported without evidence.\n\n"
 }
 

@@ -1,0 +1,41 @@
+// Fig. 5-19: fig5-11.rhai's force ramp under adaptive MVC (5-8) with the tuning (5-9)
+// (lambda_r = 0.01, lambda_f = 0.99, (5-9a) start); plant, environment and estimator
+// start as fig5-17.rhai.
+
+let arm = plant("arm");
+arm.initial(#{theta1: 70.0, theta2: -100.0});
+let coulomb_n = param("coulomb_n", 50.0);
+arm.set("coulomb1", coulomb_n);
+arm.set("coulomb2", coulomb_n);
+arm.set("contact_x", param("contact", 2.0));
+let k_ex = param("k_ex", 5000.0);
+let preload_n = param("preload_n", 0.0);
+arm.set("wall_x", param("wall_x", 1.20805 - preload_n / k_ex));
+arm.set("kx", k_ex);
+arm.set("dx", param("d_ex", 80.0));
+arm.set("mx", 0.0);
+sample_time(0.001);
+duration(param("duration_s", 9.0));
+seed(1);
+
+let lambda_r = param("lambda_r", 0.01);
+let lambda_f = param("lambda_f", 0.99);
+let p0 = param("p0", 1.0e7);
+let dcap = param("dcap", p0);          // (3-22) caps c_i; 0 = off
+let model = #{na: 3, nb: 2, lambda_f: lambda_f, p0_diag: p0};
+if dcap > 0.0 { let caps = []; for i in 0..7 { caps.push(dcap); } model.d_cap = caps; }
+let law = mvc(#{mode: #{kind: "force"}, u_limits: [-0.005, 0.005], lambda_r: lambda_r,
+               model: model});
+
+// Ramp (ours; the text gives none): 100 N from 0.5 s (learning), then up at 25 N/s to
+// 200 N over [3, 7] s, held to 9 s.
+let sp = steps([[0.0, preload_n], [0.5, 100.0]]) + ramp(3.0, 0.0, 7.0, 100.0);
+loop_siso("fx", law, sp, #{input: "u2"});
+hold("u1", 0.0);
+// Link 1 "fixed at 70 deg" (5.1.1): locked rigidly, as (2-33) assumes (Delta theta1 = 0).
+arm.set("lock1", param("lock1", 1.0));
+
+window("learning", 0.0, 2.9);
+window("ramp", 4.0, 7.0);
+window("hold", 7.0, 9.0);
+record(["theta1", "theta2", "x", "y", "fx", "p_i2", "p_o2"]);
