@@ -133,7 +133,7 @@ fn unknown_figure_is_an_error_listing_the_figures() {
 
 #[test]
 fn force_claims_hold_in_a_shortened_run() {
-    let (v, _dir) = thesis("fig5-2,fig5-11,fig5-15,fig5-17,fig5-28,fig5-8,fig5-9");
+    let (v, _dir) = thesis("fig5-2,fig5-11,fig5-13,fig5-15,fig5-17,fig5-28,fig5-8,fig5-9");
     let fig = |f: &str| v["figures"][f].clone();
 
     // Fig. 5-2 (8 s: the steps at 3 s and at 5.5 s, the 200 -> 50 N step that used to lose
@@ -193,6 +193,13 @@ fn force_claims_hold_in_a_shortened_run() {
         fig("fig5-11")
     );
 
+    // Fig. 5-13: GPC follows the 100 N peak-to-peak force cosine within 1 N, closer than MVC.
+    let (g, m) = (
+        num(&v, "fig5-13", "gpc_cos_max_err_n"),
+        num(&v, "fig5-13", "mvc_cos_max_err_n"),
+    );
+    assert!(g < 1.0 && g < m, "GPC {g} N, MVC {m} N");
+
     // Fig. 5-17: MVC steps the force without overshoot, with a larger error integral than
     // GPC's (more sluggish).
     assert!(
@@ -232,7 +239,7 @@ fn force_claims_hold_in_a_shortened_run() {
     // Table 5-2: lambda_r = 0.12 worsens the learning, lambda_f = 0.98 makes the steps more
     // sensitive (both against fig5-2 over the shortened run).
     for f in [
-        "fig5-2", "fig5-11", "fig5-15", "fig5-17", "fig5-28", "fig5-8", "fig5-9",
+        "fig5-2", "fig5-11", "fig5-13", "fig5-15", "fig5-17", "fig5-28", "fig5-8", "fig5-9",
     ] {
         assert_ne!(fig(f)["verdict"], "worse", "{f}: {}", fig(f));
     }

@@ -53,6 +53,9 @@ pub fn force_runs() -> Vec<RunDef> {
         // Force ramp: GPC (Fig. 5-11) and MVC (Fig. 5-19).
         r("fig5-11", "fig5-11.rhai", &[], 9.0),
         r("fig5-19", "fig5-19.rhai", &[], 9.0),
+        // Force cosine: GPC (Fig. 5-13) and MVC (Fig. 5-21).
+        r("fig5-13", "fig5-13.rhai", &[], 11.0),
+        r("fig5-21", "fig5-21.rhai", &[], 11.0),
         // MIMO GPC Cartesian force control.
         r("fig5-25", "fig5-25.rhai", &[], 12.0),
         r("fig5-28", "fig5-28.rhai", &[], 20.0),
@@ -180,6 +183,25 @@ pub fn force_figures() -> Vec<Figure> {
                     p,
                     "Figs. 5-11 / 5-19: force ramp, GPC vs MVC",
                     &[("fig5-11", "fx", "GPC"), ("fig5-19", "fx", "MVC")],
+                )
+            },
+        },
+        Figure {
+            id: "fig5-13",
+            title: "Force cosine: GPC (Figs. 5-10, 5-13) and MVC (Fig. 5-21)",
+            short: "GPC tracks a cosine force set-point closely, better than MVC",
+            claim: "GPC with (5-6) follows a cosine force set-point well; the thesis shows \
+                    MVC (5-9) on the same kind of set-point for comparison (Fig. 5-21).",
+            setting: "`fig5-13.rhai` (GPC) and `fig5-21.rhai` (MVC): 100 N from 0.5 s, then \
+                      150 − 50 cos(2π (t − 3)/4) N from 3 s to 11 s; measured over [5, 11) s.",
+            runs: &["fig5-13", "fig5-21"],
+            eval: eval_force_cosine,
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Figs. 5-13 / 5-21: force cosine, GPC vs MVC",
+                    &[("fig5-13", "fx", "GPC"), ("fig5-21", "fx", "MVC")],
                 )
             },
         },
@@ -769,6 +791,32 @@ fn eval_force_ramp(c: &Ctx<'_>) -> Eval {
             "GPC's mean ramp error is {} N, above the 0.1 N bound.",
             sig(g)
         )
+    };
+    e
+}
+
+fn eval_force_cosine(c: &Ctx<'_>) -> Eval {
+    let crit = "GPC's max |error| over the cosine [5, 11) s below MVC's, and below 1 % of the \
+                cosine's 100 N swing (1 N).";
+    let (Some(g), Some(m)) = (
+        c.wnum("fig5-13", "fx", "cosine", "max_abs_error"),
+        c.wnum("fig5-21", "fx", "cosine", "max_abs_error"),
+    ) else {
+        return Eval::missing(
+            crit,
+            &format!("{}; {}", c.end_note("fig5-13"), c.end_note("fig5-21")),
+        );
+    };
+    let mut e = Eval::new(crit);
+    e.num("gpc_cos_max_err_n", "GPC max |error| on the cosine", g, "N");
+    e.num("mvc_cos_max_err_n", "MVC max |error| on the cosine", m, "N");
+    let ok = g < m && g < 1.0;
+    e.verdict = Verdict::from(ok, false);
+    e.headline = format!("max error GPC {} N, MVC {} N", sig(g), sig(m));
+    e.why = if ok {
+        "GPC follows the cosine within 1 % of its swing, closer than MVC.".into()
+    } else {
+        "GPC does not track the cosine within the bound, or not better than MVC.".into()
     };
     e
 }

@@ -444,9 +444,9 @@ pub fn notes() -> &'static str {
      P0 = 1e7 I with the thesis' regularization (3-22), caps c_i = P0: with P0 = 1000 the \
      b's (hundreds of N per m of spool) learn too slowly, and without the caps the \
      covariance winds up while a force is held.\n\
-     - **Not yet scripted:** Fig. 4-14 (both links stepped together), and the force \
-     cosine tracking figures 5-13, 5-14, 5-21 and 5-22, and Fig. 5-18 (MVC with 2.5 times \
-     larger set-points; the text makes no claim about it). They are absent from this report \
+     - **Not yet scripted:** Fig. 4-14 (both links stepped together), and Fig. 5-18 (MVC \
+     with 2.5 times larger set-points; the text makes no claim about it). They are absent \
+     from this report \
      rather than reported without evidence.\n\n"
 }
 
