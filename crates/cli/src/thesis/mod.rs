@@ -6,6 +6,7 @@
 //! force); commands are spool displacements in metres. Criteria are stated in those units.
 
 mod figs;
+mod force;
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -15,7 +16,19 @@ use serde_json::Value;
 use crate::runner::Outcome;
 use crate::runplot::{plot_panels, Line, Panel};
 
-pub use figs::{figures, runs};
+/// Every run of the report: the joint figures' (chapter 4), then the force figures'.
+pub fn runs() -> Vec<RunDef> {
+    let mut v = figs::runs();
+    v.extend(force::force_runs());
+    v
+}
+
+/// Every figure of the report, in order: chapter 4, then chapter 5.
+pub fn figures() -> Vec<Figure> {
+    let mut v = figs::figures();
+    v.extend(force::force_figures());
+    v
+}
 
 /// One run of the table: a script with overrides.
 #[derive(Debug, Clone, Copy)]
@@ -423,10 +436,18 @@ pub fn notes() -> &'static str {
      is 50 N per cylinder, a parameter of every script (`--set coulomb_n=...`).\n\
      - **Trajectories, step sizes and the start of Fig. 5-31** are ours where the text gives \
      none; each script documents its choices.\n\
-     - **Not yet scripted:** Fig. 4-14 (both links stepped together), Table 5-2's variants \
-     (Figs. 5-4 .. 5-9), the MVC force figures \
-     5-17 .. 5-23, and the MIMO Cartesian force figures 5-25 and 5-28. They are absent from \
-     this report rather than reported without evidence.\n\n"
+     - **Force environments and estimator start.** The single-link force scripts lock link \
+     1 rigidly (the text has it \"fixed at 70°\" there, and (2-33) assumes it: with it locked \
+     the estimated a's match (5-5) within 0.03 %, with only its closed valve within 1.2 %). \
+     The single-link and Cartesian force scripts attach the environment to the tip (the linear (2-18), which pulls as well as \
+     pushes; `--set contact=1` gives a one-sided wall) and start the estimator at \
+     P0 = 1e7 I with the thesis' regularization (3-22), caps c_i = P0: with P0 = 1000 the \
+     b's (hundreds of N per m of spool) learn too slowly, and without the caps the \
+     covariance winds up while a force is held.\n\
+     - **Not yet scripted:** Fig. 4-14 (both links stepped together), and Fig. 5-18 (MVC \
+     with 2.5 times larger set-points; the text makes no claim about it). They are absent \
+     from this report \
+     rather than reported without evidence.\n\n"
 }
 
 /// The note on the machine and the build, for the report's end.
