@@ -1,9 +1,10 @@
 // Fig. 4-19: fig4-2.rhai's step sequence under adaptive MVC on link 2 with the thesis'
-// tuning (4-14). Start, link 1, friction and set-points as fig4-2.rhai.
+// tuning (4-14). Start, link 1 (locked, `lock1`), friction and set-points as fig4-2.rhai.
 
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});
 arm.set("payload_kg", 0.0);
+arm.set("lock1", param("lock1", 1));
 let coulomb_n = param("coulomb_n", 50.0);
 arm.set("coulomb1", coulomb_n);
 arm.set("coulomb2", coulomb_n);
@@ -25,11 +26,10 @@ let law = mvc(#{mode: #{kind: "position", c: c, dt_s: 0.001, velocity_input: tru
                 u_limits: [-0.005, 0.005], lambda_r: lambda_r,
                 model: #{na: 2, nb: 1, lambda_f: lambda_f}});
 
-// Learning: +-5 deg steps around -60 deg (0.5 .. 2 s), so the model learnt by t = 2 s is
-// the one at the operating point of (4-7). Then steps of 20, 20, 10 and 20 deg in both
+// Learning: +-5 deg steps around -60 deg (0.5 .. 2.2 s), as fig4-2.rhai. Then steps of 20, 20, 10 and 20 deg in both
 // directions, inside the joint range [-125, -35] deg and at least 20 deg from its stops.
 let sp = steps([[0.0, -60.0], [0.5, -65.0], [1.0, -55.0], [1.5, -60.0],
-                [2.0, -80.0], [4.0, -60.0], [6.0, -70.0], [8.0, -90.0]]);
+                [2.2, -80.0], [4.0, -60.0], [6.0, -70.0], [8.0, -90.0]]);
 // The loop feeds [theta2, omega2] (rad, rad/s) to the MVC; only theta2 has a set-point
 // (the omega2 "set-point" 0 is not used by the law (4-13)).
 loop_mimo(["theta2", "omega2"], law, [sp, 0.0],
@@ -39,7 +39,7 @@ hold("u1", 0.0);
 window("learning", 0.0, 1.9);
 // Each step's window ends 0.1 s before the next step: GPC sees the set-point N2 samples
 // ahead and starts moving before a step, which is not a steady-state error.
-window("step 2 s", 2.0, 3.9);
+window("step 2.2 s", 2.2, 3.9);
 window("step 4 s", 4.0, 5.9);
 window("step 6 s", 6.0, 7.9);
 window("step 8 s", 8.0, 10.0);

@@ -7,11 +7,20 @@
 // (4-8b) N1 = 1, N2 = 40, Nu = 1, lambda_c = 1000, lambda_r = 0.4, lambda_f = 0.99.
 //
 // Choices where the text is silent (ours, documented):
-// - Link 1 gets no control effort (its spool is held at 0, the valve is closed-centre so
-//   the cylinder stays hydraulically locked), as the thesis states for its MVC runs.
+// - Link 1 is held rigidly (`lock1`, default 1; its spool is also held at 0). (4-7) is the
+//   z-transform of (4-2) = (2-16), the transfer function of a single link with the other
+//   link fixed, so the estimates can only be compared with (4-7) on that plant. Measured
+//   (open-loop-like PRBS on u2 around -60 deg, batch least squares on the log with
+//   `hydrac identify`): with link 1 locked the arm's own third-order ARX model is (4-7)
+//   within 1 % (a) and 9 % (b); with link 1 free but hydraulically locked by its
+//   closed-centre valve (`--set lock1=0`, the compliant cylinder couples the links) it
+//   is not: b0 +98 %, b1 +82 %.
 // - The set-points: steps of different sizes and both directions, the first at 0.5 s
-//   while the model is still being learnt; the later ones after t = 2 s are the ones the
-//   "no overshoot, no offset" claim is checked on.
+//   while the model is still being learnt; the later ones, from t = 2.2 s, are the ones
+//   the "no overshoot, no offset" claim is checked on. The first of them is at 2.2 s, not
+//   2 s, because GPC starts moving N2 = 40 samples before a step: a step at 2 s would put
+//   its saturated start (spool at the 5 mm limit, far from the linear model) in the last
+//   40 samples the estimator has seen at t = 2 s, where the estimates are checked.
 // - Coulomb friction: the plant crate's default (50 N per cylinder, 5 mm/s smoothing);
 //   change it with --set coulomb_n=...
 // - The loop sees radians (scale pi/180; the log stays in degrees): the thesis' (4-7) is
@@ -21,6 +30,7 @@
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});
 arm.set("payload_kg", 0.0);
+arm.set("lock1", param("lock1", 1));
 let coulomb_n = param("coulomb_n", 50.0);
 arm.set("coulomb1", coulomb_n);
 arm.set("coulomb2", coulomb_n);
@@ -52,18 +62,18 @@ if dcap > 0.0 { model.d_cap = [dcap, dcap, dcap, dcap, dcap, dcap, dcap]; }
 let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
     lambda_r: lambda_r, t_filter: tf, model: model}]});
 
-// Learning: +-5 deg steps around -60 deg (0.5 .. 2 s), so the model learnt by t = 2 s is
+// Learning: +-5 deg steps around -60 deg (0.5 .. 2.2 s), so the model learnt by t = 2 s is
 // the one at the operating point of (4-7). Then steps of 20, 20, 10 and 20 deg in both
 // directions, inside the joint range [-125, -35] deg and at least 20 deg from its stops.
 let sp = steps([[0.0, -60.0], [0.5, -65.0], [1.0, -55.0], [1.5, -60.0],
-                [2.0, -80.0], [4.0, -60.0], [6.0, -70.0], [8.0, -90.0]]);
+                [2.2, -80.0], [4.0, -60.0], [6.0, -70.0], [8.0, -90.0]]);
 loop_siso("theta2", law, sp, #{input: "u2", scale: PI() / 180.0});
 hold("u1", 0.0);
 
 window("learning", 0.0, 1.9);
 // Each step's window ends 0.1 s before the next step: GPC sees the set-point N2 samples
 // ahead and starts moving before a step, which is not a steady-state error.
-window("step 2 s", 2.0, 3.9);
+window("step 2.2 s", 2.2, 3.9);
 window("step 4 s", 4.0, 5.9);
 window("step 6 s", 6.0, 7.9);
 window("step 8 s", 8.0, 10.0);

@@ -4,6 +4,11 @@
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});
 arm.set("payload_kg", 0.0);
+// Link 1: no control effort, its closed-centre valve locks the cylinder hydraulically
+// (lock1 = 0, the thesis' "no control effort on link 1"). With the joint held rigidly
+// instead (`--set lock1=1`) GPC's step with the change overshoots more (16 % with 40 kg,
+// 20 % with the soft line, measured) and MVC faults (its b0 estimate changes sign).
+arm.set("lock1", param("lock1", 0));
 let coulomb_n = param("coulomb_n", 50.0);
 arm.set("coulomb1", coulomb_n);
 arm.set("coulomb2", coulomb_n);
@@ -17,6 +22,11 @@ seed(1);
 // calculation). With the backward difference of the angle instead (`velocity_input:
 // false`), the b0 estimate of the velocity model changes sign while learning and hydrac's
 // MVC holds its command until the run faults.
+// Fair tuning (checked, one setting changed at a time around (4-14), payload and
+// compliance runs): lambda_f 0.98 / 0.99 / 0.995, lambda_r 1e-4 / 3e-4 / 1e-3, c 0.3 / 0.5
+// / 0.7. For the payload change (4-14) gives the lowest IAE summed over the change windows
+// (1.13 deg s; the others 1.21 .. 36); with the soft line every setting either faults
+// (b0 changes sign) or overshoots the step with the soft line by 84 .. 110 %.
 let c = param("c", 0.5);
 let lambda_r = param("lambda_r", 0.0003);
 let lambda_f = param("lambda_f", 0.98);
@@ -37,10 +47,14 @@ at(4.0, set_plant("payload_kg", load_kg));
 at(8.0, set_plant("payload_kg", 0.0));
 
 // Windows end 0.1 s before the next set-point change (GPC anticipates changes N2
-// samples ahead).
+// samples ahead). "period 4 s" and "period 8 s" hold each change at rest and the two
+// steps that follow it: a compliance change at rest disturbs nothing (the arm is still),
+// its effect shows only when the arm moves, so the GPC/MVC comparison is over these.
 window("step unloaded", 2.0, 2.9);
 window("change 4 s", 4.0, 5.9);
 window("step loaded", 6.0, 6.9);
 window("change 8 s", 8.0, 9.9);
 window("step after", 10.0, 10.9);
+window("period 4 s", 4.0, 7.9);
+window("period 8 s", 8.0, 11.9);
 record(["theta1", "theta2", "omega2", "p_i2", "p_o2"]);

@@ -16,6 +16,11 @@
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});
 arm.set("payload_kg", 0.0);
+// Link 1: no control effort, its closed-centre valve locks the cylinder hydraulically
+// (lock1 = 0, the thesis' "no control effort on link 1"). With the joint held rigidly
+// instead (`--set lock1=1`) GPC's step with the change overshoots more (16 % with 40 kg,
+// 20 % with the soft line, measured) and MVC faults (its b0 estimate changes sign).
+arm.set("lock1", param("lock1", 0));
 let coulomb_n = param("coulomb_n", 50.0);
 arm.set("coulomb1", coulomb_n);
 arm.set("coulomb2", coulomb_n);
@@ -55,10 +60,14 @@ at(4.0, set_plant("payload_kg", load_kg));
 at(8.0, set_plant("payload_kg", 0.0));
 
 // Windows end 0.1 s before the next set-point change (GPC anticipates changes N2
-// samples ahead).
+// samples ahead). "period 4 s" and "period 8 s" hold each change at rest and the two
+// steps that follow it: a compliance change at rest disturbs nothing (the arm is still),
+// its effect shows only when the arm moves, so the GPC/MVC comparison is over these.
 window("step unloaded", 2.0, 2.9);
 window("change 4 s", 4.0, 5.9);
 window("step loaded", 6.0, 6.9);
 window("change 8 s", 8.0, 9.9);
 window("step after", 10.0, 10.9);
+window("period 4 s", 4.0, 7.9);
+window("period 8 s", 8.0, 11.9);
 record(["theta1", "theta2", "omega2", "p_i2", "p_o2"]);

@@ -31,10 +31,12 @@ pub fn runs() -> Vec<RunDef> {
     vec![
         r("fig4-2", "fig4-2.rhai", &[], 4.0),
         r("fig4-19", "fig4-19.rhai", &[], 4.0),
-        r("fig4-9", "fig4-9.rhai", &[], 7.0),
-        r("fig4-20", "fig4-20.rhai", &[], 7.0),
-        r("fig4-10", "fig4-10.rhai", &[], 7.0),
-        r("fig4-21", "fig4-21.rhai", &[], 7.0),
+        r("fig4-9", "fig4-9.rhai", &[], 8.0),
+        r("fig4-20", "fig4-20.rhai", &[], 8.0),
+        r("fig4-10", "fig4-10.rhai", &[], 8.0),
+        r("fig4-21", "fig4-21.rhai", &[], 8.0),
+        r("fig4-9-slew", "fig4-9-slew.rhai", &[], 8.0),
+        r("fig4-14", "fig4-14.rhai", &[], 8.0),
         r("fig4-12", "fig4-12.rhai", &[], 9.0),
         r("fig4-13", "fig4-13.rhai", &[], 11.0),
         r("fig4-23", "fig4-23.rhai", &[], 11.0),
@@ -71,8 +73,14 @@ pub fn runs() -> Vec<RunDef> {
         // Beyond the thesis: hydrac's best joint tuning, N2 = 60 (the thesis' own link-1
         // horizon (4-9b)) on link 2.
         r("best-fig4-2", "fig4-2.rhai", &[("n2", "60")], 4.0),
-        r("best-fig4-9", "fig4-9.rhai", &[("n2", "60")], 7.0),
-        r("best-fig4-10", "fig4-10.rhai", &[("n2", "60")], 7.0),
+        r("best-fig4-9", "fig4-9.rhai", &[("n2", "60")], 8.0),
+        r("best-fig4-10", "fig4-10.rhai", &[("n2", "60")], 8.0),
+        r(
+            "best-fig4-14",
+            "fig4-14.rhai",
+            &[("lambda_c_theta1", "2000.0")],
+            8.0,
+        ),
     ]
 }
 
@@ -88,7 +96,7 @@ pub fn figures() -> Vec<Figure> {
                     steps of different sizes; the on-line estimates settle by about 1.8 s on \
                     the values of the ZOH model (4-7).",
             setting: "`scripts/thesis/fig4-2.rhai`: ±5° learning steps around −60° until 2 s, \
-                      then steps of 20°, 20°, 10° and 20°; link 1 unactuated (spool 0).",
+                      then steps of 20°, 20°, 10° and 20° from 2.2 s; link 1 locked (`lock1`; (4-7) is the single-link model (2-16)).",
             runs: &["fig4-2"],
             eval: eval_4_2,
             plot: |c, p, _| plot_compare(c, p, "Fig. 4-2: SISO GPC, link 2", &[("fig4-2", "theta2", "GPC theta2")]),
@@ -121,7 +129,7 @@ pub fn figures() -> Vec<Figure> {
             setting: "`fig4-9.rhai` (GPC) and `fig4-20.rhai` (MVC): identical 15° steps at 2 s \
                       (no load), 6 s (40 kg) and 10 s (no load); constant set-point over the \
                       change windows [4, 5.9) s and [8, 9.9) s.",
-            runs: &["fig4-9", "fig4-20"],
+            runs: &["fig4-9", "fig4-20", "fig4-9-slew"],
             eval: |c| eval_change(c, "fig4-9", "fig4-20", "step loaded", "40 kg"),
             plot: |c, p, _| {
                 plot_compare(
@@ -188,6 +196,29 @@ pub fn figures() -> Vec<Figure> {
                     p,
                     "Figs. 4-13 / 4-23: cosine tracking",
                     &[("fig4-13", "theta2", "GPC"), ("fig4-23", "theta2", "MVC")],
+                )
+            },
+        },
+        Figure {
+            id: "fig4-14",
+            title: "Both links stepped together, two SISO GPCs (Figs. 4-14, 4-15)",
+            short: "both links step well; the coupling only as small fluctuations",
+            claim: "Two independent SISO GPCs, link 2 tuned as (4-8) and link 1 as (4-9b), both \
+                    started with no model, step the two links at the same time with a good \
+                    response; the interaction between the links shows only as small \
+                    fluctuations in the steady state.",
+            setting: "`scripts/thesis/fig4-14.rhai`: ±5° learning steps on both links until \
+                      2.2 s, then simultaneous steps at 2.2 s and 8 s and one link at a time in \
+                      between (θ1 60 → 70 (2.2 s) → 55 (5 s) → 65° (8 s), θ2 −60 → −80 \
+                      (2.2 s) → −65 (6.5 s) → −75° (8 s)); both links free.",
+            runs: &["fig4-14"],
+            eval: |c| eval_4_14(c, "fig4-14"),
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Fig. 4-14: both links, two SISO GPCs",
+                    &[("fig4-14", "theta1", "theta1"), ("fig4-14", "theta2", "theta2")],
                 )
             },
         },
@@ -304,7 +335,15 @@ pub fn figures() -> Vec<Figure> {
             "A smaller forgetting factor makes the estimates converge faster and the response \
              more sensitive to errors.",
             &["fig4-8-lf-0.95", "fig4-2"],
-            |c| eval_variant(c, &[("fig4-8-lf-0.95", Trend::MoreSensitive)]),
+            |c| {
+                eval_variant(
+                    c,
+                    &[
+                        ("fig4-8-lf-0.95", Trend::ConvergesFaster),
+                        ("fig4-8-lf-0.95", Trend::MoreSensitive),
+                    ],
+                )
+            },
         ),
         Figure {
             id: "best-fig4-2",
@@ -322,7 +361,7 @@ pub fn figures() -> Vec<Figure> {
             short: "as fig4-9, hydrac's tuning",
             claim: "Not a thesis claim: Fig. 4-9's criteria with N2 = 60 (MVC as in Fig. 4-20).",
             setting: "`fig4-9.rhai --set n2=60` vs `fig4-20.rhai`.",
-            runs: &["best-fig4-9", "fig4-20"],
+            runs: &["best-fig4-9", "fig4-20", "fig4-9-slew"],
             eval: |c| eval_change(c, "best-fig4-9", "fig4-20", "step loaded", "40 kg"),
             plot: |c, p, _| {
                 plot_compare(
@@ -347,6 +386,24 @@ pub fn figures() -> Vec<Figure> {
                     p,
                     "compliance changes, GPC N2 = 60 vs MVC",
                     &[("best-fig4-10", "theta2", "GPC N2=60"), ("fig4-21", "theta2", "MVC")],
+                )
+            },
+        },
+        Figure {
+            id: "best-fig4-14",
+            title: "Beyond the thesis: both links with link 1's λc = 2000",
+            short: "as fig4-14, hydrac's tuning",
+            claim: "Not a thesis claim: Fig. 4-14's criteria with λc = 2000 instead of 3000 on \
+                    link 1 (link 2 as (4-8)).",
+            setting: "`fig4-14.rhai --set lambda_c_theta1=2000`.",
+            runs: &["best-fig4-14"],
+            eval: |c| eval_4_14(c, "best-fig4-14"),
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "fig4-14 with link 1 lambda_c = 2000",
+                    &[("best-fig4-14", "theta1", "theta1"), ("best-fig4-14", "theta2", "theta2")],
                 )
             },
         },
@@ -380,9 +437,9 @@ fn variant(
 /// The direction a Table 4-3 variant should move a measure, relative to the standard run.
 #[derive(Debug, Clone, Copy)]
 enum Trend {
-    /// Mean 90 % rise time of the post-learning steps shorter.
+    /// Mean 10–90 % rise time of the post-learning steps shorter.
     Faster,
-    /// Mean 90 % rise time longer.
+    /// Mean 10–90 % rise time longer.
     Slower,
     /// Worst overshoot ≥ 2 % and above the standard's.
     MoreOvershoot,
@@ -390,10 +447,43 @@ enum Trend {
     WorseLearning,
     /// Summed IAE of the post-learning step windows higher.
     MoreSensitive,
+    /// The a-estimates settle (stay within 10 % of (4-7) up to t = 2 s) earlier.
+    ConvergesFaster,
 }
 
-/// Mean time from each post-learning step to 90 % of it, s; and the summed IAE of those
-/// windows.
+/// When the a-estimates of link 2's model settle: the first time after which a1..a3 all
+/// stay within 10 % of (4-7) up to t = 2 s, s; infinity if they are not within 10 % at 2 s.
+/// (The b's are not used: at 2 s they are not within 10 % of (4-7) in any run, see
+/// fig4-2.)
+fn a_settle_s(c: &Ctx<'_>, id: &str) -> Option<f64> {
+    let out = &c.ok(id)?.outcome;
+    let (_, labels, series) = out.theta_series.iter().find(|(n, _, _)| n == "theta2")?;
+    let k_end = out.t_s.partition_point(|&t| t < 2.0 - 1e-9);
+    if k_end == 0 || k_end > out.t_s.len() {
+        return None;
+    }
+    let idx: Vec<(usize, f64)> = ARX_4_7[..3]
+        .iter()
+        .map(|(l, r)| Some((labels.iter().position(|x| x == l)?, *r)))
+        .collect::<Option<_>>()?;
+    let near = |k: usize| {
+        idx.iter().all(|(i, r)| {
+            series[*i]
+                .get(k)
+                .is_some_and(|v| ((v - r) / r).abs() <= 0.10)
+        })
+    };
+    Some(match (0..k_end).rev().find(|&k| !near(k)) {
+        None => out.t_s[0],
+        Some(k) if k + 1 < k_end => out.t_s[k + 1],
+        Some(_) => f64::INFINITY,
+    })
+}
+
+/// Mean 10–90 % rise time of the post-learning steps, s; and the summed IAE of those
+/// windows. The 10 % crossing is searched from 0.1 s before the step: GPC sees the step N2
+/// samples ahead and starts moving early, by an amount that depends on N2, so the time from
+/// the step itself would credit a longer horizon with speed it does not have.
 fn rise_and_iae(c: &Ctx<'_>, id: &str) -> Option<(f64, f64)> {
     let v = c.loop_view(id, "theta2")?;
     let t_end = *v.t_s.last()?;
@@ -410,10 +500,14 @@ fn rise_and_iae(c: &Ctx<'_>, id: &str) -> Option<(f64, f64)> {
         let a = v.t_s.partition_point(|&t| t < t0 - 1e-9);
         let (y0, w1) = (v.sp[a.checked_sub(1)?], v.sp[a]);
         let d = w1 - y0;
-        let k = (a..v.t_s.len())
-            .take_while(|&k| v.t_s[k] < t1)
-            .find(|&k| (v.y[k] - y0) * d.signum() >= 0.9 * d.abs())?;
-        rise += v.t_s[k] - t0;
+        let from = v.t_s.partition_point(|&t| t < t0 - 0.1 - 1e-9);
+        let reach = |frac: f64| {
+            (from..v.t_s.len())
+                .take_while(|&k| v.t_s[k] < t1)
+                .find(|&k| (v.y[k] - y0) * d.signum() >= frac * d.abs())
+        };
+        let (k10, k90) = (reach(0.1)?, reach(0.9)?);
+        rise += v.t_s[k90] - v.t_s[k10];
         n += 1;
     }
     (n > 0).then(|| (rise / n as f64, iae))
@@ -428,10 +522,11 @@ fn variant_measures(c: &Ctx<'_>, id: &str) -> Option<(f64, f64, f64, f64)> {
 }
 
 fn eval_variant(c: &Ctx<'_>, checks: &[(&str, Trend)]) -> Eval {
-    let crit = "against the standard run (fig4-2): Faster/Slower = mean 90 % rise time of the \
+    let crit = "against the standard run (fig4-2): Faster/Slower = mean 10–90 % rise time of the \
                 post-learning steps shorter/longer; MoreOvershoot = worst overshoot ≥ 2 % and \
                 above the standard's; WorseLearning = higher IAE over 0–1.9 s; MoreSensitive = \
-                higher summed IAE over the post-learning steps. Checks: "
+                higher summed IAE over the post-learning steps; ConvergesFaster = the a-estimates settle \
+                (stay within 10 % of (4-7) up to 2 s) earlier. Checks: "
         .to_string()
         + checks
             .iter()
@@ -488,6 +583,16 @@ fn eval_variant(c: &Ctx<'_>, checks: &[(&str, Trend)]) -> Eval {
             Trend::MoreOvershoot => os >= 2.0 && os > os0,
             Trend::WorseLearning => l > l0,
             Trend::MoreSensitive => iae > iae0,
+            Trend::ConvergesFaster => {
+                let (a, a0) = (a_settle_s(c, id), a_settle_s(c, "fig4-2"));
+                if let (Some(a), Some(a0)) = (a, a0) {
+                    e.row(
+                        &format!("a-estimates settle: {id} / standard"),
+                        format!("{} / {} s", sig(a), sig(a0)),
+                    );
+                }
+                matches!((a, a0), (Some(a), Some(a0)) if a < a0)
+            }
         };
         if !ok {
             all = false;
@@ -508,7 +613,7 @@ fn eval_variant(c: &Ctx<'_>, checks: &[(&str, Trend)]) -> Eval {
     e
 }
 
-const POST_STEPS: [&str; 4] = ["step 2 s", "step 4 s", "step 6 s", "step 8 s"];
+const POST_STEPS: [&str; 4] = ["step 2.2 s", "step 4 s", "step 6 s", "step 8 s"];
 
 /// Worst overshoot and worst steady-state error relative to the step over the post-learning
 /// step windows of a run; (overshoot %, |sse|/|step| %, number of steps).
@@ -639,11 +744,11 @@ fn eval_4_2_of(c: &Ctx<'_>, id: &str) -> Eval {
 
 fn eval_4_19(c: &Ctx<'_>) -> Eval {
     let crit = "MVC's worst overshoot < 2 % on the post-learning steps, and MVC's 2 % settling \
-                time on the step at 2 s longer than GPC's (fig4-2).";
+                time on the step at 2.2 s longer than GPC's (fig4-2).";
     let (Some((os, sse, n)), Some(ts_m), Some(ts_g)) = (
         step_quality(c, "fig4-19"),
-        c.wnum("fig4-19", "theta2", "step 2 s", "settling_time_s"),
-        c.wnum("fig4-2", "theta2", "step 2 s", "settling_time_s"),
+        c.wnum("fig4-19", "theta2", "step 2.2 s", "settling_time_s"),
+        c.wnum("fig4-2", "theta2", "step 2.2 s", "settling_time_s"),
     ) else {
         return Eval::missing(
             crit,
@@ -667,8 +772,18 @@ fn eval_4_19(c: &Ctx<'_>) -> Eval {
         sse,
         "%",
     );
-    e.num("mvc_settle_s", "MVC settling time, step at 2 s", ts_m, "s");
-    e.num("gpc_settle_s", "GPC settling time, step at 2 s", ts_g, "s");
+    e.num(
+        "mvc_settle_s",
+        "MVC settling time, step at 2.2 s",
+        ts_m,
+        "s",
+    );
+    e.num(
+        "gpc_settle_s",
+        "GPC settling time, step at 2.2 s",
+        ts_g,
+        "s",
+    );
     let ok = os < 2.0 && ts_m > ts_g;
     e.verdict = Verdict::from(ok, false);
     e.headline = format!(
@@ -690,60 +805,146 @@ fn eval_4_19(c: &Ctx<'_>) -> Eval {
     e
 }
 
-/// GPC vs MVC over the change windows, and GPC's step with the change vs without.
+/// How far a run reached relative to the end of a window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Cover {
+    /// The run covers the window.
+    Full,
+    /// The run ended by a fault (or an interruption) before the window's end, at this time, s.
+    Fault(f64),
+    /// The run was cut short on purpose (`--quick`) before the window's end.
+    Cut,
+}
+
+fn cover(c: &Ctx<'_>, id: &str, t1_s: f64) -> Option<Cover> {
+    let end = *c.t(id)?.last()?;
+    if end >= t1_s - 0.01 {
+        return Some(Cover::Full);
+    }
+    let s = &c.ok(id)?.summary["end"];
+    Some(match s["status"].as_str() {
+        Some("completed") => Cover::Cut,
+        _ => Cover::Fault(s["t_s"].as_f64().unwrap_or(end)),
+    })
+}
+
+/// Peak |joint-2 velocity| over a window, deg/s.
+fn peak_speed(c: &Ctx<'_>, id: &str, t0_s: f64, t1_s: f64) -> Option<f64> {
+    let (t, w) = (c.t(id)?, c.plant(id, "omega2")?);
+    t.iter()
+        .zip(w)
+        .filter(|(t, _)| **t >= t0_s - 1e-9 && **t < t1_s - 1e-9)
+        .map(|(_, w)| w.abs())
+        .reduce(f64::max)
+}
+
+/// The change periods GPC and MVC are compared over: (window, end s).
+const CHANGE_PERIODS: [(&str, f64); 2] = [("period 4 s", 7.9), ("period 8 s", 11.9)];
+
+/// "As good as": the step with the change may have an IAE at most this much times the
+/// same step's before the change.
+const AS_GOOD_IAE_RATIO: f64 = 1.2;
+
+/// GPC vs MVC over the change periods, and GPC's step with the change vs without.
 fn eval_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str, what: &str) -> Eval {
     let crit = format!(
-        "GPC's IAE lower than MVC's over each change window present ([4, 5.9) s and [8, 9.9) s); \
-         GPC's step with {what} (\"{changed_step}\") overshoots < 2 % and has an IAE at most \
-         1.25× that of the same step before the change (\"step unloaded\")."
+        "GPC's IAE lower than MVC's over each change period present, [4, 7.9) s and [8, 11.9) s \
+         (each change at rest and the two steps that follow it; a compliance change at rest \
+         disturbs nothing, its effect shows when the arm moves). A run that faults inside a \
+         period (its law became undefined and it held its command past the limit) loses that \
+         period. \"As good as\": GPC's step with {what} (\"{changed_step}\") overshoots < 2 % \
+         and has an IAE at most {AS_GOOD_IAE_RATIO}× that of the same 15° step before the \
+         change (\"step unloaded\") — a difference of a fifth in the error area is about what \
+         a reader sees as a different response on the thesis' plots; the overshoot bound is \
+         the one of Fig. 4-2."
     );
     let mut e = Eval::new(crit.clone());
     let mut all_lower = true;
-    let mut windows = 0;
-    for w in ["change 4 s", "change 8 s"] {
-        let (Some(g), Some(m)) = (
-            c.wnum(gpc, "theta2", w, "iae"),
-            c.wnum(mvc, "theta2", w, "iae"),
-        ) else {
+    let mut periods = 0;
+    let mut notes: Vec<String> = Vec::new();
+    let mut ratios: Vec<String> = Vec::new();
+    for (w, t1) in CHANGE_PERIODS {
+        let (Some(cg), Some(cm)) = (cover(c, gpc, t1), cover(c, mvc, t1)) else {
             continue;
         };
-        windows += 1;
+        if cg == Cover::Cut || cm == Cover::Cut {
+            continue;
+        }
+        periods += 1;
         let key = w.replace(' ', "_");
-        e.num(
-            &format!("gpc_iae_{key}"),
-            &format!("GPC IAE, {w} window"),
-            g,
-            "deg·s",
-        );
-        e.num(
-            &format!("mvc_iae_{key}"),
-            &format!("MVC IAE, {w} window"),
-            m,
-            "deg·s",
-        );
-        if let (Some(gm), Some(mm)) = (
-            c.wnum(gpc, "theta2", w, "max_abs_error"),
-            c.wnum(mvc, "theta2", w, "max_abs_error"),
-        ) {
-            e.row(
-                &format!("max |error|, {w}: GPC / MVC"),
-                format!("{} / {} deg", sig(gm), sig(mm)),
+        let g = c.wnum(gpc, "theta2", w, "iae");
+        let m = c.wnum(mvc, "theta2", w, "iae");
+        if let (Cover::Full, Some(g)) = (cg, g) {
+            e.num(
+                &format!("gpc_iae_{key}"),
+                &format!("GPC IAE, {w} [{}, {t1}) s", t1 - 3.9),
+                g,
+                "deg·s",
             );
         }
-        all_lower &= g < m;
+        match (cg, cm) {
+            (Cover::Full, Cover::Full) => {
+                let (Some(g), Some(m)) = (g, m) else {
+                    all_lower = false;
+                    continue;
+                };
+                e.num(
+                    &format!("mvc_iae_{key}"),
+                    &format!("MVC IAE, {w} [{}, {t1}) s", t1 - 3.9),
+                    m,
+                    "deg·s",
+                );
+                ratios.push(format!("{:.2}", m / g));
+                all_lower &= g < m;
+            }
+            (Cover::Full, Cover::Fault(tf)) => {
+                e.row(
+                    &format!("MVC, {w}"),
+                    format!("fault at t = {} s: loses the period", sig(tf)),
+                );
+                ratios.push("MVC faulted".into());
+                let n = format!("MVC faults at t = {} s", sig(tf));
+                if !notes.contains(&n) {
+                    notes.push(n);
+                }
+            }
+            (Cover::Fault(tf), _) => {
+                e.row(&format!("GPC, {w}"), format!("fault at t = {} s", sig(tf)));
+                ratios.push("GPC faulted".into());
+                all_lower = false;
+            }
+            _ => {}
+        }
     }
-    let (Some(iae0), Some(iae1), Some(os1)) = (
+    // The at-rest windows alone, for the record (not part of the criterion).
+    for w in ["change 4 s", "change 8 s"] {
+        if let (Some(g), Some(m)) = (
+            c.wnum(gpc, "theta2", w, "iae"),
+            c.wnum(mvc, "theta2", w, "iae"),
+        ) {
+            let key = w.replace(' ', "_");
+            e.values.insert(format!("gpc_iae_{key}"), g);
+            e.values.insert(format!("mvc_iae_{key}"), m);
+            e.row(
+                &format!("IAE at rest only, {w} window: GPC / MVC"),
+                format!("{} / {} deg·s", sig(g), sig(m)),
+            );
+        }
+    }
+    let (Some(iae0), Some(iae1), Some(os1), Some(w0), Some(w1)) = (
         c.wnum(gpc, "theta2", "step unloaded", "iae"),
         c.wnum(gpc, "theta2", changed_step, "iae"),
         c.wnum(gpc, "theta2", changed_step, "overshoot_pct"),
+        c.window(gpc, "theta2", "step unloaded"),
+        c.window(gpc, "theta2", changed_step),
     ) else {
         return Eval::missing(
             crit,
             &format!("{}; {}", c.why_missing(gpc), c.why_missing(mvc)),
         );
     };
-    if windows == 0 {
-        return Eval::missing(crit, "no change window in the runs");
+    if periods == 0 {
+        return Eval::missing(crit, "no change period in the runs");
     }
     e.num(
         "gpc_step_iae_before",
@@ -763,35 +964,203 @@ fn eval_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str, what: &str
         os1,
         "%",
     );
+    // The valve's flow limit: the 15° steps drive the spool to its 5 mm limit, so the
+    // response is slew-limited and IAE ≥ Δ²/(2 v_max) whatever the controller. v_max is the
+    // peak speed of the saturating P loop (`<gpc>-slew` run, if the figure has one: the
+    // payload), else GPC's own.
+    let slew_id = format!("{}-slew", gpc.trim_start_matches("best-"));
+    let speeds = [w0, w1].map(|m| {
+        let (t0, t1) = (m["t0_s"].as_f64()?, m["t1_s"].as_f64()?);
+        let g = peak_speed(c, gpc, t0, t1)?;
+        let v = peak_speed(c, &slew_id, t0, t1).unwrap_or(g);
+        let d = step_size(&c.loop_view(gpc, "theta2")?, t0, t1)?;
+        Some((g, v, d * d / (2.0 * v)))
+    });
+    if let [Some((g0, v0, f0)), Some((g1, v1, f1))] = speeds {
+        e.row(
+            &format!("GPC step peak |ω2| before / with {what}"),
+            format!("{} / {} deg/s", sig(g0), sig(g1)),
+        );
+        e.num(
+            "peak_speed_before",
+            "fastest the valve allows (peak |ω2|), step before",
+            v0,
+            "deg/s",
+        );
+        e.num(
+            "peak_speed_changed",
+            &format!("fastest the valve allows, step with {what}"),
+            v1,
+            "deg/s",
+        );
+        e.row(
+            "slew floor Δ²/(2·fastest |ω2|) before / with the change",
+            format!("{} / {} deg·s", sig(f0), sig(f1)),
+        );
+        e.values.insert("slew_floor_ratio".into(), f1 / f0);
+    }
     if let Some(ctrl) = c.ctrl_mean_ns(gpc) {
         e.values.insert("gpc_ctrl_mean_ns".into(), ctrl);
     }
-    let as_good = os1 < 2.0 && iae1 <= 1.25 * iae0;
+    let as_good = os1 < 2.0 && iae1 <= AS_GOOD_IAE_RATIO * iae0;
     e.verdict = Verdict::from(all_lower && as_good, false);
-    let ratio: Vec<String> = ["change_4_s", "change_8_s"]
-        .iter()
-        .filter_map(|k| {
-            Some(format!(
-                "{:.2}",
-                e.values.get(&format!("mvc_iae_{k}"))? / e.values.get(&format!("gpc_iae_{k}"))?
-            ))
-        })
-        .collect();
     e.headline = format!(
-        "MVC/GPC IAE over change windows: {}; GPC step IAE with change / before: {:.2}",
-        ratio.join(", "),
+        "MVC/GPC IAE over the change periods: {}; GPC step IAE with change / before: {:.2}",
+        ratios.join(", "),
         iae1 / iae0
     );
+    let mvc_note = if notes.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", notes.join("; "))
+    };
+    let slew = match e.values.get("slew_floor_ratio") {
+        Some(r) if *r > AS_GOOD_IAE_RATIO => format!(
+            " The valve's flow limit alone forces a ratio of at least {r:.2}: the spool saturates \
+             on these steps, and with it held at its limit the arm reaches only {} deg/s with \
+             the change against {} deg/s before, so no controller could keep the IAE within \
+             {AS_GOOD_IAE_RATIO}× on 15° steps.",
+            sig(e.values["peak_speed_changed"]),
+            sig(e.values["peak_speed_before"])
+        ),
+        _ => String::new(),
+    };
     e.why = match (all_lower, as_good) {
-        (true, true) => "GPC does better than MVC over every change window, and its step with the change is as good as before it.".into(),
+        (true, true) => format!("GPC does better than MVC over every change period{mvc_note}, and its step with the change is as good as before it."),
         (false, _) => format!(
-            "MVC's IAE is not higher than GPC's over every change window present (MVC run: {}).",
-            c.end_note(mvc)
+            "MVC's IAE is not higher than GPC's over every change period present (MVC run: {}; GPC run: {}).",
+            c.end_note(mvc),
+            c.end_note(gpc)
         ),
         (true, false) => format!(
-            "GPC beats MVC over the change windows, but its step with {what} is worse than before it (IAE ×{:.2}, overshoot {} %).",
+            "GPC beats MVC over the change periods{mvc_note}, but its step with {what} is worse than before it (IAE ×{:.2}, overshoot {} %).{slew}",
             iae1 / iae0,
             sig(os1)
+        ),
+    };
+    e
+}
+
+/// Fig. 4-14's scored step windows per link: the simultaneous steps and the link's own.
+const STEPS_4_14_L1: [&str; 3] = ["step 2.2 s", "link 1 moves", "step 8 s"];
+const STEPS_4_14_L2: [&str; 3] = ["step 2.2 s", "link 2 moves", "step 8 s"];
+
+/// The coupling disturbance of Fig. 4-14: max |error| of the link at rest while only the
+/// other one steps, as % of that step; (link 2 while link 1 moves, link 1 while link 2
+/// moves), plus the same in deg.
+fn coupling_4_14(c: &Ctx<'_>, id: &str) -> Option<(f64, f64, f64, f64)> {
+    let (v1, v2) = (c.loop_view(id, "theta1")?, c.loop_view(id, "theta2")?);
+    let w1 = c.window(id, "theta2", "link 1 moves")?;
+    let w2 = c.window(id, "theta1", "link 2 moves")?;
+    let span = |m: &serde_json::Value| Some((m["t0_s"].as_f64()?, m["t1_s"].as_f64()?));
+    let ((a0, a1), (b0, b1)) = (span(w1)?, span(w2)?);
+    let d1 = step_size(&v1, a0, a1)?.abs();
+    let d2 = step_size(&v2, b0, b1)?.abs();
+    let e2 = w1["max_abs_error"].as_f64()?;
+    let e1 = w2["max_abs_error"].as_f64()?;
+    Some((100.0 * e2 / d1, 100.0 * e1 / d2, e2, e1))
+}
+
+fn eval_4_14(c: &Ctx<'_>, id: &str) -> Eval {
+    let crit = "on both links, every post-learning step (the simultaneous ones at 2.2 s and 8 s \
+                and the link's own, link 1 at 5 s, link 2 at 6.5 s; the windows the run \
+                covers) overshoots < 2 % and has |steady-state error| < 0.1 % of the step \
+                (Fig. 4-2's bounds), and the \"small fluctuation\" of the link at rest while \
+                the other one steps alone (max |error|) stays below 5 % of that step. Better: \
+                below 1 %.";
+    let (Some((os1, sse1, n1)), Some((os2, sse2, n2))) = (
+        steps_of(c, id, "theta1", &STEPS_4_14_L1),
+        steps_of(c, id, "theta2", &STEPS_4_14_L2),
+    ) else {
+        return Eval::missing(crit, &c.why_missing(id));
+    };
+    let mut e = Eval::new(crit);
+    e.num(
+        "theta1_overshoot_pct",
+        &format!("link 1 worst overshoot over {n1} steps"),
+        os1,
+        "%",
+    );
+    e.num(
+        "theta1_sse_pct",
+        "link 1 worst |steady-state error| / step",
+        sse1,
+        "%",
+    );
+    e.num(
+        "theta2_overshoot_pct",
+        &format!("link 2 worst overshoot over {n2} steps"),
+        os2,
+        "%",
+    );
+    e.num(
+        "theta2_sse_pct",
+        "link 2 worst |steady-state error| / step",
+        sse2,
+        "%",
+    );
+    let coupling = coupling_4_14(c, id);
+    if let Some((p2, p1, e2, e1)) = coupling {
+        e.num(
+            "coupling_2_pct",
+            "link 2 at rest while link 1 steps: max |error| / step",
+            p2,
+            "%",
+        );
+        e.num(
+            "coupling_1_pct",
+            "link 1 at rest while link 2 steps: max |error| / step",
+            p1,
+            "%",
+        );
+        e.row(
+            "the same, deg (link 2 / link 1)",
+            format!("{} / {} deg", sig(e2), sig(e1)),
+        );
+    }
+    let steps_ok = os1 < 2.0 && os2 < 2.0 && sse1 < 0.1 && sse2 < 0.1;
+    // In a quick run the one-link windows may be cut: then only the steps are judged.
+    let worst_c = coupling.map(|(p2, p1, _, _)| p2.max(p1));
+    let ok = steps_ok && worst_c.is_none_or(|w| w < 5.0);
+    let better = ok && worst_c.is_some_and(|w| w < 1.0);
+    e.verdict = Verdict::from(ok, better);
+    e.headline = format!(
+        "overshoot link 1 {}%, link 2 {}%; coupling {} % of the other link's step",
+        sig(os1),
+        sig(os2),
+        worst_c.map_or("not measured".into(), sig)
+    );
+    e.why = match (steps_ok, worst_c) {
+        (true, Some(w)) if w < 1.0 => format!(
+            "both links step within Fig. 4-2's bounds and the link at rest moves by at most {} % \
+             of the other link's step.",
+            sig(w)
+        ),
+        (true, Some(w)) if w < 5.0 => format!(
+            "both links step within the bounds; the coupling moves the link at rest by up to {} % \
+             of the other link's step, the thesis' small fluctuations.",
+            sig(w)
+        ),
+        (true, Some(w)) => format!(
+            "both links step within the bounds, but the coupling moves the link at rest by {} % \
+             of the other link's step, more than a small fluctuation.",
+            sig(w)
+        ),
+        (true, None) => {
+            "both links step within the bounds (the one-link windows are not in this run).".into()
+        }
+        (false, w) => format!(
+            "a step misses the bounds (worst overshoot {} % / {} %, offset {} % / {} % of the \
+             step, link 1 / link 2){}.",
+            sig(os1),
+            sig(os2),
+            sig(sse1),
+            sig(sse2),
+            w.map_or(String::new(), |w| format!(
+                "; the coupling moves the link at rest by up to {} % of the other link's step \
+                 (each SISO model sees the other link's reaction as a disturbance)",
+                sig(w)
+            ))
         ),
     };
     e

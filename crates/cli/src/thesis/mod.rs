@@ -419,11 +419,14 @@ pub fn notes() -> &'static str {
      - **The plant.** Link 1 has no control effort in the single-link runs: its closed-centre \
      valve locks the cylinder, whose compliant lines make link 2's response fifth order with a \
      lightly damped 56 rad/s mode (`hydrac linearize --method numeric-full`), not the \
-     third-order (4-5). There is no sensor noise. Coulomb friction (not given in the thesis) \
+     third-order (4-5). Figs. 4-2 and 4-19 hold link 1 rigidly instead (`lock1`), the \
+     single-link plant (2-16) whose model (4-7) the estimates are checked against; there \
+     the arm's own local model is (4-7) within 0.4 % (`hydrac linearize --method \
+     numeric-full --set lock1=1,coulomb2=0`). There is no sensor noise. Coulomb friction (not given in the thesis) \
      is 50 N per cylinder, a parameter of every script (`--set coulomb_n=...`).\n\
      - **Trajectories, step sizes and the start of Fig. 5-31** are ours where the text gives \
      none; each script documents its choices.\n\
-     - **Not yet scripted:** Fig. 4-14 (both links stepped together), Table 5-2's variants \
+     - **Not yet scripted:** Table 5-2's variants \
      (Figs. 5-4 .. 5-9), the MVC force figures \
      5-17 .. 5-23, and the MIMO Cartesian force figures 5-25 and 5-28. They are absent from \
      this report rather than reported without evidence.\n\n"

@@ -1,0 +1,57 @@
+// Figs. 4-14 / 4-15: both links stepped at the same time, each by its own SISO adaptive GPC
+// (no model of the other link, so the coupling between the links is a disturbance to each).
+//
+// Thesis settings used as given: Table 4-1 arm, T = 1 ms, start theta1 = 60 deg,
+// theta2 = -60 deg, no payload, spool limit +-5 mm; link 2 as fig4-2.rhai, model (4-4) from
+// (4-8a), tuning (4-8b) N1 = 1, N2 = 40, Nu = 1, lambda_c = 1000, lambda_r = 0.4,
+// lambda_f = 0.99; link 1 model from (4-9a) (the same zero start), tuning (4-9b) N1 = 1,
+// N2 = 60, Nu = 1, lambda_c = 3000, lambda_r = 0.4, lambda_f = 0.99.
+//
+// Choices where the text is silent (ours, documented):
+// - The set-points: both links get +-5 deg learning steps at the same instants
+//   (0.5 .. 2.2 s), then simultaneous steps at 2.2 s and 8 s, and in between one link at a
+//   time (link 1 at 5 s, link 2 at 6.5 s) while the other holds its angle, so that the
+//   "small fluctuations during the steady state" the thesis puts down to the interaction
+//   can be measured on the link at rest.
+// - Both links free (neither locked), friction as fig4-2.rhai; the loops see radians and
+//   the laws run as one-channel mimo_gpc (see fig4-2.rhai).
+
+let arm = plant("arm");
+arm.initial(#{theta1: 60.0, theta2: -60.0});
+arm.set("payload_kg", 0.0);
+let coulomb_n = param("coulomb_n", 50.0);
+arm.set("coulomb1", coulomb_n);
+arm.set("coulomb2", coulomb_n);
+sample_time(0.001);
+duration(param("duration_s", 11.0));
+seed(1);
+
+let n1 = param("n1", 1);
+let nu = param("nu", 1);
+let n2_theta1 = param("n2_theta1", 60);
+let n2_theta2 = param("n2_theta2", 40);
+let lambda_c_theta1 = param("lambda_c_theta1", 3000.0);
+let lambda_c_theta2 = param("lambda_c_theta2", 1000.0);
+let lambda_r = param("lambda_r", 0.4);
+let lambda_f = param("lambda_f", 0.99);
+let law = |n2, lc| mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1,
+    n2: n2, lambda_c: lc, lambda_r: lambda_r, model: #{na: 3, nb: 2, lambda_f: lambda_f}}]});
+
+let sp1 = steps([[0.0, 60.0], [0.5, 65.0], [1.0, 55.0], [1.5, 60.0],
+                 [2.2, 70.0], [5.0, 55.0], [8.0, 65.0]]);
+let sp2 = steps([[0.0, -60.0], [0.5, -65.0], [1.0, -55.0], [1.5, -60.0],
+                 [2.2, -80.0], [6.5, -65.0], [8.0, -75.0]]);
+loop_siso("theta1", law.call(n2_theta1, lambda_c_theta1), sp1,
+          #{input: "u1", scale: PI() / 180.0});
+loop_siso("theta2", law.call(n2_theta2, lambda_c_theta2), sp2,
+          #{input: "u2", scale: PI() / 180.0});
+
+window("learning", 0.0, 2.1);
+// Each step's window ends 0.1 s before the next step (GPC anticipates a step N2 samples).
+window("step 2.2 s", 2.2, 4.9);
+window("step 8 s", 8.0, 11.0);
+// Only one link moves: its step is scored here, and the other link's error here is the
+// coupling disturbance.
+window("link 1 moves", 5.0, 6.4);
+window("link 2 moves", 6.5, 7.9);
+record(["theta1", "theta2", "omega1", "omega2", "p_i1", "p_o1", "p_i2", "p_o2"]);
