@@ -4,7 +4,8 @@
 //! or the controllers moves these numbers and fails the test.
 //!
 //! Claims the report marks "worse" (e.g. Fig. 4-3's b-estimates within 10 % of (4-7)) are
-//! not asserted; the a-coefficients, which hydrac does reproduce, are.
+//! not asserted; the a-coefficients, which hydrac does reproduce, are, and so is the
+//! measurement that explains the b's (batch least squares on the whole learning phase).
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -42,7 +43,7 @@ fn num(v: &serde_json::Value, fig: &str, key: &str) -> f64 {
 
 #[test]
 fn key_claims_hold_in_a_shortened_run() {
-    let (v, dir) = thesis("fig4-2,fig4-9,fig4-12,fig4-25,fig5-31");
+    let (v, dir) = thesis("fig4-2,fig4-19,fig4-9,fig4-14,fig4-5,fig4-12,fig4-25,fig5-31");
 
     // Fig. 4-2: no overshoot (< 2 %), no offset (< 0.1 % of the step) after learning, and
     // a1..a3 within 10 % of (4-7) at t = 2 s.
@@ -62,12 +63,59 @@ fn key_claims_hold_in_a_shortened_run() {
         v["figures"]["fig4-2"]
     );
 
-    // Fig. 4-9 vs 4-20: GPC's IAE over the payload change at 4 s is below MVC's, and GPC's
-    // step with 40 kg does not overshoot.
+    // With link 1 locked the plant's own third-order model is (4-7): batch least squares
+    // on the run's whole learning phase [0.5, 2) s lands within 15 % of it (11 % measured),
+    // while the ~100 samples a forgetting factor of 0.99 keeps at 2 s are far worse
+    // conditioned (condition number above 10x that of the whole phase).
+    assert!(
+        num(&v, "fig4-2", "batch_all_worst_rel") < 15.0,
+        "{}",
+        v["figures"]["fig4-2"]
+    );
+    assert!(
+        num(&v, "fig4-2", "batch_lf_condition") > 10.0 * num(&v, "fig4-2", "batch_all_condition"),
+        "{}",
+        v["figures"]["fig4-2"]
+    );
+
+    // Fig. 4-19: MVC steps without overshoot and settles more slowly than GPC.
+    assert!(num(&v, "fig4-19", "mvc_overshoot_pct") < 2.0);
+    assert!(
+        num(&v, "fig4-19", "mvc_settle_s") > num(&v, "fig4-19", "gpc_settle_s"),
+        "{}",
+        v["figures"]["fig4-19"]
+    );
+
+    // Fig. 4-9 vs 4-20: GPC's IAE over the payload change period from 4 s (the change at
+    // rest and the two steps after it) is below MVC's, and so is the IAE at rest alone;
+    // GPC's step with 40 kg does not overshoot.
+    let g = num(&v, "fig4-9", "gpc_iae_period_4_s");
+    let m = num(&v, "fig4-9", "mvc_iae_period_4_s");
+    assert!(g < m, "GPC IAE {g} not below MVC IAE {m}");
     let g = num(&v, "fig4-9", "gpc_iae_change_4_s");
     let m = num(&v, "fig4-9", "mvc_iae_change_4_s");
     assert!(g < m, "GPC IAE {g} not below MVC IAE {m}");
     assert!(num(&v, "fig4-9", "gpc_step_overshoot_changed") < 2.0);
+    // The loaded step is slower because of the valve: held at the spool limit the arm is
+    // at least 25 % slower with 40 kg (206.6 vs 315.9 deg/s measured).
+    assert!(
+        num(&v, "fig4-9", "peak_speed_changed") < 0.75 * num(&v, "fig4-9", "peak_speed_before"),
+        "{}",
+        v["figures"]["fig4-9"]
+    );
+
+    // Fig. 4-14: with both links under SISO GPC, link 2 steps without overshoot and both
+    // links without offset (link 1's overshoot and the coupling are "worse" in the report).
+    assert!(num(&v, "fig4-14", "theta2_overshoot_pct") < 2.0);
+    assert!(num(&v, "fig4-14", "theta1_sse_pct") < 0.1);
+    assert!(num(&v, "fig4-14", "theta2_sse_pct") < 0.1);
+
+    // Fig. 4-5: Nu = 4 rises faster (10-90 %) and overshoots more than the standard (4-8).
+    assert_eq!(
+        v["figures"]["fig4-5"]["verdict"], "reproduced",
+        "{}",
+        v["figures"]["fig4-5"]
+    );
 
     // Figs. 4-12 vs 4-22: GPC's ramp error is under 1 % of MVC's.
     assert!(
@@ -105,7 +153,7 @@ fn key_claims_hold_in_a_shortened_run() {
         );
     }
     // One small plot per figure.
-    for fig in ["fig4-2", "fig4-9", "fig4-12", "fig5-31"] {
+    for fig in ["fig4-2", "fig4-9", "fig4-14", "fig4-12", "fig5-31"] {
         let png = dir.path().join("plots").join(format!("{fig}.png"));
         let len = std::fs::metadata(&png).map(|m| m.len()).unwrap_or(0);
         assert!(

@@ -127,8 +127,9 @@ pub fn figures() -> Vec<Figure> {
                     step response with the load is as good as without; MVC under the same \
                     change oscillates (Fig. 4-20).",
             setting: "`fig4-9.rhai` (GPC) and `fig4-20.rhai` (MVC): identical 15° steps at 2 s \
-                      (no load), 6 s (40 kg) and 10 s (no load); constant set-point over the \
-                      change windows [4, 5.9) s and [8, 9.9) s.",
+                      (no load), 6 s (40 kg) and 10 s (no load), back at 3 s, 7 s, 11 s; \
+                      constant set-point from each change to 1.9 s after it; `fig4-9-slew.rhai` \
+                      (a saturating P loop) measures the fastest the valve allows.",
             runs: &["fig4-9", "fig4-20", "fig4-9-slew"],
             eval: |c| eval_change(c, "fig4-9", "fig4-20", "step loaded", "40 kg"),
             plot: |c, p, _| {
@@ -648,6 +649,45 @@ fn eval_4_2(c: &Ctx<'_>) -> Eval {
     eval_4_2_of(c, "fig4-2")
 }
 
+/// Batch least squares of model (4-4) (a1..a3, b0..b2, h; theta2 in rad, spool in m) on a
+/// run's own closed-loop data over [t0, t1) s with forgetting weights `lambda` (3-20):
+/// (estimate, condition number of the weighted regression). The reference the on-line
+/// U-D RLS is checked against, and a measure of how well the data determine the model.
+fn batch_4_4(c: &Ctx<'_>, id: &str, t0_s: f64, t1_s: f64, lambda: f64) -> Option<(Vec<f64>, f64)> {
+    let out = &c.ok(id)?.outcome;
+    let v = c.loop_view(id, "theta2")?;
+    let u = &out.inputs.iter().find(|(n, _)| n == "u2")?.1;
+    let y: Vec<f64> = v.y.iter().map(|d| d.to_radians()).collect();
+    let (a, b) = (
+        v.t_s.partition_point(|&t| t < t0_s - 1e-9).max(3),
+        v.t_s.partition_point(|&t| t < t1_s - 1e-9).min(u.len()),
+    );
+    let (mut phis, mut ys) = (Vec::new(), Vec::new());
+    for k in a..b {
+        phis.extend_from_slice(&[
+            -y[k - 1],
+            -y[k - 2],
+            -y[k - 3],
+            u[k - 1],
+            u[k - 2],
+            u[k - 3],
+            1.0,
+        ]);
+        ys.push(y[k]);
+    }
+    let fit = hydrac_estim::batch_least_squares(&phis, &ys, 7, lambda).ok()?;
+    Some((fit.theta, fit.condition))
+}
+
+/// Worst relative distance of a1..b2 from (4-7).
+fn worst_vs_4_7(theta: &[f64]) -> f64 {
+    ARX_4_7
+        .iter()
+        .zip(theta)
+        .map(|((_, r), t)| (t - r).abs() / r.abs())
+        .fold(0.0, f64::max)
+}
+
 fn eval_4_2_of(c: &Ctx<'_>, id: &str) -> Eval {
     let crit = "overshoot < 2 % and |steady-state error| < 0.1 % of the step on every \
                 post-learning step (t > 2 s); every estimate a1..b2 within 10 % of (4-7) \
@@ -705,6 +745,29 @@ fn eval_4_2_of(c: &Ctx<'_>, id: &str) -> Eval {
         100.0 * worst15,
         "%",
     );
+    // Why the b's are off: the last ~100 samples the estimator remembers at 2 s do not
+    // determine them (batch LS with the same weights on the same data, and its condition
+    // number); the whole learning phase does much better.
+    let batch_mem = batch_4_4(c, id, 0.5, 2.0, 0.99);
+    let batch_all = batch_4_4(c, id, 0.5, 2.0, 1.0);
+    if let Some((th, cond)) = &batch_mem {
+        e.num(
+            "batch_lf_worst_rel",
+            "batch LS on the run's data to 2 s, weights λf = 0.99: worst error vs (4-7)",
+            100.0 * worst_vs_4_7(th),
+            "%",
+        );
+        e.num("batch_lf_condition", "  its condition number", *cond, "");
+    }
+    if let Some((th, cond)) = &batch_all {
+        e.num(
+            "batch_all_worst_rel",
+            "batch LS on all learning data [0.5, 2) s, λ = 1: worst error vs (4-7)",
+            100.0 * worst_vs_4_7(th),
+            "%",
+        );
+        e.num("batch_all_condition", "  its condition number", *cond, "");
+    }
     if let Some(l) = c.wnum(id, "theta2", "learning", "max_abs_error") {
         e.num(
             "learning_max_err",
@@ -731,12 +794,25 @@ fn eval_4_2_of(c: &Ctx<'_>, id: &str) -> Eval {
             sig(sse)
         ),
         (true, false) => format!(
-            "the steps are clean and a1..a3 are close, but at 2 s the worst estimate is {} % from (4-7), in \
-             the b-coefficients. (4-7) models link 2 alone; in our arm link 1's locked but compliant \
-             cylinder couples in, and link 2's response is fifth order with a lightly damped 56 rad/s \
-             mode (`hydrac linearize --method numeric-full`), which the third-order model (4-4) can \
-             fit only approximately; the individual b's are weakly determined by closed-loop data.",
-            sig(100.0 * worst2)
+            "the steps are clean and a1..a3 are close, but at 2 s the worst estimate is {} % from \
+             (4-7), in the b-coefficients. Link 1 is locked, so the plant's own local model is \
+             (4-7) (within 0.4 %, `hydrac linearize --method numeric-full --set \
+             lock1=1,coulomb2=0`; within 9 % from open-loop-like PRBS data). The data do not \
+             determine the b's at 2 s: with λf = 0.99 the estimator remembers ~100 samples, \
+             the settled end of the last learning step, which fix the sum of the b's (the \
+             gain) but hardly how it splits over b0, b1, b2. Batch least squares with the \
+             same weights on the same data gives {} % (condition number {}), and the \
+             initial covariance, forgotten down to a weight of ~2e-12, still moves the \
+             on-line estimate by tens of percent (a plain RLS recomputed on the log matches \
+             hydrac's U-D RLS, so the estimator is neither gated nor bounded); over the whole \
+             learning phase the same data give {} % (condition {}). Denser or richer \
+             learning set-points (tried: ±1–2° steps every 20–250 ms, ±5° steps up to \
+             1.95 s) did no better under GPC's feedback.",
+            sig(100.0 * worst2),
+            batch_mem.as_ref().map_or("?".into(), |(t, _)| sig(100.0 * worst_vs_4_7(t))),
+            batch_mem.as_ref().map_or("?".into(), |(_, k)| sig(*k)),
+            batch_all.as_ref().map_or("?".into(), |(t, _)| sig(100.0 * worst_vs_4_7(t))),
+            batch_all.as_ref().map_or("?".into(), |(_, k)| sig(*k)),
         ),
     };
     e
