@@ -10,8 +10,8 @@
 // - Link 1 is held rigidly (`lock1`, default 1; its spool is also held at 0). (4-7) is the
 //   z-transform of (4-2) = (2-16), the transfer function of a single link with the other
 //   link fixed, so the estimates can only be compared with (4-7) on that plant. Measured
-//   (open-loop-like PRBS on u2 around -60 deg, batch least squares on the log with
-//   `hydrac identify`): with link 1 locked the arm's own third-order ARX model is (4-7)
+//   (`ident-link2-prbs.rhai`: open-loop-like PRBS on u2 around -60 deg, batch least
+//   squares on the log with `hydrac identify`): with link 1 locked the arm's own third-order ARX model is (4-7)
 //   within 1 % (a) and 9 % (b); with link 1 free but hydraulically locked by its
 //   closed-centre valve (`--set lock1=0`, the compliant cylinder couples the links) it
 //   is not: b0 +98 %, b1 +82 %.

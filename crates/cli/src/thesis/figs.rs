@@ -1042,38 +1042,42 @@ fn eval_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str, what: &str
     );
     // The valve's flow limit: the 15° steps drive the spool to its 5 mm limit, so the
     // response is slew-limited and IAE ≥ Δ²/(2 v_max) whatever the controller. v_max is the
-    // peak speed of the saturating P loop (`<gpc>-slew` run, if the figure has one: the
-    // payload), else GPC's own.
+    // peak speed of the saturating P loop (the `<gpc>-slew` run, which only the payload
+    // figure has).
     let slew_id = format!("{}-slew", gpc.trim_start_matches("best-"));
-    let speeds = [w0, w1].map(|m| {
-        let (t0, t1) = (m["t0_s"].as_f64()?, m["t1_s"].as_f64()?);
-        let g = peak_speed(c, gpc, t0, t1)?;
-        let v = peak_speed(c, &slew_id, t0, t1).unwrap_or(g);
-        let d = step_size(&c.loop_view(gpc, "theta2")?, t0, t1)?;
-        Some((g, v, d * d / (2.0 * v)))
-    });
-    if let [Some((g0, v0, f0)), Some((g1, v1, f1))] = speeds {
-        e.row(
-            &format!("GPC step peak |ω2| before / with {what}"),
-            format!("{} / {} deg/s", sig(g0), sig(g1)),
-        );
-        e.num(
-            "peak_speed_before",
-            "fastest the valve allows (peak |ω2|), step before",
-            v0,
-            "deg/s",
-        );
-        e.num(
-            "peak_speed_changed",
-            &format!("fastest the valve allows, step with {what}"),
-            v1,
-            "deg/s",
-        );
-        e.row(
-            "slew floor Δ²/(2·fastest |ω2|) before / with the change",
-            format!("{} / {} deg·s", sig(f0), sig(f1)),
-        );
-        e.values.insert("slew_floor_ratio".into(), f1 / f0);
+    let spans = [w0, w1].map(|m| Some((m["t0_s"].as_f64()?, m["t1_s"].as_f64()?)));
+    if let [Some((a0, a1)), Some((b0, b1))] = spans {
+        if let (Some(g0), Some(g1)) = (peak_speed(c, gpc, a0, a1), peak_speed(c, gpc, b0, b1)) {
+            e.row(
+                &format!("GPC step peak |ω2| before / with {what}"),
+                format!("{} / {} deg/s", sig(g0), sig(g1)),
+            );
+        }
+        // Only a figure with a slew run (the payload) can say what the valve allows.
+        let floor = |t0: f64, t1: f64| {
+            let v = peak_speed(c, &slew_id, t0, t1)?;
+            let d = step_size(&c.loop_view(gpc, "theta2")?, t0, t1)?;
+            Some((v, d * d / (2.0 * v)))
+        };
+        if let (Some((v0, f0)), Some((v1, f1))) = (floor(a0, a1), floor(b0, b1)) {
+            e.num(
+                "peak_speed_before",
+                "fastest the valve allows (peak |ω2|, saturating P loop), step before",
+                v0,
+                "deg/s",
+            );
+            e.num(
+                "peak_speed_changed",
+                &format!("fastest the valve allows, step with {what}"),
+                v1,
+                "deg/s",
+            );
+            e.row(
+                "slew floor Δ²/(2·fastest |ω2|) before / with the change",
+                format!("{} / {} deg·s", sig(f0), sig(f1)),
+            );
+            e.values.insert("slew_floor_ratio".into(), f1 / f0);
+        }
     }
     if let Some(ctrl) = c.ctrl_mean_ns(gpc) {
         e.values.insert("gpc_ctrl_mean_ns".into(), ctrl);
