@@ -43,7 +43,9 @@ fn num(v: &serde_json::Value, fig: &str, key: &str) -> f64 {
 
 #[test]
 fn key_claims_hold_in_a_shortened_run() {
-    let (v, dir) = thesis("fig4-2,fig4-19,fig4-9,fig4-14,fig4-5,fig4-12,fig4-25,fig5-31");
+    let (v, dir) = thesis(
+        "fig4-2,fig4-19,fig4-9,fig4-14,fig4-4,fig4-5,fig4-6,fig4-12,fig4-13,fig4-25,fig5-31",
+    );
 
     // Fig. 4-2: no overshoot (< 2 %), no offset (< 0.1 % of the step) after learning, and
     // a1..a3 within 10 % of (4-7) at t = 2 s.
@@ -110,12 +112,17 @@ fn key_claims_hold_in_a_shortened_run() {
     assert!(num(&v, "fig4-14", "theta1_sse_pct") < 0.1);
     assert!(num(&v, "fig4-14", "theta2_sse_pct") < 0.1);
 
-    // Fig. 4-5: Nu = 4 rises faster (10-90 %) and overshoots more than the standard (4-8).
-    assert_eq!(
-        v["figures"]["fig4-5"]["verdict"], "reproduced",
-        "{}",
-        v["figures"]["fig4-5"]
-    );
+    // Table 4-3 (Figs. 4-4 .. 4-6): N2 = 20 rises faster (10-90 %) and overshoots, N2 = 80
+    // is slower; Nu = 4 rises faster and overshoots; lambda_c = 20000 overshoots (>= 2 %
+    // and more than the standard (4-8)).
+    for fig in ["fig4-4", "fig4-5", "fig4-6"] {
+        assert_eq!(
+            v["figures"][fig]["verdict"], "reproduced",
+            "{fig}: {}",
+            v["figures"][fig]
+        );
+    }
+    assert!(num(&v, "fig4-5", "fig4-5-nu-4_overshoot_pct") >= 2.0);
 
     // Figs. 4-12 vs 4-22: GPC's ramp error is under 1 % of MVC's.
     assert!(
@@ -124,6 +131,14 @@ fn key_claims_hold_in_a_shortened_run() {
         v["figures"]["fig4-12"]
     );
     assert_eq!(v["figures"]["fig4-12"]["verdict"], "reproduced");
+
+    // Figs. 4-13 vs 4-23: GPC's max error on the cosine is below MVC's and below 0.2 deg.
+    let g = num(&v, "fig4-13", "gpc_cos_max_err");
+    assert!(
+        g < 0.2 && g < num(&v, "fig4-13", "mvc_cos_max_err"),
+        "{}",
+        v["figures"]["fig4-13"]
+    );
 
     // Figs. 4-16 vs 4-25: the MIMO GPC's RMS tip error on the square is below the SISO pair's.
     let mimo = num(&v, "fig4-25", "mimo_rms_mm");
