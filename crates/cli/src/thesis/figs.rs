@@ -70,11 +70,27 @@ pub fn runs() -> Vec<RunDef> {
             &[("lambda_f", "0.95")],
             4.0,
         ),
-        // Beyond the thesis: hydrac's best joint tuning, N2 = 60 (the thesis' own link-1
-        // horizon (4-9b)) on link 2.
-        r("best-fig4-2", "fig4-2.rhai", &[("n2", "60")], 4.0),
-        r("best-fig4-9", "fig4-9.rhai", &[("n2", "60")], 8.0),
-        r("best-fig4-10", "fig4-10.rhai", &[("n2", "60")], 8.0),
+        // Beyond the thesis: hydrac's best joint tuning on link 2, N2 = 60 (the thesis' own
+        // link-1 horizon (4-9b)) and λc = 500 (the best of a sweep of 8 settings around it
+        // on fig4-2, also the better one on fig4-9 and fig4-10).
+        r(
+            "best-fig4-2",
+            "fig4-2.rhai",
+            &[("n2", "60"), ("lambda_c", "500.0")],
+            4.0,
+        ),
+        r(
+            "best-fig4-9",
+            "fig4-9.rhai",
+            &[("n2", "60"), ("lambda_c", "500.0")],
+            8.0,
+        ),
+        r(
+            "best-fig4-10",
+            "fig4-10.rhai",
+            &[("n2", "60"), ("lambda_c", "500.0")],
+            8.0,
+        ),
         r(
             "best-fig4-14",
             "fig4-14.rhai",
@@ -348,44 +364,49 @@ pub fn figures() -> Vec<Figure> {
         ),
         Figure {
             id: "best-fig4-2",
-            title: "Beyond the thesis: fig4-2 with N2 = 60",
+            title: "Beyond the thesis: fig4-2 with N2 = 60, λc = 500",
             short: "as fig4-2, hydrac's tuning",
-            claim: "Not a thesis claim: Fig. 4-2's criteria with N2 = 60 instead of 40.",
-            setting: "`fig4-2.rhai --set n2=60`.",
+            claim: "Not a thesis claim: Fig. 4-2's criteria with N2 = 60 and λc = 500 instead of \
+                    40 and 1000. The margin on the b-estimates is narrow: they are weakly \
+                    determined at 2 s (see fig4-2); neighbouring tunings measured at 2 s: \
+                    λc = 400 → 6.6 %, 600 → 11 %, N2 = 55 → 17 %, N2 = 65 → 38 % worst.",
+            setting: "`fig4-2.rhai --set n2=60 --set lambda_c=500`.",
             runs: &["best-fig4-2"],
             eval: |c| eval_4_2_of(c, "best-fig4-2"),
-            plot: |c, p, _| plot_compare(c, p, "fig4-2 with N2 = 60", &[("best-fig4-2", "theta2", "GPC N2=60")]),
+            plot: |c, p, _| plot_compare(c, p, "fig4-2 with N2 = 60, lambda_c = 500", &[("best-fig4-2", "theta2", "GPC N2=60")]),
         },
         Figure {
             id: "best-fig4-9",
-            title: "Beyond the thesis: the payload change with N2 = 60",
+            title: "Beyond the thesis: the payload change with N2 = 60, λc = 500",
             short: "as fig4-9, hydrac's tuning",
-            claim: "Not a thesis claim: Fig. 4-9's criteria with N2 = 60 (MVC as in Fig. 4-20).",
-            setting: "`fig4-9.rhai --set n2=60` vs `fig4-20.rhai`.",
+            claim: "Not a thesis claim: Fig. 4-9's criteria with N2 = 60, λc = 500 (MVC as in \
+                    Fig. 4-20).",
+            setting: "`fig4-9.rhai --set n2=60 --set lambda_c=500` vs `fig4-20.rhai`.",
             runs: &["best-fig4-9", "fig4-20", "fig4-9-slew"],
             eval: |c| eval_change(c, "best-fig4-9", "fig4-20", "step loaded", "40 kg"),
             plot: |c, p, _| {
                 plot_compare(
                     c,
                     p,
-                    "payload change, GPC N2 = 60 vs MVC",
+                    "payload change, GPC N2 = 60, lambda_c = 500 vs MVC",
                     &[("best-fig4-9", "theta2", "GPC N2=60"), ("fig4-20", "theta2", "MVC")],
                 )
             },
         },
         Figure {
             id: "best-fig4-10",
-            title: "Beyond the thesis: the compliance changes with N2 = 60",
+            title: "Beyond the thesis: the compliance changes with N2 = 60, λc = 500",
             short: "as fig4-10, hydrac's tuning",
-            claim: "Not a thesis claim: Fig. 4-10's criteria with N2 = 60 (MVC as in Fig. 4-21).",
-            setting: "`fig4-10.rhai --set n2=60` vs `fig4-21.rhai`.",
+            claim: "Not a thesis claim: Fig. 4-10's criteria with N2 = 60, λc = 500 (MVC as in \
+                    Fig. 4-21).",
+            setting: "`fig4-10.rhai --set n2=60 --set lambda_c=500` vs `fig4-21.rhai`.",
             runs: &["best-fig4-10", "fig4-21"],
             eval: |c| eval_change(c, "best-fig4-10", "fig4-21", "step soft", "C2 = 4.4e-11"),
             plot: |c, p, _| {
                 plot_compare(
                     c,
                     p,
-                    "compliance changes, GPC N2 = 60 vs MVC",
+                    "compliance changes, GPC N2 = 60, lambda_c = 500 vs MVC",
                     &[("best-fig4-10", "theta2", "GPC N2=60"), ("fig4-21", "theta2", "MVC")],
                 )
             },
