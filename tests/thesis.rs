@@ -44,7 +44,7 @@ fn num(v: &serde_json::Value, fig: &str, key: &str) -> f64 {
 #[test]
 fn key_claims_hold_in_a_shortened_run() {
     let (v, dir) = thesis(
-        "fig4-2,fig4-19,fig4-9,fig4-14,fig4-4,fig4-5,fig4-6,fig4-12,fig4-13,fig4-25,fig5-31",
+        "fig4-2,best-fig4-2,fig4-19,fig4-9,fig4-14,fig4-4,fig4-5,fig4-6,fig4-12,fig4-13,fig4-25,fig5-31",
     );
 
     // Fig. 4-2: no overshoot (< 2 %), no offset (< 0.1 % of the step) after learning, and
@@ -79,6 +79,16 @@ fn key_claims_hold_in_a_shortened_run() {
         "{}",
         v["figures"]["fig4-2"]
     );
+
+    // Beyond the thesis (N2 = 60, lambda_c = 500): every estimate a1..b2 within 10 % of
+    // (4-7) at 2 s (7.0 % measured), and the fig4-2 step bounds.
+    assert!(
+        num(&v, "best-fig4-2", "est_worst_rel_2s") < 10.0,
+        "{}",
+        v["figures"]["best-fig4-2"]
+    );
+    assert!(num(&v, "best-fig4-2", "overshoot_pct") < 2.0);
+    assert!(num(&v, "best-fig4-2", "sse_pct") < 0.1);
 
     // Fig. 4-19: MVC steps without overshoot and settles more slowly than GPC.
     assert!(num(&v, "fig4-19", "mvc_overshoot_pct") < 2.0);
