@@ -1062,7 +1062,8 @@ fn eval_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str, what: &str
         "%",
     );
     // The valve's flow limit: the 15° steps drive the spool to its 5 mm limit, so the
-    // response is slew-limited and IAE ≥ Δ²/(2 v_max) whatever the controller. v_max is the
+    // response is slew-limited: IAE ≥ Δ²/(2 v_max) for any response that starts at the step
+    // (GPC's preview may start it a little earlier). v_max is the
     // peak speed of the saturating P loop (the `<gpc>-slew` run, which only the payload
     // figure has).
     let slew_id = format!("{}-slew", gpc.trim_start_matches("best-"));
@@ -1098,6 +1099,7 @@ fn eval_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str, what: &str
                 format!("{} / {} deg·s", sig(f0), sig(f1)),
             );
             e.values.insert("slew_floor_ratio".into(), f1 / f0);
+            e.values.insert("slew_floor_changed".into(), f1);
         }
     }
     if let Some(ctrl) = c.ctrl_mean_ns(gpc) {
@@ -1115,14 +1117,20 @@ fn eval_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str, what: &str
     } else {
         format!(" ({})", notes.join("; "))
     };
-    let slew = match e.values.get("slew_floor_ratio") {
-        Some(r) if *r > AS_GOOD_IAE_RATIO => format!(
-            " The valve's flow limit alone forces a ratio of at least {r:.2}: the spool saturates \
-             on these steps, and with it held at its limit the arm reaches only {} deg/s with \
-             the change against {} deg/s before, so no controller could keep the IAE within \
-             {AS_GOOD_IAE_RATIO}× on 15° steps.",
+    // The changed step cannot beat its slew floor: if that floor is already above the bound
+    // set by the step before the change, the valve, not the controller, fails the bound.
+    let slew = match e.values.get("slew_floor_changed") {
+        Some(f1) if *f1 > AS_GOOD_IAE_RATIO * iae0 => format!(
+            " The valve's flow limit accounts for this: the spool saturates on these steps, and \
+             with it held at its limit the arm reaches only {} deg/s with the change against {} \
+             deg/s before, so a step that starts at the set-point change has an IAE of at \
+             least {} deg·s (Δ²/(2·v)) with the change, already above {AS_GOOD_IAE_RATIO}× the \
+             {} deg·s of GPC's step before it (GPC's preview lets it start up to N2 samples \
+             early, which this bound ignores).",
             sig(e.values["peak_speed_changed"]),
-            sig(e.values["peak_speed_before"])
+            sig(e.values["peak_speed_before"]),
+            sig(*f1),
+            sig(iae0)
         ),
         _ => String::new(),
     };
