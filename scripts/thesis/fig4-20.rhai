@@ -24,9 +24,10 @@ seed(1);
 // MVC holds its command until the run faults.
 // Fair tuning (checked, one setting changed at a time around (4-14), payload and
 // compliance runs): lambda_f 0.98 / 0.99 / 0.995, lambda_r 1e-4 / 3e-4 / 1e-3, c 0.3 / 0.5
-// / 0.7. For the payload change (4-14) gives the lowest IAE summed over the change windows
-// (1.13 deg s; the others 1.21 .. 36); with the soft line every setting either faults
-// (b0 changes sign) or overshoots the step with the soft line by 84 .. 110 %.
+// / 0.7. For the payload change (4-14) gives the lowest IAE summed over the two windows at
+// rest after the changes (1.13 deg s; the others 1.21 .. 36, and lambda_r = 1e-4 faults);
+// with the soft line every setting either faults (b0 changes sign) or overshoots the step
+// with the soft line by 90 .. 110 %.
 let c = param("c", 0.5);
 let lambda_r = param("lambda_r", 0.0003);
 let lambda_f = param("lambda_f", 0.98);
