@@ -4,7 +4,8 @@
 //! or the controllers moves these numbers and fails the test.
 //!
 //! Claims the report marks "worse" (e.g. Fig. 4-3's b-estimates within 10 % of (4-7)) are
-//! not asserted; the a-coefficients, which hydrac does reproduce, are.
+//! not asserted; the a-coefficients, which hydrac does reproduce, are, and so is the
+//! measurement that explains the b's (batch least squares on the whole learning phase).
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -42,7 +43,9 @@ fn num(v: &serde_json::Value, fig: &str, key: &str) -> f64 {
 
 #[test]
 fn key_claims_hold_in_a_shortened_run() {
-    let (v, dir) = thesis("fig4-2,fig4-9,fig4-12,fig4-25,fig5-31");
+    let (v, dir) = thesis(
+        "fig4-2,best-fig4-2,fig4-19,fig4-9,fig4-14,fig4-4,fig4-5,fig4-6,fig4-12,fig4-13,fig4-25,fig5-31",
+    );
 
     // Fig. 4-2: no overshoot (< 2 %), no offset (< 0.1 % of the step) after learning, and
     // a1..a3 within 10 % of (4-7) at t = 2 s.
@@ -62,12 +65,74 @@ fn key_claims_hold_in_a_shortened_run() {
         v["figures"]["fig4-2"]
     );
 
-    // Fig. 4-9 vs 4-20: GPC's IAE over the payload change at 4 s is below MVC's, and GPC's
-    // step with 40 kg does not overshoot.
+    // With link 1 locked the plant's own third-order model is (4-7): batch least squares
+    // on the run's whole learning phase [0.5, 2) s lands within 15 % of it (11 % measured),
+    // while the ~100 samples a forgetting factor of 0.99 keeps at 2 s are far worse
+    // conditioned (condition number above 10x that of the whole phase).
+    assert!(
+        num(&v, "fig4-2", "batch_all_worst_rel") < 15.0,
+        "{}",
+        v["figures"]["fig4-2"]
+    );
+    assert!(
+        num(&v, "fig4-2", "batch_lf_condition") > 10.0 * num(&v, "fig4-2", "batch_all_condition"),
+        "{}",
+        v["figures"]["fig4-2"]
+    );
+
+    // Beyond the thesis (N2 = 60, lambda_c = 500): every estimate a1..b2 within 10 % of
+    // (4-7) at 2 s (7.0 % measured), and the fig4-2 step bounds.
+    assert!(
+        num(&v, "best-fig4-2", "est_worst_rel_2s") < 10.0,
+        "{}",
+        v["figures"]["best-fig4-2"]
+    );
+    assert!(num(&v, "best-fig4-2", "overshoot_pct") < 2.0);
+    assert!(num(&v, "best-fig4-2", "sse_pct") < 0.1);
+
+    // Fig. 4-19: MVC steps without overshoot and settles more slowly than GPC.
+    assert!(num(&v, "fig4-19", "mvc_overshoot_pct") < 2.0);
+    assert!(
+        num(&v, "fig4-19", "mvc_settle_s") > num(&v, "fig4-19", "gpc_settle_s"),
+        "{}",
+        v["figures"]["fig4-19"]
+    );
+
+    // Fig. 4-9 vs 4-20: GPC's IAE over the payload change period from 4 s (the change at
+    // rest and the two steps after it) is below MVC's, and so is the IAE at rest alone;
+    // GPC's step with 40 kg does not overshoot.
+    let g = num(&v, "fig4-9", "gpc_iae_period_4_s");
+    let m = num(&v, "fig4-9", "mvc_iae_period_4_s");
+    assert!(g < m, "GPC IAE {g} not below MVC IAE {m}");
     let g = num(&v, "fig4-9", "gpc_iae_change_4_s");
     let m = num(&v, "fig4-9", "mvc_iae_change_4_s");
     assert!(g < m, "GPC IAE {g} not below MVC IAE {m}");
     assert!(num(&v, "fig4-9", "gpc_step_overshoot_changed") < 2.0);
+    // The loaded step is slower because of the valve: held at the spool limit the arm is
+    // at least 25 % slower with 40 kg (206.6 vs 315.9 deg/s measured).
+    assert!(
+        num(&v, "fig4-9", "peak_speed_changed") < 0.75 * num(&v, "fig4-9", "peak_speed_before"),
+        "{}",
+        v["figures"]["fig4-9"]
+    );
+
+    // Fig. 4-14: with both links under SISO GPC, link 2 steps without overshoot and both
+    // links without offset (link 1's overshoot and the coupling are "worse" in the report).
+    assert!(num(&v, "fig4-14", "theta2_overshoot_pct") < 2.0);
+    assert!(num(&v, "fig4-14", "theta1_sse_pct") < 0.1);
+    assert!(num(&v, "fig4-14", "theta2_sse_pct") < 0.1);
+
+    // Table 4-3 (Figs. 4-4 .. 4-6): N2 = 20 rises faster (10-90 %) and overshoots, N2 = 80
+    // is slower; Nu = 4 rises faster and overshoots; lambda_c = 20000 overshoots (>= 2 %
+    // and more than the standard (4-8)).
+    for fig in ["fig4-4", "fig4-5", "fig4-6"] {
+        assert_eq!(
+            v["figures"][fig]["verdict"], "reproduced",
+            "{fig}: {}",
+            v["figures"][fig]
+        );
+    }
+    assert!(num(&v, "fig4-5", "fig4-5-nu-4_overshoot_pct") >= 2.0);
 
     // Figs. 4-12 vs 4-22: GPC's ramp error is under 1 % of MVC's.
     assert!(
@@ -76,6 +141,14 @@ fn key_claims_hold_in_a_shortened_run() {
         v["figures"]["fig4-12"]
     );
     assert_eq!(v["figures"]["fig4-12"]["verdict"], "reproduced");
+
+    // Figs. 4-13 vs 4-23: GPC's max error on the cosine is below MVC's and below 0.2 deg.
+    let g = num(&v, "fig4-13", "gpc_cos_max_err");
+    assert!(
+        g < 0.2 && g < num(&v, "fig4-13", "mvc_cos_max_err"),
+        "{}",
+        v["figures"]["fig4-13"]
+    );
 
     // Figs. 4-16 vs 4-25: the MIMO GPC's RMS tip error on the square is below the SISO pair's.
     let mimo = num(&v, "fig4-25", "mimo_rms_mm");
@@ -105,7 +178,7 @@ fn key_claims_hold_in_a_shortened_run() {
         );
     }
     // One small plot per figure.
-    for fig in ["fig4-2", "fig4-9", "fig4-12", "fig5-31"] {
+    for fig in ["fig4-2", "fig4-9", "fig4-14", "fig4-12", "fig5-31"] {
         let png = dir.path().join("plots").join(format!("{fig}.png"));
         let len = std::fs::metadata(&png).map(|m| m.len()).unwrap_or(0);
         assert!(

@@ -432,7 +432,10 @@ pub fn notes() -> &'static str {
      - **The plant.** Link 1 has no control effort in the single-link runs: its closed-centre \
      valve locks the cylinder, whose compliant lines make link 2's response fifth order with a \
      lightly damped 56 rad/s mode (`hydrac linearize --method numeric-full`), not the \
-     third-order (4-5). There is no sensor noise. Coulomb friction (not given in the thesis) \
+     third-order (4-5). Figs. 4-2 and 4-19 hold link 1 rigidly instead (`lock1`), the \
+     single-link plant (2-16) whose model (4-7) the estimates are checked against; there \
+     the arm's own local model is (4-7) within 0.4 % (`hydrac linearize --method \
+     numeric-full --set lock1=1,coulomb2=0`). There is no sensor noise. Coulomb friction (not given in the thesis) \
      is 50 N per cylinder, a parameter of every script (`--set coulomb_n=...`).\n\
      - **Trajectories, step sizes and the start of Fig. 5-31** are ours where the text gives \
      none; each script documents its choices.\n\
@@ -444,10 +447,9 @@ pub fn notes() -> &'static str {
      P0 = 1e7 I with the thesis' regularization (3-22), caps c_i = P0: with P0 = 1000 the \
      b's (hundreds of N per m of spool) learn too slowly, and without the caps the \
      covariance winds up while a force is held.\n\
-     - **Not yet scripted:** Fig. 4-14 (both links stepped together), and Fig. 5-18 (MVC \
-     with 2.5 times larger set-points; the text makes no claim about it). They are absent \
-     from this report \
-     rather than reported without evidence.\n\n"
+     - **Not yet scripted:** Fig. 5-18 (MVC with 2.5 times larger set-points; the text makes \
+     no claim about it). It is absent from this report rather than reported without \
+     evidence.\n\n"
 }
 
 /// The note on the machine and the build, for the report's end.
