@@ -11,28 +11,57 @@
 //! also as a JSON-schema `const`) and the estimator labels are written in the *first*
 //! `/estimator/<name>` message only. Only `/timing` carries wall-clock measurements, so
 //! two runs with the same seed produce identical messages on every other topic.
+//!
+//! **Writer thread.** By default ([`RunLogConfig::background`]) the control loop only
+//! copies each sample's numbers into a preallocated block (a fixed-size row per sample,
+//! no allocation); full blocks go through a bounded channel to a writer thread that
+//! formats the JSON, writes the MCAP records and hands the block back for reuse. On two
+//! cores this overlaps logging with simulation. The queue is bounded (at most
+//! [`RunLogConfig::blocks`] blocks in flight), so a slow disk slows the run down instead of
+//! growing memory. Messages are written in sample order, so the file is byte-identical to
+//! an inline run's apart from `/timing`. [`Recorder::finish`] (also called by the runner
+//! after a fault or Ctrl-C) hands over the partial block, waits for the thread to drain
+//! the queue and finish the file, and reports any write error the thread met; a write
+//! error on the thread makes the next hand-off fail, which stops the run.
 
 use std::fmt::Write as _;
 use std::path::Path;
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::thread::JoinHandle;
+use std::time::Instant;
 
 use anyhow::Context as _;
 use hydrac_io::record::{ChannelId, McapRecorder as IoRecorder, RecordCompression, RecorderConfig};
 
-use crate::runner::{Layout, Recorder, Sample};
+use crate::runner::{thread_cpu_ns, Layout, OffloadStats, Recorder, Sample};
 
-/// Writes a run to an MCAP file through the io crate's recorder (which closes and flushes
-/// a chunk every second of log time, so even a killed run leaves a readable prefix).
-pub struct McapRecorder {
-    writer: Option<IoRecorder>,
-    buf: String,
-    ch_loops: Vec<ChannelId>,
-    ch_actuator: Option<ChannelId>,
-    ch_plant: Option<ChannelId>,
-    ch_estimators: Vec<ChannelId>,
-    ch_timing: Option<ChannelId>,
-    layout: Option<Layout>,
-    labels_json: Vec<String>,
-    plant_keys: Vec<String>,
+/// How a run's log is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunLogConfig {
+    /// Chunk compression.
+    pub compression: RecordCompression,
+    /// Format and write on a writer thread (see the module docs); `false` writes inline
+    /// on the control thread.
+    pub background: bool,
+    /// Samples per block handed to the writer thread.
+    pub block_samples: usize,
+    /// Blocks in flight (the bound of the queue, including the one being filled).
+    pub blocks: usize,
+}
+
+impl Default for RunLogConfig {
+    /// No compression, writer thread, 8 blocks of 256 samples.
+    fn default() -> Self {
+        // No compression: on the 1 kHz MIMO scenario LZ4 cost more CPU than all the rest
+        // of the writer (mcap feeds the compressor one small write per record field) for
+        // a file only 43 % smaller; see BENCHMARKS.md, "A whole scenario".
+        RunLogConfig {
+            compression: RecordCompression::None,
+            background: true,
+            block_samples: 256,
+            blocks: 8,
+        }
+    }
 }
 
 fn json_str(out: &mut String, s: &str) {
@@ -76,58 +105,160 @@ fn unit_of(signal: &str) -> &'static str {
     }
 }
 
-impl McapRecorder {
-    /// Creates the file (truncating it).
-    pub fn create(path: &Path) -> anyhow::Result<Self> {
-        // LZ4 rather than the default zstd: zstd took a quarter of a 1 kHz MIMO run's
-        // time under `perf`; LZ4 is read by Foxglove and the Python `mcap` package alike.
-        let config = RecorderConfig {
-            compression: RecordCompression::Lz4,
-            ..RecorderConfig::default()
-        };
-        let writer = IoRecorder::create(path, &config)
-            .with_context(|| format!("cannot start the MCAP log {}", path.display()))?;
-        Ok(McapRecorder {
-            writer: Some(writer),
-            buf: String::with_capacity(4096),
-            ch_loops: Vec::new(),
-            ch_actuator: None,
-            ch_plant: None,
-            ch_estimators: Vec::new(),
-            ch_timing: None,
-            layout: None,
-            labels_json: Vec::new(),
-            plant_keys: Vec::new(),
-        })
+/// The sizes of one sample's slices, fixed by the [`Layout`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Dims {
+    plant: usize,
+    loops: usize,
+    u: usize,
+    theta: usize,
+}
+
+impl Dims {
+    fn of(layout: &Layout) -> Dims {
+        Dims {
+            plant: layout.signal_names.len(),
+            loops: layout.loop_signals.len(),
+            u: layout.input_names.len(),
+            theta: layout
+                .estimators
+                .iter()
+                .map(|e| e.offset + e.labels.len())
+                .max()
+                .unwrap_or(0),
+        }
     }
 
-    fn channel(
-        &mut self,
-        topic: &str,
-        schema_name: &str,
-        schema: &str,
-    ) -> anyhow::Result<ChannelId> {
-        let schema: serde_json::Value = serde_json::from_str(schema)
-            .with_context(|| format!("internal: bad JSON schema for {topic}"))?;
-        let w = self
-            .writer
-            .as_mut()
-            .ok_or_else(|| anyhow::anyhow!("the MCAP log is already finished"))?;
-        Ok(w.add_channel(topic, schema_name, &schema)?)
+    /// f64 values per sample in a [`Block`].
+    fn stride(&self) -> usize {
+        self.plant + 3 * self.loops + self.u + self.theta
     }
 
-    fn put(&mut self, channel: Option<ChannelId>, t_ns: u64) -> anyhow::Result<()> {
-        let (Some(w), Some(c)) = (self.writer.as_mut(), channel) else {
-            anyhow::bail!("the MCAP log is not started or already finished");
+    fn check(&self, s: &Sample<'_>) -> anyhow::Result<()> {
+        let got = Dims {
+            plant: s.plant.len(),
+            loops: s.loops.len(),
+            u: s.u.len(),
+            theta: s.theta.len(),
         };
-        w.write_bytes(c, t_ns, self.buf.as_bytes())?;
+        if got != *self {
+            anyhow::bail!(
+                "internal: sample {} has slices {got:?}, the log layout expects {self:?}",
+                s.k
+            );
+        }
         Ok(())
     }
 }
 
-impl Recorder for McapRecorder {
-    fn start(&mut self, layout: &Layout) -> anyhow::Result<()> {
+/// One sample as the writer sees it: the [`Sample`] fields, with the loop rows flattened.
+#[derive(Clone, Copy)]
+struct Row<'a> {
+    k: u64,
+    t_ns: u64,
+    controller_ns: u64,
+    plant: &'a [f64],
+    loops: &'a [f64],
+    u: &'a [f64],
+    theta: &'a [f64],
+}
+
+impl<'a> Row<'a> {
+    fn of(s: &Sample<'a>) -> Row<'a> {
+        Row {
+            k: s.k,
+            t_ns: s.t_ns,
+            controller_ns: s.controller_ns,
+            plant: s.plant,
+            loops: s.loops.as_flattened(),
+            u: s.u,
+            theta: s.theta,
+        }
+    }
+}
+
+/// Samples copied for the writer thread: per sample `[k, t_ns, controller_ns]` and one
+/// row of [`Dims::stride`] values (plant, loops, u, theta).
+struct Block {
+    meta: Vec<[u64; 3]>,
+    values: Vec<f64>,
+}
+
+impl Block {
+    fn new(samples: usize, dims: Dims) -> Block {
+        Block {
+            meta: Vec::with_capacity(samples),
+            values: Vec::with_capacity(samples * dims.stride()),
+        }
+    }
+
+    /// Copies `s` in; never allocates while fewer than the block's capacity are held.
+    fn push(&mut self, s: &Sample<'_>) {
+        self.meta.push([s.k, s.t_ns, s.controller_ns]);
+        self.values.extend_from_slice(s.plant);
+        self.values.extend_from_slice(s.loops.as_flattened());
+        self.values.extend_from_slice(s.u);
+        self.values.extend_from_slice(s.theta);
+    }
+
+    fn len(&self) -> usize {
+        self.meta.len()
+    }
+
+    fn clear(&mut self) {
+        self.meta.clear();
+        self.values.clear();
+    }
+
+    fn row(&self, i: usize, d: Dims) -> Row<'_> {
+        let [k, t_ns, controller_ns] = self.meta[i];
+        let v = &self.values[i * d.stride()..(i + 1) * d.stride()];
+        let (plant, v) = v.split_at(d.plant);
+        let (loops, v) = v.split_at(3 * d.loops);
+        let (u, theta) = v.split_at(d.u);
+        Row {
+            k,
+            t_ns,
+            controller_ns,
+            plant,
+            loops,
+            u,
+            theta,
+        }
+    }
+}
+
+/// Formats samples as the design.md topics and writes them: the work that runs on the
+/// writer thread (or inline).
+struct MessageWriter {
+    out: IoRecorder,
+    buf: String,
+    ch_loops: Vec<ChannelId>,
+    ch_actuator: ChannelId,
+    ch_plant: ChannelId,
+    ch_timing: ChannelId,
+    /// Per estimator: channel, offset in theta, length, labels as a JSON array.
+    estimators: Vec<(ChannelId, usize, usize, String)>,
+    /// Per logged plant signal: its index in the plant slice and its `"name":` key.
+    plant_keys: Vec<(usize, String)>,
+}
+
+fn channel(
+    out: &mut IoRecorder,
+    topic: &str,
+    schema_name: &str,
+    schema: &str,
+) -> anyhow::Result<ChannelId> {
+    let schema: serde_json::Value = serde_json::from_str(schema)
+        .with_context(|| format!("internal: bad JSON schema for {topic}"))?;
+    Ok(out.add_channel(topic, schema_name, &schema)?)
+}
+
+impl MessageWriter {
+    /// Registers every topic's channel and schema.
+    fn start(mut out: IoRecorder, layout: &Layout) -> anyhow::Result<MessageWriter> {
         let num = r#"{"type":"number"}"#;
+        let mut ch_loops = Vec::new();
         for s in &layout.loop_signals {
             let schema = format!(
                 r#"{{"type":"object","title":"loop {s}","description":"set-point, measurement and error (set-point minus measurement) of the controlled signal {s}, in {}","properties":{{"setpoint":{num},"measured":{num},"error":{num}}},"required":["setpoint","measured","error"]}}"#,
@@ -136,8 +267,12 @@ impl Recorder for McapRecorder {
                     u => u,
                 }
             );
-            let c = self.channel(&format!("/loop/{s}"), "hydrac.Loop", &schema)?;
-            self.ch_loops.push(c);
+            ch_loops.push(channel(
+                &mut out,
+                &format!("/loop/{s}"),
+                "hydrac.Loop",
+                &schema,
+            )?);
         }
         let mut names = String::new();
         for (i, n) in layout.input_names.iter().enumerate() {
@@ -151,9 +286,9 @@ impl Recorder for McapRecorder {
             unit = layout.input_unit,
             n = layout.input_names.len()
         );
-        self.ch_actuator = Some(self.channel("/actuator", "hydrac.Actuator", &schema)?);
+        let ch_actuator = channel(&mut out, "/actuator", "hydrac.Actuator", &schema)?;
         let mut props = String::new();
-        self.plant_keys.clear();
+        let mut plant_keys = Vec::new();
         for (i, &si) in layout.record_signals.iter().enumerate() {
             let name = layout.signal_names[si];
             if i > 0 {
@@ -166,15 +301,19 @@ impl Recorder for McapRecorder {
                 unit_of(name)
             );
             let mut key = String::new();
+            if i > 0 {
+                key.push(',');
+            }
             json_str(&mut key, name);
             key.push(':');
-            self.plant_keys.push(key);
+            plant_keys.push((si, key));
         }
         let schema = format!(
             r#"{{"type":"object","title":"plant {}","description":"measured plant signals: angles in degrees, positions in metres, forces in newtons, pressures in pascals","properties":{{{props}}}}}"#,
             layout.plant_name
         );
-        self.ch_plant = Some(self.channel("/plant", "hydrac.Plant", &schema)?);
+        let ch_plant = channel(&mut out, "/plant", "hydrac.Plant", &schema)?;
+        let mut estimators = Vec::new();
         for e in &layout.estimators {
             let mut labels = String::from("[");
             for (i, l) in e.labels.iter().enumerate() {
@@ -188,92 +327,309 @@ impl Recorder for McapRecorder {
                 r#"{{"type":"object","title":"estimator {name}","description":"on-line model estimates; theta[i] is the parameter labels[i]; labels are written in the first message only and fixed by this schema","properties":{{"theta":{{"type":"array","items":{num}}},"labels":{{"type":"array","items":{{"type":"string"}},"const":{labels}}}}},"required":["theta"]}}"#,
                 name = e.name
             );
-            let c = self.channel(
+            let c = channel(
+                &mut out,
                 &format!("/estimator/{}", e.name),
                 "hydrac.Estimator",
                 &schema,
             )?;
-            self.ch_estimators.push(c);
-            self.labels_json.push(labels);
+            estimators.push((c, e.offset, e.labels.len(), labels));
         }
         let schema = r#"{"type":"object","title":"timing","description":"wall-clock compute time of the control steps of this sample, ns (the only non-deterministic topic)","properties":{"controller_ns":{"type":"integer","minimum":0}},"required":["controller_ns"]}"#;
-        self.ch_timing = Some(self.channel("/timing", "hydrac.Timing", schema)?);
-        self.layout = Some(layout.clone());
+        let ch_timing = channel(&mut out, "/timing", "hydrac.Timing", schema)?;
+        Ok(MessageWriter {
+            out,
+            buf: String::with_capacity(4096),
+            ch_loops,
+            ch_actuator,
+            ch_plant,
+            ch_timing,
+            estimators,
+            plant_keys,
+        })
+    }
+
+    fn put(&mut self, channel: ChannelId, t_ns: u64) -> anyhow::Result<()> {
+        self.out.write_bytes(channel, t_ns, self.buf.as_bytes())?;
         Ok(())
     }
 
-    fn record(&mut self, s: &Sample<'_>) -> anyhow::Result<()> {
-        let layout = self
-            .layout
-            .take()
-            .ok_or_else(|| anyhow::anyhow!("record before start"))?;
-        let r = (|| -> anyhow::Result<()> {
-            for (i, row) in s.loops.iter().enumerate() {
-                self.buf.clear();
-                self.buf.push_str("{\"setpoint\":");
-                json_num(&mut self.buf, row[0]);
-                self.buf.push_str(",\"measured\":");
-                json_num(&mut self.buf, row[1]);
-                self.buf.push_str(",\"error\":");
-                json_num(&mut self.buf, row[2]);
-                self.buf.push('}');
-                self.put(Some(self.ch_loops[i]), s.t_ns)?;
-            }
+    /// Writes one sample's messages.
+    fn write(&mut self, r: &Row<'_>) -> anyhow::Result<()> {
+        for (i, row) in r.loops.chunks_exact(3).enumerate() {
             self.buf.clear();
-            self.buf.push_str("{\"u\":[");
-            for (i, &v) in s.u.iter().enumerate() {
+            self.buf.push_str("{\"setpoint\":");
+            json_num(&mut self.buf, row[0]);
+            self.buf.push_str(",\"measured\":");
+            json_num(&mut self.buf, row[1]);
+            self.buf.push_str(",\"error\":");
+            json_num(&mut self.buf, row[2]);
+            self.buf.push('}');
+            self.put(self.ch_loops[i], r.t_ns)?;
+        }
+        self.buf.clear();
+        self.buf.push_str("{\"u\":[");
+        for (i, &v) in r.u.iter().enumerate() {
+            if i > 0 {
+                self.buf.push(',');
+            }
+            json_num(&mut self.buf, v);
+        }
+        self.buf.push_str("]}");
+        self.put(self.ch_actuator, r.t_ns)?;
+        self.buf.clear();
+        self.buf.push('{');
+        for (si, key) in &self.plant_keys {
+            self.buf.push_str(key);
+            json_num(&mut self.buf, r.plant[*si]);
+        }
+        self.buf.push('}');
+        self.put(self.ch_plant, r.t_ns)?;
+        for ei in 0..self.estimators.len() {
+            let (c, offset, len, _) = self.estimators[ei];
+            self.buf.clear();
+            self.buf.push_str("{\"theta\":[");
+            for (i, &v) in r.theta[offset..offset + len].iter().enumerate() {
                 if i > 0 {
                     self.buf.push(',');
                 }
                 json_num(&mut self.buf, v);
             }
-            self.buf.push_str("]}");
-            self.put(self.ch_actuator, s.t_ns)?;
-            self.buf.clear();
-            self.buf.push('{');
-            for (i, &si) in layout.record_signals.iter().enumerate() {
-                if i > 0 {
-                    self.buf.push(',');
-                }
-                self.buf.push_str(&self.plant_keys[i]);
-                json_num(&mut self.buf, s.plant[si]);
+            self.buf.push(']');
+            if r.k == 0 {
+                self.buf.push_str(",\"labels\":");
+                self.buf.push_str(&self.estimators[ei].3);
             }
             self.buf.push('}');
-            self.put(self.ch_plant, s.t_ns)?;
-            for (ei, e) in layout.estimators.iter().enumerate() {
-                self.buf.clear();
-                self.buf.push_str("{\"theta\":[");
-                for (i, &v) in s.theta[e.offset..e.offset + e.labels.len()]
-                    .iter()
-                    .enumerate()
-                {
-                    if i > 0 {
-                        self.buf.push(',');
-                    }
-                    json_num(&mut self.buf, v);
-                }
-                self.buf.push(']');
-                if s.k == 0 {
-                    self.buf.push_str(",\"labels\":");
-                    self.buf.push_str(&self.labels_json[ei]);
-                }
-                self.buf.push('}');
-                self.put(Some(self.ch_estimators[ei]), s.t_ns)?;
+            self.put(c, r.t_ns)?;
+        }
+        self.buf.clear();
+        let _ = write!(self.buf, "{{\"controller_ns\":{}}}", r.controller_ns);
+        self.put(self.ch_timing, r.t_ns)?;
+        Ok(())
+    }
+
+    fn finish(self) -> anyhow::Result<()> {
+        self.out.finish().context("cannot finish the MCAP log")
+    }
+}
+
+/// The control thread's side of a writer thread.
+struct Background {
+    dims: Dims,
+    /// The block being filled; `None` only transiently.
+    current: Option<Block>,
+    block_samples: usize,
+    to_writer: Option<SyncSender<Block>>,
+    free: Receiver<Block>,
+    thread: Option<JoinHandle<anyhow::Result<OffloadStats>>>,
+}
+
+impl Background {
+    fn spawn(writer: MessageWriter, dims: Dims, cfg: &RunLogConfig) -> anyhow::Result<Background> {
+        let blocks = cfg.blocks.max(2);
+        let block_samples = cfg.block_samples.max(1);
+        let (to_writer, from_control) = sync_channel::<Block>(blocks);
+        let (to_control, free) = sync_channel::<Block>(blocks);
+        for _ in 1..blocks {
+            // Cannot fail: the channel holds `blocks` and its receiver is alive.
+            let _ = to_control.send(Block::new(block_samples, dims));
+        }
+        let thread = std::thread::Builder::new()
+            .name("hydrac-log".into())
+            .spawn(move || writer_thread(writer, dims, from_control, to_control))
+            .context("cannot start the log writer thread")?;
+        Ok(Background {
+            dims,
+            current: Some(Block::new(block_samples, dims)),
+            block_samples,
+            to_writer: Some(to_writer),
+            free,
+            thread: Some(thread),
+        })
+    }
+
+    /// Waits for the thread and returns its result (its error, if it stopped on one).
+    fn join(&mut self) -> anyhow::Result<OffloadStats> {
+        self.to_writer = None;
+        match self.thread.take() {
+            Some(t) => match t.join() {
+                Ok(r) => r,
+                Err(_) => anyhow::bail!("the log writer thread panicked"),
+            },
+            None => anyhow::bail!("the MCAP log is already finished"),
+        }
+    }
+
+    /// The thread has gone away (it met an error): collect it.
+    fn failed(&mut self) -> anyhow::Error {
+        match self.join() {
+            Err(e) => e.context("the MCAP log writer stopped"),
+            Ok(_) => anyhow::anyhow!("the MCAP log writer stopped early"),
+        }
+    }
+
+    fn hand_off(&mut self) -> anyhow::Result<()> {
+        let (Some(tx), Some(block)) = (self.to_writer.as_ref(), self.current.take()) else {
+            anyhow::bail!("the MCAP log is already finished");
+        };
+        if tx.send(block).is_err() {
+            return Err(self.failed());
+        }
+        match self.free.recv() {
+            Ok(mut b) => {
+                b.clear();
+                self.current = Some(b);
+                Ok(())
             }
-            self.buf.clear();
-            let _ = write!(self.buf, "{{\"controller_ns\":{}}}", s.controller_ns);
-            self.put(self.ch_timing, s.t_ns)?;
-            Ok(())
-        })();
-        self.layout = Some(layout);
-        r
+            Err(_) => Err(self.failed()),
+        }
+    }
+
+    fn record(&mut self, s: &Sample<'_>) -> anyhow::Result<()> {
+        self.dims.check(s)?;
+        let Some(block) = self.current.as_mut() else {
+            anyhow::bail!("the MCAP log is already finished");
+        };
+        block.push(s);
+        if block.len() >= self.block_samples {
+            self.hand_off()?;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> anyhow::Result<OffloadStats> {
+        if let (Some(tx), Some(block)) = (self.to_writer.as_ref(), self.current.take()) {
+            if block.len() > 0 && tx.send(block).is_err() {
+                return Err(self.failed());
+            }
+        }
+        self.join()
+    }
+}
+
+impl Drop for Background {
+    fn drop(&mut self) {
+        // An unfinished log (an early `?` in the caller): still drain and close the file.
+        if self.thread.is_some() {
+            let _ = self.finish();
+        }
+    }
+}
+
+/// The writer thread: formats and writes each block handed over, returns it for reuse,
+/// and finishes the file when the control side hangs up or a write fails.
+fn writer_thread(
+    mut writer: MessageWriter,
+    dims: Dims,
+    from_control: Receiver<Block>,
+    to_control: SyncSender<Block>,
+) -> anyhow::Result<OffloadStats> {
+    let cpu0 = thread_cpu_ns();
+    let mut stats = OffloadStats::default();
+    let mut drain = || -> anyhow::Result<()> {
+        for block in from_control.iter() {
+            let t0 = Instant::now();
+            for i in 0..block.len() {
+                writer.write(&block.row(i, dims))?;
+            }
+            stats.samples += block.len() as u64;
+            stats.busy_ns += t0.elapsed().as_nanos() as u64;
+            // The control side may have finished already; then the block is not needed.
+            let _ = to_control.send(block);
+        }
+        Ok(())
+    };
+    let r = drain();
+    // Hang up before finishing the file, so that a control thread waiting on a hand-off
+    // learns of the error at once.
+    drop(from_control);
+    drop(to_control);
+    let t0 = Instant::now();
+    let fin = writer.finish();
+    stats.busy_ns += t0.elapsed().as_nanos() as u64;
+    stats.cpu_ns = cpu0.zip(thread_cpu_ns()).map(|(a, b)| b.saturating_sub(a));
+    r?;
+    fin?;
+    Ok(stats)
+}
+
+enum Mode {
+    /// Created, waiting for [`Recorder::start`].
+    Created(IoRecorder),
+    Inline(MessageWriter),
+    Background(Background),
+    Finished,
+}
+
+/// Writes a run to an MCAP file through the io crate's recorder (which closes and flushes
+/// a chunk every second of log time, so even a killed run leaves a readable prefix), on a
+/// writer thread or inline (see the module docs).
+pub struct McapRecorder {
+    mode: Mode,
+    config: RunLogConfig,
+    offload: Option<OffloadStats>,
+}
+
+impl McapRecorder {
+    /// Creates the file (truncating it) with the default [`RunLogConfig`].
+    pub fn create(path: &Path) -> anyhow::Result<Self> {
+        Self::create_with(path, &RunLogConfig::default())
+    }
+
+    /// Creates the file (truncating it).
+    pub fn create_with(path: &Path, config: &RunLogConfig) -> anyhow::Result<Self> {
+        let rc = RecorderConfig {
+            compression: config.compression,
+            ..RecorderConfig::default()
+        };
+        let writer = IoRecorder::create(path, &rc)
+            .with_context(|| format!("cannot start the MCAP log {}", path.display()))?;
+        Ok(McapRecorder {
+            mode: Mode::Created(writer),
+            config: *config,
+            offload: None,
+        })
+    }
+}
+
+impl Recorder for McapRecorder {
+    fn start(&mut self, layout: &Layout) -> anyhow::Result<()> {
+        let Mode::Created(out) = std::mem::replace(&mut self.mode, Mode::Finished) else {
+            anyhow::bail!("the MCAP log was already started");
+        };
+        let writer = MessageWriter::start(out, layout)?;
+        self.mode = if self.config.background {
+            Mode::Background(Background::spawn(writer, Dims::of(layout), &self.config)?)
+        } else {
+            Mode::Inline(writer)
+        };
+        Ok(())
+    }
+
+    fn record(&mut self, s: &Sample<'_>) -> anyhow::Result<()> {
+        match &mut self.mode {
+            Mode::Background(b) => b.record(s),
+            Mode::Inline(w) => w.write(&Row::of(s)),
+            Mode::Created(_) => anyhow::bail!("record before start"),
+            Mode::Finished => anyhow::bail!("the MCAP log is already finished"),
+        }
     }
 
     fn finish(&mut self) -> anyhow::Result<()> {
-        if let Some(w) = self.writer.take() {
-            w.finish().context("cannot finish the MCAP log")?;
+        match std::mem::replace(&mut self.mode, Mode::Finished) {
+            Mode::Background(mut b) => {
+                self.offload = Some(b.finish()?);
+                Ok(())
+            }
+            Mode::Inline(w) => w.finish(),
+            Mode::Created(out) => Ok(out.finish()?),
+            Mode::Finished => Ok(()),
         }
-        Ok(())
+    }
+
+    fn offload_stats(&self) -> Option<OffloadStats> {
+        self.offload
     }
 }
 

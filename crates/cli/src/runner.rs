@@ -91,6 +91,29 @@ pub trait Recorder {
     fn record(&mut self, s: &Sample<'_>) -> anyhow::Result<()>;
     /// Called once at the end, also after a fault; must leave the log readable.
     fn finish(&mut self) -> anyhow::Result<()>;
+    /// After [`Recorder::finish`]: the work the recorder did off the control thread (a
+    /// writer thread), or `None` when it did all its work inside [`Recorder::record`].
+    fn offload_stats(&self) -> Option<OffloadStats> {
+        None
+    }
+}
+
+/// Work a [`Recorder`] did on its own thread.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct OffloadStats {
+    /// Samples written.
+    pub samples: u64,
+    /// Wall time the thread spent formatting and writing (not waiting for work), ns.
+    pub busy_ns: u64,
+    /// CPU time of the thread, ns, where the OS reports it ([`thread_cpu_ns`]).
+    pub cpu_ns: Option<u64>,
+}
+
+/// CPU time the calling thread has run, ns (Linux: the first field of
+/// `/proc/thread-self/schedstat`); `None` where it is not available.
+pub fn thread_cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
 }
 
 /// How the run ended.
@@ -148,12 +171,18 @@ pub struct Profile {
     pub events_ns: u64,
     /// Recording.
     pub logging_ns: u64,
-    /// The whole loop.
+    /// The whole loop, including finishing the log ([`Outcome::wall_s`]).
     pub total_ns: u64,
     /// Of the set-point and event time, time inside user script functions.
     pub script_ns: u64,
     /// Number of calls into user script functions.
     pub script_calls: u64,
+    /// CPU time of the control thread over the loop, ns, where the OS reports it (under
+    /// load it is less than `total_ns`: the difference is time the thread waited for a core).
+    pub control_cpu_ns: Option<u64>,
+    /// What the recorder did on its own thread, running alongside the loop (the
+    /// `logging_ns` above is then only the hand-off, including any wait for a free block).
+    pub offload: Option<OffloadStats>,
 }
 
 /// One controlled signal's recorded series (for metrics and plots).
@@ -207,7 +236,8 @@ pub struct Outcome {
     pub held_steps: Vec<u64>,
     /// Time breakdown (zeros unless profiling, except `samples`, `total_ns` and script).
     pub profile: Profile,
-    /// Wall-clock duration of the loop, s.
+    /// Wall-clock duration of the loop, including finishing the log (draining a writer
+    /// thread's queue and closing the file), s.
     pub wall_s: f64,
 }
 
@@ -318,7 +348,11 @@ pub fn run(
             (
                 e.name.clone(),
                 e.labels.clone(),
-                vec![Vec::with_capacity(n_samples as usize); e.labels.len()],
+                // Not `vec![Vec::with_capacity(n); len]`: clones drop the capacity, and
+                // the columns would reallocate inside the loop.
+                (0..e.labels.len())
+                    .map(|_| Vec::with_capacity(n_samples as usize))
+                    .collect(),
             )
         })
         .collect();
@@ -340,6 +374,7 @@ pub fn run(
     let mut script_event = ScriptStats::default();
     let mut end = EndReason::Completed;
     let wall0 = Instant::now();
+    let cpu0 = thread_cpu_ns();
     let mut k: u64 = 0;
     let profile = cfg.profile;
 
@@ -564,7 +599,6 @@ pub fn run(
             progress(k, n_samples);
         }
     }
-    let wall_s = wall0.elapsed().as_secs_f64();
 
     // Null the valves after a fault or stop, and log it.
     if end != EndReason::Completed {
@@ -584,6 +618,10 @@ pub fn run(
         l.controller.stop();
     }
     rec.finish()?;
+    // The wall time includes draining a writer thread's queue and closing the file.
+    let wall_s = wall0.elapsed().as_secs_f64();
+    prof.control_cpu_ns = cpu0.zip(thread_cpu_ns()).map(|(a, b)| b.saturating_sub(a));
+    prof.offload = rec.offload_stats();
 
     let mut script = script_event;
     for l in &sc.loops {

@@ -10,7 +10,9 @@ use anyhow::Context as _;
 use serde_json::{json, Value};
 
 use crate::metrics::{loop_metrics, timing_stats, Series};
-use crate::runlog::McapRecorder;
+use hydrac_io::record::RecordCompression;
+
+use crate::runlog::{McapRecorder, RunLogConfig};
 use crate::runner::{self, EndReason, Outcome, RunConfig};
 use crate::scenario::{self, Limits, Registry, Window};
 
@@ -37,6 +39,33 @@ pub struct Args {
     /// Do not write PNG plots.
     #[arg(long)]
     pub no_plots: bool,
+    /// Chunk compression of run.mcap.
+    #[arg(long, value_enum, default_value_t = LogCompression::None)]
+    pub log_compression: LogCompression,
+    /// Format and write the log on the control thread instead of a writer thread.
+    #[arg(long)]
+    pub log_inline: bool,
+}
+
+/// `--log-compression` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LogCompression {
+    /// No compression (fastest to write; the default).
+    None,
+    /// LZ4 chunks.
+    Lz4,
+    /// Zstandard chunks (smallest file).
+    Zstd,
+}
+
+impl LogCompression {
+    fn record(self) -> RecordCompression {
+        match self {
+            LogCompression::None => RecordCompression::None,
+            LogCompression::Lz4 => RecordCompression::Lz4,
+            LogCompression::Zstd => RecordCompression::Zstd,
+        }
+    }
 }
 
 /// What the summary needs from the scenario besides the outcome.
@@ -250,14 +279,50 @@ fn print_profile(out: &Outcome) {
     let other = p
         .total_ns
         .saturating_sub(p.plant_ns + p.controller_ns + p.setpoints_ns + p.events_ns + p.logging_ns);
-    println!("profile: {} samples, per sample (us):", p.samples);
+    let sim_s = p.samples as f64 * out.dt_s;
+    println!(
+        "profile: {} samples, per sample (us of wall time on the control thread):",
+        p.samples
+    );
     println!("  plant        {:8.3}", us(p.plant_ns));
     println!("  controller   {:8.3}", us(p.controller_ns));
     println!("  set-points   {:8.3}", us(p.setpoints_ns));
     println!("  events       {:8.3}", us(p.events_ns));
-    println!("  logging      {:8.3}", us(p.logging_ns));
-    println!("  other        {:8.3}", us(other));
-    println!("  total        {:8.3}", us(p.total_ns));
+    match p.offload {
+        Some(_) => println!(
+            "  logging      {:8.3}  (copy to the writer thread, incl. waits for a free block)",
+            us(p.logging_ns)
+        ),
+        None => println!(
+            "  logging      {:8.3}  (JSON + MCAP, inline)",
+            us(p.logging_ns)
+        ),
+    }
+    println!(
+        "  other        {:8.3}  (series for plots/metrics, timers, finishing the log)",
+        us(other)
+    );
+    println!(
+        "  total        {:8.3}  wall, everything included ({:.0}x real time)",
+        us(p.total_ns),
+        if p.total_ns > 0 {
+            sim_s / (p.total_ns as f64 * 1e-9)
+        } else {
+            0.0
+        }
+    );
+    let cpu = |v: Option<u64>| v.map_or_else(|| "n/a".to_string(), |ns| format!("{:8.3}", us(ns)));
+    println!("  control thread CPU {}", cpu(p.control_cpu_ns));
+    if let Some(o) = p.offload {
+        println!(
+            "  writer thread (alongside): busy {:8.3}, CPU {}  (JSON + MCAP)",
+            us(o.busy_ns),
+            cpu(o.cpu_ns)
+        );
+        if let (Some(a), Some(b)) = (p.control_cpu_ns, o.cpu_ns) {
+            println!("  CPU, both threads {:8.3}", us(a + b));
+        }
+    }
     println!(
         "  (script functions, inside set-points/events: {:.3} us/sample, {} calls)",
         us(p.script_ns),
@@ -312,7 +377,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     });
 
-    let mut rec = McapRecorder::create(&dir.join("run.mcap"))?;
+    let log_config = RunLogConfig {
+        compression: args.log_compression.record(),
+        background: !args.log_inline,
+        ..RunLogConfig::default()
+    };
+    let mut rec = McapRecorder::create_with(&dir.join("run.mcap"), &log_config)?;
     let wall0 = Instant::now();
     let mut bar: Option<indicatif::ProgressBar> = None;
     let quiet = args.quiet;
