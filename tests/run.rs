@@ -392,3 +392,100 @@ fn example_scripts_load_and_run() {
     }
     assert!(n >= 4, "found {n} example scripts");
 }
+
+/// The last /actuator command in a log and the number of /loop/theta2 messages.
+fn last_command_and_samples(log: &Path) -> (serde_json::Value, usize) {
+    let msgs = read_json_messages(log).unwrap();
+    let last = msgs
+        .iter()
+        .rev()
+        .find(|m| m.topic == "/actuator")
+        .expect("an /actuator message")
+        .data["u"]
+        .clone();
+    let n = msgs.iter().filter(|m| m.topic == "/loop/theta2").count();
+    (last, n)
+}
+
+#[test]
+fn a_fault_leaves_a_readable_log_with_the_valves_nulled_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = ARM_STEP.replace(
+        "steps([[0.0, -60.0], [0.1, target]])",
+        r#"traj_fn(|t| if t > 0.1505 { throw "no set-point" } else { -60.0 })"#,
+    );
+    let s = write_script(dir.path(), "fault.rhai", &src);
+    for extra in [&[][..], &["--log-inline"][..]] {
+        let out = dir.path().join(format!("out{}", extra.len()));
+        let o = hydrac()
+            .arg("run")
+            .arg(&s)
+            .arg("--out")
+            .arg(&out)
+            .args(["--quiet", "--no-plots"])
+            .args(extra)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success());
+        assert!(
+            err.contains("fault at t = 0.111") && err.contains("complete up to the fault"),
+            "{err}"
+        );
+        // The GPC window (N2 = 40) reaches t = 0.151 s at sample 111, which fails before its
+        // control step: samples 0..=110 are logged, then the fault's null command.
+        let (u, n) = last_command_and_samples(&out.join("run.mcap"));
+        assert_eq!(u, serde_json::json!([0.0, 0.0]));
+        assert_eq!(n, 112);
+    }
+}
+
+#[test]
+fn ctrl_c_leaves_a_readable_log_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    // Long enough (10 min of scenario) that the interrupt comes during the run.
+    let s = write_script(
+        dir.path(),
+        "long.rhai",
+        &ARM_STEP.replace("duration(0.3)", "duration(600.0)"),
+    );
+    let out = dir.path().join("out");
+    let mut child = hydrac()
+        .arg("run")
+        .arg(&s)
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--no-plots"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The Ctrl-C handler is installed before the log file is created.
+    let log = out.join("run.mcap");
+    let t0 = std::time::Instant::now();
+    while !log.exists() {
+        assert!(t0.elapsed().as_secs() < 60, "the run did not start");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("run interrupted at t =") && err.contains("complete up to that point"),
+        "{err}"
+    );
+    let (u, n) = last_command_and_samples(&log);
+    assert_eq!(u, serde_json::json!([0.0, 0.0]));
+    let sum: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(sum["end"]["status"], "interrupted");
+    // Every sample run is in the log, plus the null command at the stop.
+    assert_eq!(n as u64, sum["samples"].as_u64().unwrap() + 1);
+    assert!(n > 1 && n < 600_000, "{n} samples");
+}

@@ -228,6 +228,14 @@ impl Block {
     }
 }
 
+/// Where the writer thread puts samples: [`MessageWriter`] (tests use a sink that fails).
+trait SampleSink: Send + 'static {
+    /// Writes one sample.
+    fn write(&mut self, r: &Row<'_>) -> anyhow::Result<()>;
+    /// Closes the output.
+    fn finish(self) -> anyhow::Result<()>;
+}
+
 /// Formats samples as the design.md topics and writes them: the work that runs on the
 /// writer thread (or inline).
 struct MessageWriter {
@@ -408,6 +416,12 @@ impl MessageWriter {
         self.put(self.ch_timing, r.t_ns)?;
         Ok(())
     }
+}
+
+impl SampleSink for MessageWriter {
+    fn write(&mut self, r: &Row<'_>) -> anyhow::Result<()> {
+        MessageWriter::write(self, r)
+    }
 
     fn finish(self) -> anyhow::Result<()> {
         self.out.finish().context("cannot finish the MCAP log")
@@ -426,7 +440,11 @@ struct Background {
 }
 
 impl Background {
-    fn spawn(writer: MessageWriter, dims: Dims, cfg: &RunLogConfig) -> anyhow::Result<Background> {
+    fn spawn<S: SampleSink>(
+        writer: S,
+        dims: Dims,
+        cfg: &RunLogConfig,
+    ) -> anyhow::Result<Background> {
         let blocks = cfg.blocks.max(2);
         let block_samples = cfg.block_samples.max(1);
         let (to_writer, from_control) = sync_channel::<Block>(blocks);
@@ -519,8 +537,8 @@ impl Drop for Background {
 
 /// The writer thread: formats and writes each block handed over, returns it for reuse,
 /// and finishes the file when the control side hangs up or a write fails.
-fn writer_thread(
-    mut writer: MessageWriter,
+fn writer_thread<S: SampleSink>(
+    mut writer: S,
     dims: Dims,
     from_control: Receiver<Block>,
     to_control: SyncSender<Block>,
@@ -670,4 +688,213 @@ pub fn read_json_messages(path: &Path) -> anyhow::Result<Vec<LogMessage>> {
         });
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::runner::EstimatorLayout;
+
+    /// The square scenario's shape: 4 plant signals (3 logged), 2 loops, 2 inputs and two
+    /// estimators of 3 and 2 parameters.
+    fn layout() -> Layout {
+        Layout {
+            plant_name: "test".into(),
+            signal_names: vec!["theta1", "theta2", "x", "p_s"],
+            record_signals: vec![0, 2, 3],
+            input_names: vec!["u1", "u2"],
+            input_unit: "spool_m",
+            loop_signals: vec!["x".into(), "y".into()],
+            estimators: vec![
+                EstimatorLayout {
+                    name: "x".into(),
+                    labels: vec!["a1".into(), "b0".into(), "b1".into()],
+                    offset: 0,
+                },
+                EstimatorLayout {
+                    name: "y".into(),
+                    labels: vec!["a1".into(), "b0".into()],
+                    offset: 3,
+                },
+            ],
+            dt_s: 0.001,
+        }
+    }
+
+    /// Records `n` samples of smooth full-precision signals; `fail_at` makes the record
+    /// result visible to the caller.
+    fn feed(rec: &mut McapRecorder, n: u64) -> anyhow::Result<()> {
+        rec.start(&layout())?;
+        for k in 0..n {
+            let t = k as f64 * 1e-3;
+            let plant = [60.0 + t.sin(), -60.0 * t.cos(), 1.5 + 0.1 * t, 6.2e6];
+            let loops = [[1.5, 1.5 + 1e-3 * t, -1e-3 * t], [0.8, 0.79, 0.01]];
+            let u = [1e-4 * (3.0 * t).sin(), f64::NAN];
+            let theta = [-1.9 + t / 7.0, 0.1, 0.2, -0.5, 1.0 / (1.0 + t)];
+            rec.record(&Sample {
+                k,
+                t_ns: k * 1_000_000,
+                plant: &plant,
+                loops: &loops,
+                u: &u,
+                theta: &theta,
+                controller_ns: 1000 + k % 7,
+            })?;
+        }
+        rec.finish()
+    }
+
+    #[test]
+    fn writer_thread_writes_the_same_bytes_as_inline() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut bytes = Vec::new();
+        for (name, background, block_samples) in [
+            ("inline", false, 1),
+            ("thread", true, 256),
+            // A block size that does not divide the sample count, and a tiny queue.
+            ("small", true, 7),
+        ] {
+            let p = dir.path().join(format!("{name}.mcap"));
+            let cfg = RunLogConfig {
+                background,
+                block_samples,
+                blocks: 2,
+                ..RunLogConfig::default()
+            };
+            let mut rec = McapRecorder::create_with(&p, &cfg).unwrap();
+            feed(&mut rec, 2500).unwrap();
+            let o = rec.offload_stats();
+            assert_eq!(o.is_some(), background, "{name}");
+            if let Some(o) = o {
+                assert_eq!(o.samples, 2500, "{name}");
+            }
+            bytes.push(std::fs::read(&p).unwrap());
+        }
+        assert!(bytes[0] == bytes[1] && bytes[1] == bytes[2]);
+        // And the content is what was fed: 7 messages per sample, labels only at k = 0,
+        // non-finite numbers as null.
+        let msgs = read_json_messages(&dir.path().join("thread.mcap")).unwrap();
+        assert_eq!(msgs.len(), 7 * 2500);
+        let est: Vec<_> = msgs.iter().filter(|m| m.topic == "/estimator/x").collect();
+        assert_eq!(est[0].data["labels"], serde_json::json!(["a1", "b0", "b1"]));
+        assert!(est[1].data.get("labels").is_none());
+        let last = msgs.iter().rev().find(|m| m.topic == "/plant").unwrap();
+        assert_eq!(last.log_time_ns, 2499 * 1_000_000);
+        assert_eq!(last.data["x"], serde_json::json!(1.5 + 0.1 * 2.499));
+        assert!(last.data.get("theta2").is_none(), "theta2 is not logged");
+        let act = msgs.iter().find(|m| m.topic == "/actuator").unwrap();
+        assert_eq!(act.data["u"][1], serde_json::Value::Null);
+    }
+
+    #[test]
+    fn every_compression_reads_back_the_same_messages() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut all = Vec::new();
+        for c in [
+            RecordCompression::None,
+            RecordCompression::Lz4,
+            RecordCompression::Zstd,
+        ] {
+            let p = dir.path().join(format!("{c:?}.mcap"));
+            let cfg = RunLogConfig {
+                compression: c,
+                ..RunLogConfig::default()
+            };
+            let mut rec = McapRecorder::create_with(&p, &cfg).unwrap();
+            feed(&mut rec, 1200).unwrap();
+            let m: Vec<(String, u64, String)> = read_json_messages(&p)
+                .unwrap()
+                .into_iter()
+                .map(|m| (m.topic, m.log_time_ns, m.data.to_string()))
+                .collect();
+            all.push(m);
+        }
+        assert_eq!(all[0].len(), 7 * 1200);
+        assert!(all[0] == all[1] && all[1] == all[2]);
+    }
+
+    /// Fails at sample `fail_at`; records whether it was finished.
+    struct FailingSink {
+        fail_at: u64,
+        finished: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    }
+
+    impl SampleSink for FailingSink {
+        fn write(&mut self, r: &Row<'_>) -> anyhow::Result<()> {
+            if r.k == self.fail_at {
+                anyhow::bail!("disk full at sample {}", r.k);
+            }
+            Ok(())
+        }
+        fn finish(self) -> anyhow::Result<()> {
+            self.finished
+                .store(true, std::sync::atomic::Ordering::SeqCst);
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_write_error_on_the_writer_thread_stops_the_recording() {
+        let l = layout();
+        let finished = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let sink = FailingSink {
+            fail_at: 100,
+            finished: finished.clone(),
+        };
+        let cfg = RunLogConfig {
+            block_samples: 16,
+            blocks: 2,
+            ..RunLogConfig::default()
+        };
+        let mut bg = Background::spawn(sink, Dims::of(&l), &cfg).unwrap();
+        let plant = [0.0; 4];
+        let loops = [[0.0; 3]; 2];
+        let theta = [0.0; 5];
+        let mut failed_at = None;
+        for k in 0..100_000u64 {
+            let s = Sample {
+                k,
+                t_ns: k * 1_000_000,
+                plant: &plant,
+                loops: &loops,
+                u: &[0.0, 0.0],
+                theta: &theta,
+                controller_ns: 0,
+            };
+            if let Err(e) = bg.record(&s) {
+                let msg = format!("{e:#}");
+                assert!(msg.contains("MCAP log writer stopped"), "{msg}");
+                assert!(msg.contains("disk full at sample 100"), "{msg}");
+                failed_at = Some(k);
+                break;
+            }
+        }
+        // Sample 100 is in the block of samples 96..=111; the control side hears of the
+        // failure at a hand-off within the queue's bound of two blocks after it.
+        let k = failed_at.expect("the failure must reach the control side");
+        assert!((111..=111 + 2 * 16).contains(&k), "surfaced at sample {k}");
+        // The thread still closed its output, so the file is readable up to the failure.
+        assert!(finished.load(std::sync::atomic::Ordering::SeqCst));
+        assert!(bg.finish().is_err(), "finishing again is an error");
+    }
+
+    #[test]
+    fn a_short_slice_is_an_error_not_a_panic() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut rec = McapRecorder::create(&dir.path().join("a.mcap")).unwrap();
+        rec.start(&layout()).unwrap();
+        let e = rec
+            .record(&Sample {
+                k: 0,
+                t_ns: 0,
+                plant: &[0.0; 3],
+                loops: &[[0.0; 3]; 2],
+                u: &[0.0; 2],
+                theta: &[0.0; 5],
+                controller_ns: 0,
+            })
+            .unwrap_err();
+        assert!(e.to_string().contains("log layout expects"), "{e}");
+        rec.finish().unwrap();
+    }
 }
