@@ -450,7 +450,7 @@ fn ctrl_c_leaves_a_readable_log_and_says_so() {
         &ARM_STEP.replace("duration(0.3)", "duration(600.0)"),
     );
     let out = dir.path().join("out");
-    let mut child = hydrac()
+    let child = hydrac()
         .arg("run")
         .arg(&s)
         .arg("--out")
