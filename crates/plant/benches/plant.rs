@@ -48,3 +48,45 @@ fn rig_period_10ms(bencher: divan::Bencher) {
         divan::black_box(rig.state());
     });
 }
+
+/// One 1 ms period of the arm with the 40 kg payload of the Cartesian square scenario
+/// (the payload changes the sub-step count through the inertia).
+#[divan::bench(sample_count = 200, sample_size = 50)]
+fn arm_period_1ms_payload_40kg(bencher: divan::Bencher) {
+    let mut arm = Arm::new(ArmConfig::default()).expect("arm");
+    arm.set_param("payload_kg", 40.0).expect("payload");
+    let mut k = 0u64;
+    bencher.bench_local(|| {
+        k += 1;
+        let s = if (k / 500) % 2 == 0 { 5e-4 } else { -5e-4 };
+        arm.advance(divan::black_box(&[-s, s]), 1e-3)
+            .expect("advance");
+        divan::black_box(arm.state());
+    });
+}
+
+/// `measure`: the 13 logged signals (angles, rates, tip position, contact forces,
+/// pressures), without contact.
+#[divan::bench(sample_count = 200, sample_size = 200)]
+fn arm_measure(bencher: divan::Bencher) {
+    let mut arm = Arm::new(ArmConfig::default()).expect("arm");
+    arm.advance(&[-5e-4, 5e-4], 1e-3).expect("advance");
+    let mut out = [0.0; 13];
+    bencher.bench_local(|| {
+        arm.measure(divan::black_box(&mut out));
+        divan::black_box(&out);
+    });
+}
+
+/// `measure` with a contact environment on x (the forces need a derivative evaluation).
+#[divan::bench(sample_count = 200, sample_size = 200)]
+fn arm_measure_contact(bencher: divan::Bencher) {
+    let mut arm = Arm::new(ArmConfig::default()).expect("arm");
+    arm.set_param("contact_x", 1.0).expect("contact");
+    arm.advance(&[-5e-4, 5e-4], 1e-3).expect("advance");
+    let mut out = [0.0; 13];
+    bencher.bench_local(|| {
+        arm.measure(divan::black_box(&mut out));
+        divan::black_box(&out);
+    });
+}

@@ -772,7 +772,13 @@ impl Plant for Arm {
     fn measure(&mut self, out: &mut [f64]) {
         let x = self.x;
         let pos = self.forward_kinematics([x[0], x[1]]);
-        let (_, f) = self.derivative_and_forces(&x, &self.last_spool_m);
+        // The contact forces need the accelerations (a whole derivative evaluation, about
+        // 0.2 us); without contact they are exactly zero, as `derivative_and_forces` returns.
+        let f = if self.cfg.contact_x.enabled || self.cfg.contact_y.enabled {
+            self.derivative_and_forces(&x, &self.last_spool_m).1
+        } else {
+            [0.0; 2]
+        };
         let vals = [
             x[0].to_degrees(),
             x[1].to_degrees(),
