@@ -389,8 +389,33 @@ impl Traj {
     /// Fills `out[j] = value(t0_s + j * dt_s)` for `j = 0 .. out.len()`.
     /// Allocation-free for native nodes (script nodes reuse their cache).
     pub fn fill_window(&mut self, t0_s: f64, dt_s: f64, out: &mut [f64]) -> Result<(), TrajError> {
-        for (j, o) in out.iter_mut().enumerate() {
-            *o = self.value(t0_s + j as f64 * dt_s, dt_s)?;
+        match self {
+            Traj::Const(v) => out.fill(*v),
+            // Waypoints (e.g. a Cartesian path): walk the segments with a cursor instead of
+            // a search and a call per point; the same formula as `value`, so the same bits.
+            Traj::Waypoints { times_s, values } => {
+                let mut n = times_s.partition_point(|&ts| ts <= t0_s);
+                for (j, o) in out.iter_mut().enumerate() {
+                    let t_s = t0_s + j as f64 * dt_s;
+                    while n < times_s.len() && times_s[n] <= t_s {
+                        n += 1;
+                    }
+                    *o = if n == 0 {
+                        values[0]
+                    } else if n == times_s.len() {
+                        values[n - 1]
+                    } else {
+                        let (ta, tb) = (times_s[n - 1], times_s[n]);
+                        let (va, vb) = (values[n - 1], values[n]);
+                        va + (vb - va) * (t_s - ta) / (tb - ta)
+                    };
+                }
+            }
+            _ => {
+                for (j, o) in out.iter_mut().enumerate() {
+                    *o = self.value(t0_s + j as f64 * dt_s, dt_s)?;
+                }
+            }
         }
         Ok(())
     }
@@ -511,6 +536,30 @@ mod tests {
             let step = if tj >= 0.02 - TIME_EPS_S { 2.0 } else { 1.0 };
             let expect = step + (std::f64::consts::TAU * tj / 0.1).cos();
             assert!((o - expect).abs() < TOL, "j = {j}");
+        }
+    }
+
+    #[test]
+    fn waypoint_and_constant_windows_equal_pointwise_values_bit_for_bit() {
+        // Windows that start before the first point, straddle every point (including a
+        // point exactly on the sample grid) and run past the last one.
+        let pts = [
+            (0.01, 1.0),
+            (0.013, -2.5),
+            (0.02, 0.3),
+            (0.0305, 0.3),
+            (0.04, 7.0),
+        ];
+        for t0 in [0.0, 0.009, 0.0125, 0.03, 0.05] {
+            for traj in [Traj::waypoints(&pts).unwrap(), Traj::Const(-0.7)] {
+                let mut t = traj;
+                let mut out = [0.0; 45];
+                t.fill_window(t0, 0.001, &mut out).unwrap();
+                for (j, &o) in out.iter().enumerate() {
+                    let v = t.value(t0 + j as f64 * 0.001, 0.001).unwrap();
+                    assert_eq!(o.to_bits(), v.to_bits(), "t0 = {t0}, j = {j}");
+                }
+            }
         }
     }
 
