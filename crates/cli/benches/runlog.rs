@@ -134,9 +134,9 @@ fn inline_zstd(bencher: divan::Bencher) {
 }
 
 /// The control thread's side with the writer thread (the default): copying a sample into
-/// a block, and every 256 samples a hand-off. Back-to-back samples here arrive far faster
-/// than in a run, so the writer thread is the bottleneck and this measures its throughput
-/// (waits for a free block included), not the copy alone.
+/// a block, and every 256 samples a hand-off. Samples come back to back here, far faster
+/// than in a run, so the writer thread is the bottleneck: the *mean* is the writer's
+/// throughput (waits for a free block included), the *median* mostly the copy alone.
 #[divan::bench(sample_count = 100, sample_size = 100)]
 fn background_none(bencher: divan::Bencher) {
     bench_with(bencher, RunLogConfig::default());
