@@ -1,6 +1,7 @@
-//! The run log's per-sample recording allocates nothing on the control thread (the
-//! writer thread formats and writes, and may allocate inside the mcap crate): counted
-//! with a global allocator wrapper that counts per thread.
+//! The control thread allocates nothing per sample: the run log's recording (the writer
+//! thread formats and writes, and may allocate inside the mcap crate), and the whole loop
+//! of the Cartesian square scenario. Counted with a global allocator wrapper that counts
+//! per thread.
 
 use std::alloc::{GlobalAlloc, Layout as AllocLayout, System};
 use std::cell::Cell;
@@ -104,4 +105,46 @@ fn recording_a_sample_does_not_allocate_on_the_control_thread() {
     );
     let stats = rec.offload_stats().expect("a writer thread was used");
     assert_eq!(stats.samples, 22_000);
+}
+
+#[test]
+fn the_square_scenario_runs_without_allocating_on_the_control_thread() {
+    // The whole control path of issue 5's benchmark scenario (events, plant, set-points,
+    // MIMO GPC, the runner's series and the run log's hand-off), sampled through the
+    // progress callback, which the runner calls on its thread every 1000 samples.
+    use hydrac::runner::{self, RunConfig};
+    use hydrac::scenario::{self, Limits, Registry};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let file = root.join("scripts/examples/cartesian_square.rhai");
+    let src = std::fs::read_to_string(&file).unwrap();
+    let sc = scenario::load(
+        "cartesian_square.rhai",
+        &src,
+        &[("duration_s".into(), "14".into())],
+        &Registry::builtin(),
+        Limits::default(),
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let mut rec = McapRecorder::create(&dir.path().join("run.mcap")).unwrap();
+    let mut at = Vec::with_capacity(64);
+    let out = runner::run(sc, &mut rec, &RunConfig::default(), &mut |k, _| {
+        at.push((k, allocs_here()))
+    })
+    .unwrap();
+    assert_eq!(out.samples, 14_000);
+    let count = |k: u64| at.iter().find(|a| a.0 == k).unwrap().1;
+    // From 2 s (past the start-up) to the end, except the second in which the 12 s payload
+    // event fires (an event's one-off bookkeeping, such as its entry in the fired list,
+    // may allocate).
+    assert_eq!(
+        count(12_000) - count(2000),
+        0,
+        "allocations on the control thread, samples 2000..12000"
+    );
+    assert_eq!(
+        count(14_000) - count(13_000),
+        0,
+        "allocations on the control thread, samples 13000..14000"
+    );
 }
