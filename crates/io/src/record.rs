@@ -17,10 +17,14 @@ use mcap::records::MessageHeader;
 
 use crate::{Error, Result};
 
+mod raw;
+use raw::RawWriter;
+
 /// Chunk compression of a recording.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RecordCompression {
-    /// No compression.
+    /// No compression (written by this crate's own chunk writer, the cheapest per
+    /// message; see `record/raw.rs`).
     None,
     /// Zstandard (what Foxglove and the Python `mcap` package use by default).
     #[default]
@@ -62,10 +66,16 @@ struct ChannelState {
     sequence: u32,
 }
 
+/// The file writer: the mcap crate's for compressed chunks, our own for uncompressed ones.
+enum Backend {
+    Mcap(Box<mcap::Writer<BufWriter<File>>>),
+    Raw(Box<RawWriter>),
+}
+
 /// Writes JSON messages to an MCAP file. See the module docs.
 pub struct McapRecorder {
     path: PathBuf,
-    writer: Option<mcap::Writer<BufWriter<File>>>,
+    writer: Option<Backend>,
     channels: Vec<ChannelState>,
     by_topic: HashMap<String, ChannelId>,
     buf: Vec<u8>,
@@ -80,22 +90,36 @@ impl McapRecorder {
             path: path.to_path_buf(),
             source,
         })?;
+        let library = concat!("hydrac/", env!("CARGO_PKG_VERSION"));
+        let out = BufWriter::with_capacity(1 << 16, file);
         let compression = match config.compression {
             RecordCompression::None => None,
             RecordCompression::Zstd => Some(mcap::Compression::Zstd),
             RecordCompression::Lz4 => Some(mcap::Compression::Lz4),
         };
-        let writer = mcap::WriteOptions::new()
-            .compression(compression)
-            .chunk_size(Some(config.chunk_size_bytes))
-            // Compress on the writing thread: the machine's cores belong to the control loop.
-            .compression_threads(0)
-            .library(concat!("hydrac/", env!("CARGO_PKG_VERSION")))
-            .create(BufWriter::with_capacity(1 << 16, file))
-            .map_err(|source| Error::Record {
-                path: path.to_path_buf(),
-                source,
-            })?;
+        let writer = match compression {
+            None => Backend::Raw(Box::new(
+                RawWriter::new(out, library, config.chunk_size_bytes).map_err(|source| {
+                    Error::Io {
+                        path: path.to_path_buf(),
+                        source,
+                    }
+                })?,
+            )),
+            Some(c) => Backend::Mcap(Box::new(
+                mcap::WriteOptions::new()
+                    .compression(Some(c))
+                    .chunk_size(Some(config.chunk_size_bytes))
+                    // Compress on the writing thread: the cores belong to the control loop.
+                    .compression_threads(0)
+                    .library(library)
+                    .create(out)
+                    .map_err(|source| Error::Record {
+                        path: path.to_path_buf(),
+                        source,
+                    })?,
+            )),
+        };
         Ok(Self {
             path: path.to_path_buf(),
             writer: Some(writer),
@@ -112,12 +136,22 @@ impl McapRecorder {
         &self.path
     }
 
-    fn writer(&mut self) -> Result<&mut mcap::Writer<BufWriter<File>>> {
+    fn writer(&mut self) -> Result<&mut Backend> {
         let path = &self.path;
         self.writer.as_mut().ok_or_else(|| Error::Record {
             path: path.clone(),
             source: mcap::McapError::AttemptedWriteAfterFailure,
         })
+    }
+
+    /// An I/O error of the raw writer: the file is left as it is (readable up to its last
+    /// whole chunk) and every later call fails.
+    fn raw_failed(&mut self, source: std::io::Error) -> Error {
+        self.writer = None;
+        Error::Io {
+            path: self.path.clone(),
+            source,
+        }
     }
 
     /// Registers `topic` with a JSON schema (named `schema_name`) and returns its channel.
@@ -137,17 +171,25 @@ impl McapRecorder {
             reason: e.to_string(),
         })?;
         let path = self.path.clone();
-        let w = self.writer()?;
-        let wrap = |source| Error::Record {
-            path: path.clone(),
-            source,
+        let mcap_id = match self.writer()? {
+            Backend::Mcap(w) => {
+                let wrap = |source| Error::Record {
+                    path: path.clone(),
+                    source,
+                };
+                let schema_id = w
+                    .add_schema(schema_name, "jsonschema", &schema)
+                    .map_err(wrap)?;
+                w.add_channel(schema_id, topic, "json", &Default::default())
+                    .map_err(wrap)?
+            }
+            Backend::Raw(w) => {
+                match w.add_channel(schema_name, "jsonschema", &schema, topic, "json") {
+                    Ok(id) => id,
+                    Err(e) => return Err(self.raw_failed(e)),
+                }
+            }
         };
-        let schema_id = w
-            .add_schema(schema_name, "jsonschema", &schema)
-            .map_err(wrap)?;
-        let mcap_id = w
-            .add_channel(schema_id, topic, "json", &Default::default())
-            .map_err(wrap)?;
         let id = ChannelId(self.channels.len() as u16);
         self.channels.push(ChannelState {
             mcap_id,
@@ -179,17 +221,26 @@ impl McapRecorder {
             publish_time: log_time_ns,
         };
         state.sequence = state.sequence.wrapping_add(1);
-        let Some(w) = self.writer.as_mut() else {
-            return Err(Error::Record {
-                path: self.path.clone(),
-                source: mcap::McapError::AttemptedWriteAfterFailure,
-            });
-        };
-        if let Err(source) = w.write_to_known_channel(&header, json) {
-            return Err(Error::Record {
-                path: self.path.clone(),
-                source,
-            });
+        match self.writer.as_mut() {
+            None => {
+                return Err(Error::Record {
+                    path: self.path.clone(),
+                    source: mcap::McapError::AttemptedWriteAfterFailure,
+                })
+            }
+            Some(Backend::Mcap(w)) => {
+                if let Err(source) = w.write_to_known_channel(&header, json) {
+                    return Err(Error::Record {
+                        path: self.path.clone(),
+                        source,
+                    });
+                }
+            }
+            Some(Backend::Raw(w)) => {
+                if let Err(e) = w.write(header.channel_id, header.sequence, log_time_ns, json) {
+                    return Err(self.raw_failed(e));
+                }
+            }
         }
         if let Some(every) = self.flush_every_ns {
             if log_time_ns >= self.last_flush_ns.saturating_add(every) {
@@ -229,9 +280,13 @@ impl McapRecorder {
     /// Closes the current chunk and flushes everything written so far to the file.
     pub fn flush(&mut self) -> Result<()> {
         let path = self.path.clone();
-        self.writer()?
-            .flush()
-            .map_err(|source| Error::Record { path, source })
+        match self.writer()? {
+            Backend::Mcap(w) => w.flush().map_err(|source| Error::Record { path, source }),
+            Backend::Raw(w) => match w.flush() {
+                Ok(()) => Ok(()),
+                Err(e) => Err(self.raw_failed(e)),
+            },
+        }
     }
 
     /// Writes the summary and footer and closes the file.
@@ -240,16 +295,21 @@ impl McapRecorder {
     }
 
     fn finish_inner(&mut self) -> Result<()> {
-        let Some(mut w) = self.writer.take() else {
+        let Some(w) = self.writer.take() else {
             return Ok(());
         };
         let path = self.path.clone();
-        w.finish().map_err(|source| Error::Record {
-            path: path.clone(),
-            source,
-        })?;
-        let mut inner = w.into_inner();
-        std::io::Write::flush(&mut inner).map_err(|source| Error::Io { path, source })
+        match w {
+            Backend::Mcap(mut w) => {
+                w.finish().map_err(|source| Error::Record {
+                    path: path.clone(),
+                    source,
+                })?;
+                let mut inner = w.into_inner();
+                std::io::Write::flush(&mut inner).map_err(|source| Error::Io { path, source })
+            }
+            Backend::Raw(mut w) => w.finish().map_err(|source| Error::Io { path, source }),
+        }
     }
 }
 
