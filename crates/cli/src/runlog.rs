@@ -54,7 +54,8 @@ impl Default for RunLogConfig {
     fn default() -> Self {
         // No compression: on the 1 kHz MIMO scenario LZ4 cost more CPU than all the rest
         // of the writer (mcap feeds the compressor one small write per record field) for
-        // a file only 43 % smaller; see BENCHMARKS.md, "A whole scenario".
+        // a file only 43 % smaller, and uncompressed chunks go through hydrac-io's own,
+        // cheaper chunk writer; see BENCHMARKS.md, "A whole scenario".
         RunLogConfig {
             compression: RecordCompression::None,
             background: true,

@@ -7,6 +7,10 @@
 //! [`crate::read::SignalReader`] reads up to the last flushed chunk. [`McapRecorder::finish`]
 //! writes the summary and footer; dropping an unfinished recorder finishes it too (ignoring
 //! errors: call `finish` to see them).
+//!
+//! Compressed recordings (zstd, LZ4) are written by the mcap crate; uncompressed ones by
+//! this crate's own chunk writer (`record/raw.rs`), which produces the same layout at about
+//! half the cost per message.
 
 use std::collections::HashMap;
 use std::fs::File;
