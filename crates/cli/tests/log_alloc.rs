@@ -1,0 +1,150 @@
+//! The control thread allocates nothing per sample: the run log's recording (the writer
+//! thread formats and writes, and may allocate inside the mcap crate), and the whole loop
+//! of the Cartesian square scenario. Counted with a global allocator wrapper that counts
+//! per thread.
+
+use std::alloc::{GlobalAlloc, Layout as AllocLayout, System};
+use std::cell::Cell;
+
+use hydrac::runlog::{McapRecorder, RunLogConfig};
+use hydrac::runner::{EstimatorLayout, Layout, Recorder, Sample};
+
+thread_local! {
+    // `const` init: no lazy initialisation (which could allocate) inside the allocator.
+    static ALLOCS_HERE: Cell<u64> = const { Cell::new(0) };
+}
+
+struct Counting;
+
+// SAFETY: forwards to the system allocator unchanged; only counts calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: AllocLayout) -> *mut u8 {
+        let _ = ALLOCS_HERE.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: AllocLayout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCS_HERE.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: AllocLayout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocs_here() -> u64 {
+    ALLOCS_HERE.with(|c| c.get())
+}
+
+#[test]
+fn recording_a_sample_does_not_allocate_on_the_control_thread() {
+    let layout = Layout {
+        plant_name: "arm".into(),
+        signal_names: vec!["theta1", "theta2", "x", "y", "p_s"],
+        record_signals: vec![0, 1, 2, 3, 4],
+        input_names: vec!["u1", "u2"],
+        input_unit: "spool_m",
+        loop_signals: vec!["x".into(), "y".into()],
+        estimators: vec![EstimatorLayout {
+            name: "xy".into(),
+            labels: (0..16).map(|i| format!("p{i}")).collect(),
+            offset: 0,
+        }],
+        dt_s: 0.001,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    // A small queue so that the control thread waits for free blocks (the blocking path)
+    // already during the warm-up.
+    let cfg = RunLogConfig {
+        block_samples: 4,
+        blocks: 2,
+        ..RunLogConfig::default()
+    };
+    let mut rec = McapRecorder::create_with(&dir.path().join("run.mcap"), &cfg).unwrap();
+    rec.start(&layout).unwrap();
+    let mut plant = [0.0; 5];
+    let mut theta = [0.0; 16];
+    let mut record = |rec: &mut McapRecorder, k: u64| {
+        let t = k as f64 * 1e-3;
+        plant
+            .iter_mut()
+            .enumerate()
+            .for_each(|(i, v)| *v = (t * i as f64).sin());
+        theta
+            .iter_mut()
+            .enumerate()
+            .for_each(|(i, v)| *v = t / (1.0 + i as f64));
+        rec.record(&Sample {
+            k,
+            t_ns: k * 1_000_000,
+            plant: &plant,
+            loops: &[[t, t, 0.0], [-t, t, -2.0 * t]],
+            u: &[t.cos(), t.sin()],
+            theta: &theta,
+            controller_ns: k % 100,
+        })
+        .unwrap();
+    };
+    for k in 0..2000 {
+        record(&mut rec, k);
+    }
+    let before = allocs_here();
+    for k in 2000..22_000 {
+        record(&mut rec, k);
+    }
+    let during = allocs_here() - before;
+    rec.finish().unwrap();
+    assert_eq!(
+        during, 0,
+        "allocations on the control thread in 20000 samples"
+    );
+    let stats = rec.offload_stats().expect("a writer thread was used");
+    assert_eq!(stats.samples, 22_000);
+}
+
+#[test]
+fn the_square_scenario_runs_without_allocating_on_the_control_thread() {
+    // The whole control path of issue 5's benchmark scenario (events, plant, set-points,
+    // MIMO GPC, the runner's series and the run log's hand-off), sampled through the
+    // progress callback, which the runner calls on its thread every 1000 samples.
+    use hydrac::runner::{self, RunConfig};
+    use hydrac::scenario::{self, Limits, Registry};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let file = root.join("scripts/examples/cartesian_square.rhai");
+    let src = std::fs::read_to_string(&file).unwrap();
+    let sc = scenario::load(
+        "cartesian_square.rhai",
+        &src,
+        &[("duration_s".into(), "14".into())],
+        &Registry::builtin(),
+        Limits::default(),
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let mut rec = McapRecorder::create(&dir.path().join("run.mcap")).unwrap();
+    let mut at = Vec::with_capacity(64);
+    let out = runner::run(sc, &mut rec, &RunConfig::default(), &mut |k, _| {
+        at.push((k, allocs_here()))
+    })
+    .unwrap();
+    assert_eq!(out.samples, 14_000);
+    let count = |k: u64| at.iter().find(|a| a.0 == k).unwrap().1;
+    // From 2 s (past the start-up) to the end, except the second in which the 12 s payload
+    // event fires (an event's one-off bookkeeping, such as its entry in the fired list,
+    // may allocate).
+    assert_eq!(
+        count(12_000) - count(2000),
+        0,
+        "allocations on the control thread, samples 2000..12000"
+    );
+    assert_eq!(
+        count(14_000) - count(13_000),
+        0,
+        "allocations on the control thread, samples 13000..14000"
+    );
+}
