@@ -26,7 +26,7 @@
 
 use std::fmt::Write as _;
 use std::path::Path;
-use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TryRecvError};
 use std::thread::JoinHandle;
 use std::time::Instant;
 
@@ -429,6 +429,10 @@ impl SampleSink for MessageWriter {
     }
 }
 
+/// How long the control thread sleeps between polls for a free block when the writer thread
+/// is behind.
+const FREE_BLOCK_POLL: std::time::Duration = std::time::Duration::from_micros(50);
+
 /// The control thread's side of a writer thread.
 struct Background {
     dims: Dims,
@@ -495,13 +499,19 @@ impl Background {
         if tx.send(block).is_err() {
             return Err(self.failed());
         }
-        match self.free.recv() {
-            Ok(mut b) => {
-                b.clear();
-                self.current = Some(b);
-                Ok(())
+        // Wait for a free block by polling, not with a blocking `recv`: std's channel
+        // allocates a waiter context the first time a thread blocks on it, and the control
+        // thread must not allocate. The wait happens only when the writer is behind.
+        loop {
+            match self.free.try_recv() {
+                Ok(mut b) => {
+                    b.clear();
+                    self.current = Some(b);
+                    return Ok(());
+                }
+                Err(TryRecvError::Empty) => std::thread::sleep(FREE_BLOCK_POLL),
+                Err(TryRecvError::Disconnected) => return Err(self.failed()),
             }
-            Err(_) => Err(self.failed()),
         }
     }
 
