@@ -686,7 +686,8 @@ fn an_adaptive_gpc_through_the_table_equals_the_native_gpc() {
 
 /// A plugin that panics in the middle of `hydrac run`: the panic stays inside the
 /// plugin, the valve it drives goes to null, and the run ends as a fault that names the
-/// plugin's failure (here at once, with `--held-limit 0`), with the log kept.
+/// plugin's failure at once (the default held-step limit of 1000 is not waited out), with
+/// the log kept up to and including the faulted sample.
 #[test]
 fn a_panicking_plugin_in_a_run_nulls_its_valve_and_faults() {
     let lib = cdylib("hydrac_plugin_fixture_panicking");
@@ -708,7 +709,7 @@ fn a_panicking_plugin_in_a_run_nulls_its_valve_and_faults() {
         .arg(&s)
         .arg("--out")
         .arg(&out)
-        .args(["--quiet", "--no-plots", "--held-limit", "0"])
+        .args(["--quiet", "--no-plots"])
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
@@ -734,7 +735,9 @@ fn a_panicking_plugin_in_a_run_nulls_its_valve_and_faults() {
         .filter(|m| m.topic == "/actuator")
         .map(|m| m.data["u"][1].as_f64().unwrap())
         .collect();
-    assert!(u2.len() > 20, "the faulted sample is logged: {u2:?}");
+    // Samples 0..19 ran, sample 20 faulted and is logged, and nothing after it: the run
+    // (0.1 s, 100 samples) ended at the failure.
+    assert_eq!(u2.len(), 21, "the run ends at the faulted sample: {u2:?}");
     assert!(
         u2[..20].iter().all(|&u| u == 0.001),
         "the command before the panic: {u2:?}"

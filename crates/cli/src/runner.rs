@@ -508,7 +508,10 @@ pub fn run(
                 StepStatus::Held(why) => {
                     st.held_run += 1;
                     st.held_total += 1;
-                    if st.held_run > cfg.held_limit {
+                    // A failed plugin stays failed: end the run now (the valve is
+                    // already at null) instead of after `held_limit` samples.
+                    let failed = why == hydrac_control::plugin::STEP_FAILED;
+                    if st.held_run > cfg.held_limit || failed {
                         end = EndReason::Fault {
                             t_s: t,
                             message: format!(

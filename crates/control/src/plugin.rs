@@ -995,8 +995,10 @@ unsafe fn read_error(vt: &PluginVTable, h: Handle) -> String {
     String::from_utf8_lossy(bytes).into_owned()
 }
 
-/// The reason of a step that failed inside the plugin.
-const STEP_FAILED: &str =
+/// The reason of a step that failed inside the plugin (an error or a panic). The plugin is
+/// faulted from then on, so a runner should end the run at once rather than wait out its
+/// held-step limit; `hydrac run` does.
+pub const STEP_FAILED: &str =
     "the plugin's step failed (error or panic; see PluginController::last_error); command set to null";
 /// The reason of a step that wrote a non-finite command.
 const NON_FINITE: &str = "the plugin wrote a non-finite command; command set to null";
