@@ -56,26 +56,27 @@ pub struct ChannelDesign {
     delay_pad: usize,
     m: usize,
     n2: usize,
-    /// Ã = A·Δ, `atil[0] = 1`, length na + 2.
-    atil: Vec<f64>,
+    /// ã_1 … ã_nf of Ã = A·Δ (ã_0 = 1 implied), zero beyond ã_{na+1}; length nf.
+    at1: Vec<f64>,
     /// B_k padded with `delay − 1` leading zeros, row-major m × (nbp + 1).
     b: Vec<f64>,
     /// C = 1 + c1 q⁻¹ + …, `c[0] = 1`.
     c: Vec<f64>,
     /// Number of F coefficients, max(na + 1, nc).
     nf: usize,
-    /// Number of Γ coefficients, max(nbp, nc).
-    ngam: usize,
     /// Stored filtered increments per input, max(ngam, nc + 1, 1) (the filter needs nc).
     nds: usize,
+    /// F_j of (3-4), nf coefficients plus a trailing 0 (the shift reads one past the end).
     fpoly: Vec<f64>,
-    e: Vec<f64>,
+    /// `nbp` zeros, then e_0 … e_N2 of (3-4a): the zeros let every step-response and
+    /// free-response convolution read e_{i−l} for i < l without a branch.
+    epad: Vec<f64>,
+    /// Scratch: κ_1 … κ_nc of one input (T-filter term of the free response).
+    kappa: Vec<f64>,
     /// Step response, row-major m × n2: `g[k * n2 + i]` = g_i of input k.
     g: Vec<f64>,
     /// Free response f(t+j) at index j − 1.
     free: Vec<f64>,
-    /// Γ_j coefficients per input (ngam + 1 each, the last always 0), updated in j.
-    gam: Vec<f64>,
     /// y^f(t), y^f(t−1), …, length max(nf, nc + 1).
     yf: Vec<f64>,
     /// Δu_k^f(t−1−i) at `duf[k * nds + i]`.
@@ -100,17 +101,16 @@ impl ChannelDesign {
             delay_pad: delay.max(1) - 1,
             m,
             n2,
-            atil: vec![0.0; na + 2],
+            at1: vec![0.0; nf],
             b: vec![0.0; m * (nbp + 1)],
             c,
             nf,
-            ngam,
             nds: ngam.max(nc + 1),
             fpoly: vec![0.0; nf + 1],
-            e: vec![0.0; n2 + 1],
+            epad: vec![0.0; nbp + n2 + 1],
+            kappa: vec![0.0; nc],
             g: vec![0.0; m * n2],
             free: vec![0.0; n2],
-            gam: vec![0.0; m * (ngam + 1)],
             yf: vec![0.0; nf.max(nc + 1)],
             duf: vec![0.0; m * ngam.max(nc + 1)],
         }
@@ -121,7 +121,7 @@ impl ChannelDesign {
     pub fn with_horizon(&self, n2: usize) -> Self {
         Self {
             n2,
-            e: vec![0.0; n2 + 1],
+            epad: vec![0.0; self.nbp + n2 + 1],
             g: vec![0.0; self.m * n2],
             free: vec![0.0; n2],
             ..self.clone()
@@ -141,19 +141,18 @@ impl ChannelDesign {
     /// Loads the model: `a(i)` returns a_i for i = 1..=na, `b(k, i)` returns b_i of input k
     /// (i = 0..=nb, before delay padding). Forms Ã = A·Δ. Allocation-free.
     pub fn set_model(&mut self, a: impl Fn(usize) -> f64, b: impl Fn(usize, usize) -> f64) {
-        // Ã_i = a_i − a_{i−1}, a_0 = 1, a_{na+1} = 0.
+        // ã_i = a_i − a_{i−1}, a_0 = 1, a_{na+1} = 0; at1[i − 1] = ã_i.
         let mut prev = 1.0;
-        self.atil[0] = 1.0;
         for i in 1..=self.na + 1 {
             let ai = if i <= self.na { a(i) } else { 0.0 };
-            self.atil[i] = ai - prev;
+            self.at1[i - 1] = ai - prev;
             prev = ai;
         }
         let nbp = self.nbp;
         let pad = self.delay_pad;
         for k in 0..self.m {
             let row = &mut self.b[k * (nbp + 1)..(k + 1) * (nbp + 1)];
-            row.fill(0.0);
+            row[..pad].fill(0.0);
             for i in pad..=nbp {
                 row[i] = b(k, i - pad);
             }
@@ -170,8 +169,7 @@ impl ChannelDesign {
     /// Records y(t) at the start of sample t: shifts the history and filters y by 1/C.
     /// Allocation-free.
     pub fn observe(&mut self, y: f64) {
-        let len = self.yf.len();
-        self.yf.copy_within(0..len - 1, 1);
+        shift_in(&mut self.yf, y);
         let mut v = y;
         for i in 1..self.c.len() {
             v -= self.c[i] * self.yf[i];
@@ -183,10 +181,9 @@ impl ChannelDesign {
     /// Allocation-free.
     pub fn record_increments(&mut self, du: &[f64]) {
         let ng = self.nds;
-        for k in 0..self.m {
-            let h = &mut self.duf[k * ng..(k + 1) * ng];
-            h.copy_within(0..ng - 1, 1);
-            let mut v = du[k];
+        for (h, &duk) in self.duf.chunks_exact_mut(ng).zip(&du[..self.m]) {
+            shift_in(h, duk);
+            let mut v = duk;
             for i in 1..self.c.len() {
                 v -= self.c[i] * h[i];
             }
@@ -195,68 +192,111 @@ impl ChannelDesign {
     }
 
     /// Solves (3-4) for j = 1..N2 from the loaded model and computes the step responses
-    /// (3-5b) and the free response f of (3-6). Allocation-free, O(N2·(na + m·(nb+nc))).
+    /// (3-5b) and the free response f of (3-6). Allocation-free,
+    /// O(N2·(na + m·nb + m·nc)).
+    ///
+    /// Three passes over j, each a tight loop:
+    ///
+    /// 1. The Diophantine recursion (3-4): F₁ = q(C − Ã), e_j = F_j,0,
+    ///    F_{j+1} = q(F_j − e_j Ã), and the output part of the free response F_j y^f(t).
+    /// 2. The step responses g^k_i = Σ_l e_{i−l} b^k_l − Σ_{l≥1} c_l g^k_{i−l} (the future
+    ///    part of E_j B = G_j C + q⁻ʲ Γ_j), a convolution of e with each B.
+    /// 3. The input part of the free response, Γ_j Δu^f(t−1). Unrolling the update
+    ///    γ_{j,m} = γ_{j−1,m+1} + e_{j−1} b_{m+1} − g_{j−1} c_{m+1} (Γ₀ = 0) gives
+    ///    γ_{j,m} = Σ_{l<j} (e_l b_{m+j−l} − g_l c_{m+j−l}), so with h_m = Δu^f(t−1−m)
+    ///
+    ///    ```text
+    ///    Γ_j Δu^f = Σ_{r=1..nbp} β_r e_{j−r} − Σ_k Σ_{r=1..nc} κ^k_r g^k_{j−r},
+    ///    β_r = Σ_k Σ_m h^k_m b^k_{m+r},   κ^k_r = Σ_m h^k_m c_{m+r},
+    ///    ```
+    ///
+    ///    one short convolution per j for all inputs together, instead of updating m·nb
+    ///    Γ coefficients per j.
     pub fn design(&mut self) {
         let nf = self.nf;
-        let ng = self.ngam;
-        let nds = self.nds;
         let n2 = self.n2;
         let nbp = self.nbp;
         let nc = self.c.len() - 1;
-        let na1 = self.na + 1;
-        // F_1 = q(C − Ã): coefficient i is c_{i+1} − ã_{i+1}.
+        let m = self.m;
+        // Pass 1: F_1 = q(C − Ã), coefficient i is c_{i+1} − ã_{i+1}; then (3-4).
         for i in 0..nf {
             let ci = if i < nc { self.c[i + 1] } else { 0.0 };
-            let ai = if i < na1 { self.atil[i + 1] } else { 0.0 };
-            self.fpoly[i] = ci - ai;
+            self.fpoly[i] = ci - self.at1[i];
         }
         self.fpoly[nf] = 0.0;
-        self.e[0] = 1.0;
-        self.gam.fill(0.0);
-        for j in 1..=n2 {
-            // Step-response coefficient g_{j−1} of every input, (3-5b) with the C division.
-            let kk = j - 1;
-            for k in 0..self.m {
-                let brow = &self.b[k * (nbp + 1)..(k + 1) * (nbp + 1)];
-                let grow = &mut self.g[k * n2..(k + 1) * n2];
+        {
+            let e = &mut self.epad[nbp..nbp + n2 + 1];
+            e[0] = 1.0;
+            let (fp, at, yf) = (&self.fpoly[..nf], &self.at1[..nf], &self.yf[..nf]);
+            let (free, e) = (&mut self.free[..n2], &mut e[1..]);
+            match nf {
+                0..=4 => diophantine_fixed::<4>(fp, at, yf, free, e),
+                5..=8 => diophantine_fixed::<8>(fp, at, yf, free, e),
+                9..=16 => diophantine_fixed::<16>(fp, at, yf, free, e),
+                _ => diophantine_slice(&mut self.fpoly, at, yf, free, e),
+            }
+        }
+        // Pass 2: step responses (3-5b), g^k_i = Σ_l b^k_l e_{i−l}, as one axpy over i per
+        // b coefficient (the leading delay zeros of B are skipped); then the C division
+        // when the T-filter is on.
+        let np1 = nbp + 1;
+        let pad = self.delay_pad;
+        for (grow, brow) in self.g.chunks_exact_mut(n2).zip(self.b.chunks_exact(np1)) {
+            grow.fill(0.0);
+            for l in pad..np1 {
+                let bl = brow[l];
+                for (gk, e) in grow.iter_mut().zip(&self.epad[nbp - l..]) {
+                    *gk += bl * e;
+                }
+            }
+            if nc > 0 {
+                for kk in 1..n2 {
+                    let mut s = grow[kk];
+                    for i in 1..=nc.min(kk) {
+                        s -= self.c[i] * grow[kk - i];
+                    }
+                    grow[kk] = s;
+                }
+            }
+        }
+        // Pass 3: the input part of the free response, Γ_j Δu^f(t−1) = Σ_r β_r e_{j−r}
+        // (one axpy per r) minus the T-filter term.
+        if nbp > 0 {
+            let nds = self.nds;
+            for r in 1..=nbp {
                 let mut s = 0.0;
-                for i in 0..=nbp.min(kk) {
-                    s += self.e[kk - i] * brow[i];
+                for (brow, h) in self.b.chunks_exact(np1).zip(self.duf.chunks_exact(nds)) {
+                    s += brow[r..]
+                        .iter()
+                        .zip(&h[..np1 - r])
+                        .map(|(b, h)| b * h)
+                        .sum::<f64>();
                 }
-                for i in 1..=nc.min(kk) {
-                    s -= self.c[i] * grow[kk - i];
-                }
-                grow[kk] = s;
-            }
-            // Γ_j from Γ_{j−1}: E_jB = E_{j−1}B + e_{j−1} q^{−(j−1)} B and
-            // G_jC = G_{j−1}C + g_{j−1} q^{−(j−1)} C give
-            // γ_{j,m} = γ_{j−1,m+1} + e_{j−1} b_{m+1} − g_{j−1} c_{m+1}, with Γ_0 = 0.
-            // Then f(t+j) = F_j y^f(t) + Γ_j Δu^f(t−1).
-            let mut fj = 0.0;
-            for i in 0..nf {
-                fj += self.fpoly[i] * self.yf[i];
-            }
-            let ejm1 = self.e[j - 1];
-            for k in 0..self.m {
-                let brow = &self.b[k * (nbp + 1)..(k + 1) * (nbp + 1)];
-                let gprev = self.g[k * n2 + j - 1];
-                let gam = &mut self.gam[k * (ng + 1)..(k + 1) * (ng + 1)];
-                let h = &self.duf[k * nds..k * nds + ng];
-                for mm in 0..ng {
-                    let bm = if mm < nbp { brow[mm + 1] } else { 0.0 };
-                    let cm = if mm < nc { self.c[mm + 1] } else { 0.0 };
-                    let v = gam[mm + 1] + ejm1 * bm - gprev * cm;
-                    gam[mm] = v;
-                    fj += v * h[mm];
+                // e_{j−r} for j = 1.. starts at epad[nbp + 1 − r].
+                for (fj, e) in self.free[..n2].iter_mut().zip(&self.epad[nbp + 1 - r..]) {
+                    *fj += s * e;
                 }
             }
-            self.free[j - 1] = fj;
-            // e_j = F_j,0 (3-4a); F_{j+1} = q[F_j − e_j Ã] (3-4b).
-            let ej = self.fpoly[0];
-            self.e[j] = ej;
-            for i in 0..nf {
-                let ai = if i < na1 { self.atil[i + 1] } else { 0.0 };
-                self.fpoly[i] = self.fpoly[i + 1] - ej * ai;
+        }
+        if nc > 0 {
+            let nds = self.nds;
+            for k in 0..m {
+                let h = &self.duf[k * nds..(k + 1) * nds];
+                for r in 1..=nc {
+                    self.kappa[r - 1] = self.c[r..]
+                        .iter()
+                        .zip(&h[..nc + 1 - r])
+                        .map(|(c, h)| c * h)
+                        .sum();
+                }
+                let grow = &self.g[k * n2..(k + 1) * n2];
+                for j in 1..=n2 {
+                    let mut s = 0.0;
+                    for r in 1..=nc.min(j) {
+                        s += self.kappa[r - 1] * grow[j - r];
+                    }
+                    self.free[j - 1] -= s;
+                }
             }
         }
     }
@@ -274,11 +314,74 @@ impl ChannelDesign {
 
     /// The coefficients e_0..e_{N2} of E_{N2+1} from (3-4a), valid after design.
     pub fn e_coefficients(&self) -> &[f64] {
-        &self.e
+        &self.epad[self.nbp..]
     }
 
     /// The leading (un-padded) b0 coefficient of input `k` as loaded.
     pub fn b0(&self, k: usize) -> f64 {
         self.b[k * (self.nbp + 1) + self.delay_pad]
+    }
+}
+
+/// Shifts `h` one place towards the end (dropping the oldest value) and stores `v` at 0.
+/// The histories are a few elements long: an element loop beats a `memmove` call.
+#[inline]
+fn shift_in(h: &mut [f64], v: f64) {
+    for i in (1..h.len()).rev() {
+        h[i] = h[i - 1];
+    }
+    if let Some(h0) = h.first_mut() {
+        *h0 = v;
+    }
+}
+
+/// Pass 1 of [`ChannelDesign::design`] with F_j held in a fixed array of `N >= nf`
+/// coefficients (zero beyond nf), so it stays in registers: the recursion's only serial
+/// dependency is e_j = F_j,0 → F_{j+1}, one multiply and one subtraction per j.
+///
+/// Writes F_j y^f(t) to `free[j − 1]` and e_j to `e[j − 1]` for j = 1..=free.len().
+#[inline]
+fn diophantine_fixed<const N: usize>(
+    f1: &[f64],
+    at: &[f64],
+    yf: &[f64],
+    free: &mut [f64],
+    e: &mut [f64],
+) {
+    let nf = f1.len();
+    let mut f = [0.0; N];
+    let mut a = [0.0; N];
+    let mut y = [0.0; N];
+    f[..nf].copy_from_slice(f1);
+    a[..nf].copy_from_slice(at);
+    y[..nf].copy_from_slice(yf);
+    for (fj, ej_out) in free.iter_mut().zip(e.iter_mut()) {
+        let mut s = 0.0;
+        for i in 0..N {
+            s += f[i] * y[i];
+        }
+        *fj = s;
+        // e_j = F_j,0 (3-4a); F_{j+1} = q[F_j − e_j Ã] (3-4b).
+        let ej = f[0];
+        *ej_out = ej;
+        for i in 0..N - 1 {
+            f[i] = f[i + 1] - ej * a[i];
+        }
+        f[N - 1] = -ej * a[N - 1];
+    }
+}
+
+/// Pass 1 of [`ChannelDesign::design`] for long F (nf > 16): the same recursion on the
+/// stored `fpoly` (nf coefficients and a trailing 0).
+fn diophantine_slice(fpoly: &mut [f64], at: &[f64], yf: &[f64], free: &mut [f64], e: &mut [f64]) {
+    let nf = at.len();
+    let fp = &mut fpoly[..nf + 1];
+    for (fj, ej_out) in free.iter_mut().zip(e.iter_mut()) {
+        *fj = fp[..nf].iter().zip(yf).map(|(a, b)| a * b).sum();
+        let ej = fp[0];
+        *ej_out = ej;
+        for i in 0..nf {
+            fp[i] = fp[i + 1] - ej * at[i];
+        }
     }
 }

@@ -178,37 +178,38 @@ impl GpcSiso {
         None
     }
 
-    /// The step-response rule of the type doc, on the designed g (after `design()`).
-    fn step_response_degenerate(&self) -> Option<&'static str> {
-        let s = horizon_sum(self.design.step_response(0), self.cfg.n1, self.cfg.n2);
+    /// The step-response rule of the type doc: `s` = Σ_{j=N1..N2} g_{j−1} is zero or not
+    /// finite.
+    fn step_response_degenerate(s: f64) -> Option<&'static str> {
         if !s.is_finite() || s == 0.0 || s.abs() < 1e-300 {
             return Some("model step response is zero");
         }
         None
     }
 
-    /// The closed-form plan (3-8): Δu(t) for Nu = 1, the first element otherwise.
+    /// The closed-form plan (3-8): Δu(t) for Nu = 1, the first element otherwise, and the
+    /// step-response sum s of the hold rule (computed in the same pass when Nu = 1).
     /// Leaves the normal equations (unfactored) in `hbuf`/`rbuf` when Nu > 1.
-    fn unconstrained_plan(&mut self, w: &[f64]) -> f64 {
+    fn unconstrained_plan(&mut self, w: &[f64]) -> (f64, f64) {
         let n1 = self.cfg.n1;
         let n2 = self.cfg.n2;
         if self.cfg.nu == 1 {
-            let g = self.design.step_response(0);
-            let f = self.design.free_response();
+            // Nu = 1: G is one column (the step response), GᵀG + λc a scalar.
+            let g = &self.design.step_response(0)[n1 - 1..n2];
+            let f = &self.design.free_response()[n1 - 1..n2];
+            let w = &w[n1 - 1..n2];
             let mut num = 0.0;
             let mut den = self.cfg.lambda_c;
-            for j in n1..=n2 {
-                let gj = g[j - 1];
-                num += gj * (w[j - 1] - f[j - 1]);
+            let mut s = 0.0;
+            for ((gj, wj), fj) in g.iter().zip(w).zip(f) {
+                num += gj * (wj - fj);
                 den += gj * gj;
+                s += gj;
             }
             self.hbuf[0] = den;
             self.rbuf[0] = num;
-            if den > 0.0 {
-                num / den
-            } else {
-                f64::NAN
-            }
+            let du = if den > 0.0 { num / den } else { f64::NAN };
+            (du, s)
         } else {
             normal_equations(
                 std::slice::from_ref(&self.design),
@@ -219,7 +220,8 @@ impl GpcSiso {
                 &mut self.hbuf,
                 &mut self.rbuf,
             );
-            f64::NAN
+            let s = horizon_sum(self.design.step_response(0), n1, n2);
+            (f64::NAN, s)
         }
     }
 
@@ -305,10 +307,10 @@ impl Controller for GpcSiso {
             self.design.set_model(|i| m.a(i), |k, i| m.b(k, i));
         }
         self.design.design();
-        if let Some(why) = self.step_response_degenerate() {
+        let (mut du, gsum) = self.unconstrained_plan(w);
+        if let Some(why) = Self::step_response_degenerate(gsum) {
             return self.hold(yt, u, why);
         }
-        let mut du = self.unconstrained_plan(w);
         if self.cfg.nu > 1 {
             let nu = self.cfg.nu;
             self.hfac.copy_from_slice(&self.hbuf);
