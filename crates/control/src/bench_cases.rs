@@ -2,9 +2,11 @@
 //! hydrac-control` and `hydrac bench` so both measure the same thing: one full adaptive
 //! step (estimator update, design, control law) on a realistic, exciting signal.
 
+use hydrac_estim::{UdRls, UdRlsConfig};
+
 use crate::{
     Controller, GpcConfig, GpcMimo, GpcSiso, MimoChannelConfig, MimoGpcConfig, ModelConfig, Mvc,
-    MvcConfig,
+    MvcConfig, StepStatus,
 };
 
 /// SISO adaptive GPC with na = nb = 3 (9 parameters with h), N2 = 60, Nu = 1.
@@ -60,13 +62,283 @@ pub fn signal(t: u64, i: usize) -> f64 {
     0.3 * (7.0 * x + i as f64).sin() + 0.1 * (31.0 * x).sin() + 0.01 * r
 }
 
-/// Runs one step of `c` at sample `t` with set-points `w` (length p × horizon) and
-/// measurements from [`signal`]; returns the first command.
-#[inline]
-pub fn step_once(c: &mut dyn Controller, t: u64, y: &mut [f64], w: &[f64], u: &mut [f64]) -> f64 {
-    for (i, yi) in y.iter_mut().enumerate() {
-        *yi = signal(t, i);
+/// Samples in a [`SignalTable`]; the timed loops wrap around it (4.1 s at 1 kHz, long
+/// enough that the estimators never see a periodic regressor).
+pub const TABLE_LEN: usize = 4096;
+
+/// [`signal`] precomputed for `p` channels and [`TABLE_LEN`] samples, so the timed loop
+/// measures the controller and not the `sin` calls of the input generator.
+#[derive(Debug, Clone)]
+pub struct SignalTable {
+    p: usize,
+    y: Vec<f64>,
+}
+
+impl SignalTable {
+    /// The table of [`signal`]`(t, i)` for t = 0..TABLE_LEN and i = 0..p.
+    pub fn new(p: usize) -> Self {
+        let y = (0..TABLE_LEN as u64)
+            .flat_map(|t| (0..p).map(move |i| signal(t, i)))
+            .collect();
+        Self { p, y }
     }
-    c.step(y, w, u);
-    u[0]
+
+    /// The measurements y_0..y_{p−1} of sample `t` (wrapping at [`TABLE_LEN`]).
+    #[inline]
+    pub fn sample(&self, t: u64) -> &[f64] {
+        let k = (t as usize % TABLE_LEN) * self.p;
+        &self.y[k..k + self.p]
+    }
+}
+
+/// Where a [`BenchLoop`] takes its measurements from.
+#[derive(Debug, Clone, Copy)]
+enum Feedback {
+    /// Open loop: y(t) is the [`SignalTable`] sample (the GPC cases: their design and law
+    /// run in full whatever the data).
+    Table,
+    /// Closed loop around an integrator θ(t) = θ(t−1) + T·(k·u(t−1) + d(t)) with a small
+    /// disturbance velocity d(t) = 0.01·table and a ±0.2 square-wave set-point (the MVC
+    /// case: MVC holds when its b0 estimate changes sign, which it does on data that do
+    /// not depend on u). Two multiply-adds and a branch per step, inside the timed region.
+    Integrator {
+        /// T·k.
+        dt_gain: f64,
+        /// T·0.01.
+        dt_dist: f64,
+    },
+}
+
+/// One benchmark loop: a controller, its measurements, set-points w = 0.2 over the
+/// horizon (a square wave in the closed-loop case), and the sample counter. [`BenchLoop::step`] is what the benches time.
+pub struct BenchLoop {
+    c: Box<dyn Controller>,
+    table: SignalTable,
+    feedback: Feedback,
+    y: Vec<f64>,
+    w: Vec<f64>,
+    u: Vec<f64>,
+    t: u64,
+}
+
+impl BenchLoop {
+    /// The open-loop bench of `c` on the [`SignalTable`] (started at rest at 0).
+    pub fn open(c: Box<dyn Controller>) -> Self {
+        Self::with(c, Feedback::Table)
+    }
+
+    /// The closed-loop bench of `c` around an integrating plant with gain `gain` per
+    /// second and sampling period `dt_s` (see the MVC case).
+    pub fn integrator(c: Box<dyn Controller>, gain: f64, dt_s: f64) -> Self {
+        Self::with(
+            c,
+            Feedback::Integrator {
+                dt_gain: dt_s * gain,
+                dt_dist: dt_s * 0.01,
+            },
+        )
+    }
+
+    fn with(mut c: Box<dyn Controller>, feedback: Feedback) -> Self {
+        let p = c.n_outputs();
+        let y = vec![0.0; p];
+        let u = vec![0.0; c.n_inputs()];
+        c.start(&y, &u);
+        Self {
+            w: vec![0.2; p * c.horizon()],
+            table: SignalTable::new(p),
+            feedback,
+            y,
+            u,
+            c,
+            t: 0,
+        }
+    }
+
+    /// One controller step at the next sample; returns its status.
+    #[inline]
+    pub fn step(&mut self) -> StepStatus {
+        self.t += 1;
+        let m = self.table.sample(self.t);
+        let y: &[f64] = match self.feedback {
+            Feedback::Table => m,
+            Feedback::Integrator { dt_gain, dt_dist } => {
+                self.y[0] += dt_gain * self.u[0] + dt_dist * m[0];
+                // A ±0.2 square-wave set-point (period 1000 samples) keeps the loop
+                // exciting, so the b0 estimate stays identified.
+                self.w[0] = if (self.t / 500) % 2 == 0 { 0.2 } else { -0.2 };
+                &self.y
+            }
+        };
+        self.c.step(y, &self.w, &mut self.u)
+    }
+
+    /// The commands of the last step.
+    pub fn u(&self) -> &[f64] {
+        &self.u
+    }
+
+    /// The controller.
+    pub fn controller_mut(&mut self) -> &mut dyn Controller {
+        self.c.as_mut()
+    }
+
+    /// Runs `steps` steps outside any timed region and fails if one of them holds: a
+    /// held step skips the design, so a benchmark whose controller holds times only the
+    /// estimator. (Session 1 once measured the SISO GPC at 321 ns that way: its b0-sign
+    /// hold fired on ~90 % of the bench's steps.) The error names the sample and reason.
+    pub fn warm_up(&mut self, steps: u64) -> Result<(), String> {
+        for _ in 0..steps {
+            if let StepStatus::Held(why) = self.step() {
+                return Err(format!(
+                    "bench case held at sample {} ({why}): it would not time a full step",
+                    self.t
+                ));
+            }
+            if !self.u.iter().all(|v| v.is_finite()) {
+                return Err(format!("bench case diverged at sample {}", self.t));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The benchmark loop of each controller case, by its `hydrac bench` name:
+/// `gpc_siso_n2_60`, `gpc_mimo_n2_27`, `gpc_mimo_n2_17`, `mvc`.
+pub fn bench_loop(name: &str) -> Option<BenchLoop> {
+    Some(match name {
+        "gpc_siso_n2_60" => BenchLoop::open(Box::new(gpc_siso_n2_60())),
+        "gpc_mimo_n2_27" => BenchLoop::open(Box::new(gpc_mimo(27))),
+        "gpc_mimo_n2_17" => BenchLoop::open(Box::new(gpc_mimo(17))),
+        "mvc" => BenchLoop::integrator(Box::new(mvc()), 1.0, 1e-3),
+        _ => return None,
+    })
+}
+
+/// Rows in a [`RegressorStream`].
+pub const STREAM_ROWS: usize = 1024;
+
+/// The data of the estimator benchmarks (`ud_rls_7`, `ud_rls_19`): [`STREAM_ROWS`]
+/// regressors of standard-normal entries and targets y = φᵀθ + 0.01·noise with
+/// θ_i = 0.1·i, from a fixed seed. `cargo bench -p hydrac-estim` builds the same rows with
+/// a copy of this generator (the estim crate cannot depend on this one).
+#[derive(Debug, Clone)]
+pub struct RegressorStream {
+    n: usize,
+    phis: Vec<f64>,
+    ys: Vec<f64>,
+}
+
+impl RegressorStream {
+    /// The stream for `n` parameters (seeded with `n`).
+    pub fn new(n: usize) -> Self {
+        let mut rng = NormalGen::new(n as u64);
+        let theta: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
+        let mut phis = Vec::with_capacity(STREAM_ROWS * n);
+        let mut ys = Vec::with_capacity(STREAM_ROWS);
+        for _ in 0..STREAM_ROWS {
+            let row: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+            ys.push(row.iter().zip(&theta).map(|(a, b)| a * b).sum::<f64>() + 0.01 * rng.next());
+            phis.extend_from_slice(&row);
+        }
+        Self { n, phis, ys }
+    }
+
+    /// Row `t` (wrapping at [`STREAM_ROWS`]): (φ, y).
+    #[inline]
+    pub fn row(&self, t: usize) -> (&[f64], f64) {
+        let k = t % STREAM_ROWS;
+        (&self.phis[k * self.n..(k + 1) * self.n], self.ys[k])
+    }
+}
+
+/// Standard-normal numbers from SplitMix64 and the Box–Muller transform (a tiny seeded
+/// generator, so the library needs no `rand`).
+struct NormalGen {
+    state: u64,
+    spare: Option<f64>,
+}
+
+impl NormalGen {
+    fn new(seed: u64) -> Self {
+        Self {
+            state: seed,
+            spare: None,
+        }
+    }
+
+    fn uniform(&mut self) -> f64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        // 53 random bits in (0, 1].
+        ((z >> 11) as f64 + 1.0) / (1u64 << 53) as f64
+    }
+
+    fn next(&mut self) -> f64 {
+        if let Some(v) = self.spare.take() {
+            return v;
+        }
+        let r = (-2.0 * self.uniform().ln()).sqrt();
+        let a = std::f64::consts::TAU * self.uniform();
+        self.spare = Some(r * a.sin());
+        r * a.cos()
+    }
+}
+
+/// The U-D RLS of the estimator benchmarks: n parameters, λ = 0.99, P(0) = 10·I, θ(0) = 0,
+/// and the thesis' position-GPC bounds on the sums of D and U (section 6.1.3).
+pub fn ud_rls(n: usize) -> UdRls {
+    UdRls::new(UdRlsConfig::new(0.99, 10.0, vec![0.0; n]).with_thesis_gpc_bounds())
+        .expect("valid bench configuration")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_holds_the_signal() {
+        let tab = SignalTable::new(2);
+        for t in [0u64, 1, 17, 4095] {
+            assert_eq!(tab.sample(t), &[signal(t, 0), signal(t, 1)]);
+        }
+        assert_eq!(tab.sample(TABLE_LEN as u64 + 3), tab.sample(3));
+    }
+
+    #[test]
+    fn regressor_stream_is_standard_normal_with_the_stated_targets() {
+        let s = RegressorStream::new(7);
+        let (mut sum, mut sq, mut k) = (0.0, 0.0, 0.0);
+        for t in 0..STREAM_ROWS {
+            let (phi, y) = s.row(t);
+            let fit: f64 = phi
+                .iter()
+                .enumerate()
+                .map(|(i, p)| 0.1 * i as f64 * p)
+                .sum();
+            // Noise 0.01·N(0, 1): 6 σ.
+            assert!((y - fit).abs() < 0.06, "row {t}: y {y}, φᵀθ {fit}");
+            for p in phi {
+                sum += p;
+                sq += p * p;
+                k += 1.0;
+            }
+        }
+        // 7168 samples: the mean within 4.5/sqrt(k) ≈ 0.05, the variance within 0.1.
+        assert!((sum / k).abs() < 0.05, "mean {}", sum / k);
+        assert!((sq / k - 1.0).abs() < 0.1, "variance {}", sq / k);
+    }
+
+    /// Every controller bench case runs full steps for as long as a benchmark times it
+    /// (2000 warm-up steps and 60 000 timed ones, more than divan's 300 × 200).
+    #[test]
+    fn bench_cases_never_hold() {
+        for name in ["gpc_siso_n2_60", "gpc_mimo_n2_27", "gpc_mimo_n2_17", "mvc"] {
+            let mut lp = bench_loop(name).unwrap();
+            lp.warm_up(62_000).unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+    }
 }

@@ -5,7 +5,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use hydrac_control::bench_cases::{gpc_mimo, gpc_siso_n2_60, mvc, step_once};
+use hydrac_control::bench_cases::{gpc_mimo, gpc_siso_n2_60, mvc, BenchLoop};
 use hydrac_control::{Controller, GpcConfig, GpcSiso, ModelConfig, Pid, PidConfig};
 
 struct Counting;
@@ -38,18 +38,14 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-fn allocations_in_1000_steps(mut c: Box<dyn Controller>) -> u64 {
-    let p = c.n_outputs();
-    let mut y = vec![0.0; p];
-    let mut u = vec![0.0; c.n_inputs()];
-    let w = vec![0.2; p * c.horizon()];
-    c.start(&y, &u);
+fn allocations_in_1000_steps(c: Box<dyn Controller>) -> u64 {
+    let mut lp = BenchLoop::open(c);
     ALLOCS.store(0, Ordering::Relaxed);
     COUNTING.with(|f| f.set(true));
     for t in 0..1000u64 {
-        step_once(c.as_mut(), t, &mut y, &w, &mut u);
+        lp.step();
         if t % 100 == 0 {
-            c.set_estimation_enabled(t % 200 == 0);
+            lp.controller_mut().set_estimation_enabled(t % 200 == 0);
         }
     }
     COUNTING.with(|f| f.set(false));

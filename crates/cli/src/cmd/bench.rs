@@ -17,9 +17,8 @@
 
 use std::time::Instant;
 
-use hydrac_control::bench_cases::{gpc_mimo, gpc_siso_n2_60, mvc, signal, step_once};
-use hydrac_control::Controller;
-use hydrac_estim::{Estimator, UdRls, UdRlsConfig};
+use hydrac_control::bench_cases::{bench_loop, ud_rls, RegressorStream};
+use hydrac_estim::Estimator;
 use hydrac_plant::{Arm, ArmConfig, Plant};
 
 /// Arguments of `hydrac bench`.
@@ -69,49 +68,42 @@ fn time_op(mut op: impl FnMut(), warmup: usize, samples: usize, batch: usize) ->
     }
 }
 
+/// Times the controller bench loop `name` of `hydrac_control::bench_cases` (the same
+/// loop `cargo bench -p hydrac-control` times).
 fn time_controller(
-    mut c: Box<dyn Controller>,
+    name: &str,
     warmup: usize,
     samples: usize,
     batch: usize,
-) -> Timing {
-    let p = c.n_outputs();
-    let mut y = vec![0.0; p];
-    let mut u = vec![0.0; c.n_inputs()];
-    let w = vec![0.2; p * c.horizon()];
-    c.start(&y, &u);
-    let mut t = 0u64;
+) -> anyhow::Result<Timing> {
+    let mut lp = bench_loop(name).ok_or_else(|| anyhow::anyhow!("no bench case {name}"))?;
+    // Past the estimator's start-up, checking that no step holds (a held step skips the
+    // design and would make the number meaningless).
+    lp.warm_up(warmup as u64).map_err(anyhow::Error::msg)?;
+    Ok(time_op(
+        || {
+            std::hint::black_box(lp.step());
+        },
+        0,
+        samples,
+        batch,
+    ))
+}
+
+fn time_ud_rls(n: usize, warmup: usize, samples: usize, batch: usize) -> Timing {
+    let mut est = ud_rls(n);
+    let stream = RegressorStream::new(n);
+    let mut t = 0usize;
     time_op(
         || {
+            let (phi, y) = stream.row(t);
             t += 1;
-            std::hint::black_box(step_once(c.as_mut(), t, &mut y, &w, &mut u));
+            std::hint::black_box(est.update(std::hint::black_box(phi), std::hint::black_box(y)));
         },
         warmup,
         samples,
         batch,
     )
-}
-
-fn time_ud_rls(n: usize, warmup: usize, samples: usize, batch: usize) -> anyhow::Result<Timing> {
-    let mut theta0 = vec![0.0; n];
-    theta0[0] = 1.0;
-    let mut est = UdRls::new(UdRlsConfig::new(0.99, 1000.0, theta0))?;
-    let truth: Vec<f64> = (0..n).map(|i| 0.5 / (1.0 + i as f64)).collect();
-    let mut phi = vec![0.0; n];
-    let mut t = 0u64;
-    Ok(time_op(
-        || {
-            t += 1;
-            for (i, p) in phi.iter_mut().enumerate() {
-                *p = signal(t + i as u64 * 17, i);
-            }
-            let y: f64 = phi.iter().zip(&truth).map(|(a, b)| a * b).sum();
-            std::hint::black_box(est.update(&phi, y));
-        },
-        warmup,
-        samples,
-        batch,
-    ))
 }
 
 fn time_arm(warmup: usize, samples: usize, batch: usize) -> anyhow::Result<Timing> {
@@ -142,19 +134,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut rows: Vec<(&str, Timing)> = vec![
         (
             "gpc_siso_n2_60",
-            time_controller(Box::new(gpc_siso_n2_60()), warm, samples, 50),
+            time_controller("gpc_siso_n2_60", warm, samples, 50)?,
         ),
         (
             "gpc_mimo_n2_27",
-            time_controller(Box::new(gpc_mimo(27)), warm, samples, 20),
+            time_controller("gpc_mimo_n2_27", warm, samples, 20)?,
         ),
         (
             "gpc_mimo_n2_17",
-            time_controller(Box::new(gpc_mimo(17)), warm, samples, 20),
+            time_controller("gpc_mimo_n2_17", warm, samples, 20)?,
         ),
-        ("mvc", time_controller(Box::new(mvc()), warm, samples, 200)),
-        ("ud_rls_7", time_ud_rls(7, warm, samples, 200)?),
-        ("ud_rls_19", time_ud_rls(19, warm, samples, 100)?),
+        ("mvc", time_controller("mvc", warm, samples, 200)?),
+        ("ud_rls_7", time_ud_rls(7, warm, samples, 200)),
+        ("ud_rls_19", time_ud_rls(19, warm, samples, 100)),
     ];
     let arm_samples = if args.quick { 10 } else { samples / 4 };
     rows.push(("arm_period", time_arm(warm / 10, arm_samples, 10)?));
