@@ -37,6 +37,8 @@ pub struct Mvc {
     /// w(t) (last step's w(t+1)) and w(t−1).
     w_t: f64,
     w_tm1: f64,
+    /// 1/T of the position mode (multiplications instead of three divisions per step).
+    inv_dt: f64,
 }
 
 impl std::fmt::Debug for Mvc {
@@ -69,6 +71,10 @@ impl Mvc {
         }
         let model = OnlineModel::new(&cfg.name, &cfg.model, 1, "model.")?;
         let b0 = model.b(0, 0);
+        let inv_dt = match cfg.mode {
+            MvcMode::Position { dt_s, .. } => 1.0 / dt_s,
+            MvcMode::Force => 1.0,
+        };
         Ok(Self {
             b0_sign: b0.signum() * f64::from(u8::from(b0 != 0.0)),
             b0_prev: b0,
@@ -78,6 +84,7 @@ impl Mvc {
             pos_prev: 0.0,
             w_t: 0.0,
             w_tm1: 0.0,
+            inv_dt,
         })
     }
 
@@ -146,17 +153,16 @@ impl Controller for Mvc {
         // The model output y(t) and the target y_d(t+1).
         let (yt, yd) = match self.cfg.mode {
             MvcMode::Position {
-                c,
-                dt_s,
-                velocity_input,
+                c, velocity_input, ..
             } => {
                 let pos = y[0];
+                let inv_dt = self.inv_dt;
                 let v = if velocity_input {
                     y[1]
                 } else {
-                    (pos - self.pos_prev) / dt_s
+                    (pos - self.pos_prev) * inv_dt
                 };
-                let vd = (w_next - self.w_t) / dt_s + c * (self.w_tm1 - self.pos_prev) / dt_s;
+                let vd = (w_next - self.w_t) * inv_dt + c * (self.w_tm1 - self.pos_prev) * inv_dt;
                 self.pos_prev = pos;
                 (v, vd)
             }
