@@ -196,3 +196,112 @@ fn diophantine_e_is_impulse_response_of_one_over_a_delta() {
         assert!((des.e_coefficients()[k] - ek).abs() < 1e-12, "e_{k}");
     }
 }
+
+/// y(t) of a two-input ARX model, y = y0 and u = 0 before t = 0.
+fn arx2_next(
+    a: &[f64],
+    b: &[Vec<f64>; 2],
+    h: f64,
+    d: usize,
+    y: &[f64],
+    u: &[[f64; 2]],
+    t: usize,
+    y0: f64,
+) -> f64 {
+    let mut v = h;
+    for (i, ai) in a.iter().enumerate() {
+        let k = i + 1;
+        v -= ai * if t >= k { y[t - k] } else { y0 };
+    }
+    for (inp, bk) in b.iter().enumerate() {
+        for (i, bi) in bk.iter().enumerate() {
+            let k = d + i;
+            if t >= k {
+                v += bi * u[t - k][inp];
+            }
+        }
+    }
+    v
+}
+
+/// The design of a channel with two inputs (the MIMO case): f + Σ_k G_k Δu_k equals the
+/// two-input ARX model simulated forward, to 1e-10, with and without the T-filter; each
+/// input's g equals its own step response.
+#[test]
+fn two_input_predictor_equals_arx_simulation() {
+    let a = vec![-1.2, 0.5, -0.08];
+    let b = [vec![0.3, -0.2, 0.15], vec![-0.1, 0.25, 0.05]];
+    let h = 0.07;
+    for (delay, c) in [(1usize, vec![]), (2, vec![-0.6]), (1, vec![-0.5, 0.06])] {
+        let n2 = 25;
+        let mut des = ChannelDesign::new(3, 2, delay, 2, n2, &c);
+        des.set_model(|i| a[i - 1], |k, i| b[k][i]);
+        let y0 = h / (1.0 + a.iter().sum::<f64>());
+        des.reset(y0);
+        let t_now = 200;
+        let mut y: Vec<f64> = Vec::new();
+        let mut u: Vec<[f64; 2]> = Vec::new();
+        for t in 0..=t_now {
+            let yt = arx2_next(&a, &b, h, delay, &y, &u, t, y0);
+            y.push(yt);
+            des.observe(yt);
+            if t < t_now {
+                let ut = [(t as f64 * 0.31).sin(), 0.5 * (t as f64 * 0.17).cos()];
+                let prev = u.last().copied().unwrap_or([0.0, 0.0]);
+                u.push(ut);
+                des.record_increments(&[ut[0] - prev[0], ut[1] - prev[1]]);
+            }
+        }
+        des.design();
+        let du: Vec<[f64; 2]> = (0..n2)
+            .map(|l| {
+                [
+                    0.01 * (l as f64 * 0.7).cos(),
+                    -0.02 * (l as f64 * 0.4).sin(),
+                ]
+            })
+            .collect();
+        let mut ucur = *u.last().unwrap();
+        for l in 0..n2 {
+            ucur = [ucur[0] + du[l][0], ucur[1] + du[l][1]];
+            u.push(ucur);
+            let t = t_now + 1 + l;
+            let yt = arx2_next(&a, &b, h, delay, &y, &u, t, y0);
+            y.push(yt);
+        }
+        let f = des.free_response();
+        let scale = 1.0 + y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for j in 1..=n2 {
+            let mut pred = f[j - 1];
+            for k in 0..2 {
+                let g = des.step_response(k);
+                for l in 0..j {
+                    pred += g[l] * du[j - 1 - l][k];
+                }
+            }
+            let reference = y[t_now + j];
+            assert!(
+                (pred - reference).abs() <= 1e-10 * scale,
+                "delay {delay}, C {c:?}, j = {j}: predicted {pred}, simulated {reference}"
+            );
+        }
+        for k in 0..2 {
+            let mut ys: Vec<f64> = Vec::new();
+            let mut us: Vec<[f64; 2]> = Vec::new();
+            for t in 0..=n2 {
+                let mut step = [0.0; 2];
+                step[k] = 1.0;
+                us.push(step);
+                let yt = arx2_next(&a, &b, 0.0, delay, &ys, &us, t, 0.0);
+                ys.push(yt);
+            }
+            let g = des.step_response(k);
+            for i in 0..n2 {
+                assert!(
+                    (g[i] - ys[i + 1]).abs() <= 1e-10 * (1.0 + ys[i + 1].abs()),
+                    "input {k}: g_{i}"
+                );
+            }
+        }
+    }
+}

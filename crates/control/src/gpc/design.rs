@@ -39,9 +39,10 @@
 //! ŷ(t+j) = F_j y^f(t) + Γ_j Δu^f(t−1) + Σ_{k<j} g_k Δu(t+j−1−k),  y^f = y / C, Δu^f = Δu / C
 //! ```
 //!
-//! and the free response is the first two terms. One pass over j = 1..N2 computes all of
-//! it in O(N2 · (na + m·(nb + nc))) with no matrix products and no allocation: Γ_j is
-//! updated from Γ_{j−1} (see [`ChannelDesign::design`]) instead of being re-multiplied.
+//! and the free response is the first two terms. Three passes over j = 1..N2 compute all
+//! of it in O(N2 · (na + m·(nb + nc))) with no matrix products and no allocation (see
+//! [`ChannelDesign::design`]): the recursion itself with F_j kept in registers, then the
+//! step responses and the Γ_j term as vectorizable multiply-adds over the whole horizon.
 
 /// The GPC design of one output channel with `m` inputs (SISO: m = 1).
 ///
@@ -200,7 +201,8 @@ impl ChannelDesign {
     /// 1. The Diophantine recursion (3-4): F₁ = q(C − Ã), e_j = F_j,0,
     ///    F_{j+1} = q(F_j − e_j Ã), and the output part of the free response F_j y^f(t).
     /// 2. The step responses g^k_i = Σ_l e_{i−l} b^k_l − Σ_{l≥1} c_l g^k_{i−l} (the future
-    ///    part of E_j B = G_j C + q⁻ʲ Γ_j), a convolution of e with each B.
+    ///    part of E_j B = G_j C + q⁻ʲ Γ_j), a convolution of e with each B: one
+    ///    multiply-add over i per coefficient b^k_l.
     /// 3. The input part of the free response, Γ_j Δu^f(t−1). Unrolling the update
     ///    γ_{j,m} = γ_{j−1,m+1} + e_{j−1} b_{m+1} − g_{j−1} c_{m+1} (Γ₀ = 0) gives
     ///    γ_{j,m} = Σ_{l<j} (e_l b_{m+j−l} − g_l c_{m+j−l}), so with h_m = Δu^f(t−1−m)
@@ -210,8 +212,14 @@ impl ChannelDesign {
     ///    β_r = Σ_k Σ_m h^k_m b^k_{m+r},   κ^k_r = Σ_m h^k_m c_{m+r},
     ///    ```
     ///
-    ///    one short convolution per j for all inputs together, instead of updating m·nb
-    ///    Γ coefficients per j.
+    ///    β and κ are formed once per sample; then each β_r (and κ^k_r) is one
+    ///    multiply-add over the whole horizon, instead of updating m·nb Γ coefficients
+    ///    per j.
+    ///
+    /// Passes 2 and 3 run over j with no dependence between iterations, so they
+    /// vectorize; pass 1 is the only serial chain (e_j → F_{j+1}, one multiply and one
+    /// subtraction per j). The results equal the single-pass form of the recursion up to
+    /// the order of the floating-point additions.
     pub fn design(&mut self) {
         let nf = self.nf;
         let n2 = self.n2;
@@ -290,12 +298,11 @@ impl ChannelDesign {
                         .sum();
                 }
                 let grow = &self.g[k * n2..(k + 1) * n2];
-                for j in 1..=n2 {
-                    let mut s = 0.0;
-                    for r in 1..=nc.min(j) {
-                        s += self.kappa[r - 1] * grow[j - r];
+                // g^k_{j−r} for j = r..=N2 is grow[0..]; f(t+j) is free[j − 1].
+                for (r, &kr) in self.kappa.iter().enumerate().map(|(i, k)| (i + 1, k)) {
+                    for (fj, g) in self.free[r - 1..n2].iter_mut().zip(grow) {
+                        *fj -= kr * g;
                     }
-                    self.free[j - 1] -= s;
                 }
             }
         }
