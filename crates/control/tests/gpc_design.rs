@@ -229,12 +229,30 @@ fn arx2_next(
 /// input's g equals its own step response.
 #[test]
 fn two_input_predictor_equals_arx_simulation() {
-    let a = vec![-1.2, 0.5, -0.08];
-    let b = [vec![0.3, -0.2, 0.15], vec![-0.1, 0.25, 0.05]];
+    let models = [
+        // na = 3, nb = 2 (F fits the 4-wide register path).
+        (
+            vec![-1.2, 0.5, -0.08],
+            [vec![0.3, -0.2, 0.15], vec![-0.1, 0.25, 0.05]],
+        ),
+        // na = 5, nb = 4 per input: the (4-16) Cartesian model of fig. 4-25 (8-wide path).
+        (
+            vec![-1.1, 0.3, 0.05, -0.02, 0.01],
+            [
+                vec![0.3, -0.2, 0.15, 0.05, -0.02],
+                vec![-0.1, 0.25, 0.05, -0.03, 0.01],
+            ],
+        ),
+    ];
     let h = 0.07;
-    for (delay, c) in [(1usize, vec![]), (2, vec![-0.6]), (1, vec![-0.5, 0.06])] {
+    for ((a, b), (delay, c)) in models.iter().flat_map(|m| {
+        [(1usize, vec![]), (2, vec![-0.6]), (1, vec![-0.5, 0.06])]
+            .into_iter()
+            .map(move |dc| (m, dc))
+    }) {
+        let (a, b) = (a.clone(), b.clone());
         let n2 = 25;
-        let mut des = ChannelDesign::new(3, 2, delay, 2, n2, &c);
+        let mut des = ChannelDesign::new(a.len(), b[0].len() - 1, delay, 2, n2, &c);
         des.set_model(|i| a[i - 1], |k, i| b[k][i]);
         let y0 = h / (1.0 + a.iter().sum::<f64>());
         des.reset(y0);

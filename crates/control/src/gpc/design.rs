@@ -72,8 +72,14 @@ pub struct ChannelDesign {
     /// `nbp` zeros, then e_0 … e_N2 of (3-4a): the zeros let every step-response and
     /// free-response convolution read e_{i−l} for i < l without a branch.
     epad: Vec<f64>,
-    /// Scratch: κ_1 … κ_nc of one input (T-filter term of the free response).
-    kappa: Vec<f64>,
+    /// Number of Γ coefficients, max(nbp, nc).
+    ngam: usize,
+    /// b_{m+1} of each input for m = 0..ngam (zero beyond nbp), row-major m × ngam.
+    bshift: Vec<f64>,
+    /// c_{m+1} for m = 0..ngam (zero beyond nc).
+    cshift: Vec<f64>,
+    /// Γ_j coefficients per input (ngam + 1 each, the last always 0), updated in j.
+    gam: Vec<f64>,
     /// Step response, row-major m × n2: `g[k * n2 + i]` = g_i of input k.
     g: Vec<f64>,
     /// Free response f(t+j) at index j − 1.
@@ -109,7 +115,12 @@ impl ChannelDesign {
             nds: ngam.max(nc + 1),
             fpoly: vec![0.0; nf + 1],
             epad: vec![0.0; nbp + n2 + 1],
-            kappa: vec![0.0; nc],
+            ngam,
+            bshift: vec![0.0; m * ngam],
+            cshift: (0..ngam)
+                .map(|i| if i < nc { c_filter[i] } else { 0.0 })
+                .collect(),
+            gam: vec![0.0; m * (ngam + 1)],
             g: vec![0.0; m * n2],
             free: vec![0.0; n2],
             yf: vec![0.0; nf.max(nc + 1)],
@@ -156,6 +167,11 @@ impl ChannelDesign {
             row[..pad].fill(0.0);
             for i in pad..=nbp {
                 row[i] = b(k, i - pad);
+            }
+            let ng = self.ngam;
+            let sh = &mut self.bshift[k * ng..(k + 1) * ng];
+            for (mm, v) in sh.iter_mut().enumerate() {
+                *v = if mm < nbp { row[mm + 1] } else { 0.0 };
             }
         }
     }
@@ -267,44 +283,56 @@ impl ChannelDesign {
                 }
             }
         }
-        // Pass 3: the input part of the free response, Γ_j Δu^f(t−1) = Σ_r β_r e_{j−r}
-        // (one axpy per r) minus the T-filter term.
-        if nbp > 0 {
-            let nds = self.nds;
-            for r in 1..=nbp {
-                let mut s = 0.0;
-                for (brow, h) in self.b.chunks_exact(np1).zip(self.duf.chunks_exact(nds)) {
-                    s += brow[r..]
-                        .iter()
-                        .zip(&h[..np1 - r])
-                        .map(|(b, h)| b * h)
-                        .sum::<f64>();
-                }
-                // e_{j−r} for j = 1.. starts at epad[nbp + 1 − r].
-                for (fj, e) in self.free[..n2].iter_mut().zip(&self.epad[nbp + 1 - r..]) {
-                    *fj += s * e;
-                }
-            }
-        }
-        if nc > 0 {
-            let nds = self.nds;
-            for k in 0..m {
-                let h = &self.duf[k * nds..(k + 1) * nds];
-                for r in 1..=nc {
-                    self.kappa[r - 1] = self.c[r..]
-                        .iter()
-                        .zip(&h[..nc + 1 - r])
-                        .map(|(c, h)| c * h)
-                        .sum();
-                }
-                let grow = &self.g[k * n2..(k + 1) * n2];
-                // g^k_{j−r} for j = r..=N2 is grow[0..]; f(t+j) is free[j − 1].
-                for (r, &kr) in self.kappa.iter().enumerate().map(|(i, k)| (i + 1, k)) {
-                    for (fj, g) in self.free[r - 1..n2].iter_mut().zip(grow) {
-                        *fj -= kr * g;
+        // Pass 3: the input part of the free response, Γ_j Δu^f(t−1), with Γ_j updated
+        // from Γ_{j−1}: γ_{j,m} = γ_{j−1,m+1} + e_{j−1} b_{m+1} − g_{j−1} c_{m+1}, Γ_0 = 0.
+        let ng = self.ngam;
+        let nds = self.nds;
+        {
+            let e = &self.epad[nbp..nbp + n2 + 1];
+            let (bsh, csh, duf, g) = (
+                &self.bshift[..],
+                &self.cshift[..],
+                &self.duf[..],
+                &self.g[..],
+            );
+            let free = &mut self.free[..n2];
+            let args = GammaArgs {
+                ng,
+                nds,
+                n2,
+                bsh,
+                csh,
+                duf,
+                e,
+                g,
+            };
+            // Exact sizes (no padding) for one and two inputs and up to 8 coefficients.
+            macro_rules! dispatch {
+                ($(($mm:literal, $n:literal)),*) => {
+                    match (m, ng) {
+                        $(($mm, $n) => gamma_fixed::<$n, $mm>(&args, free),)*
+                        _ => gamma_slice(&args, &mut self.gam, m, free),
                     }
-                }
+                };
             }
+            dispatch!(
+                (1, 1),
+                (1, 2),
+                (1, 3),
+                (1, 4),
+                (1, 5),
+                (1, 6),
+                (1, 7),
+                (1, 8),
+                (2, 1),
+                (2, 2),
+                (2, 3),
+                (2, 4),
+                (2, 5),
+                (2, 6),
+                (2, 7),
+                (2, 8)
+            );
         }
     }
 
@@ -390,5 +418,80 @@ fn diophantine_slice(fpoly: &mut [f64], at: &[f64], yf: &[f64], free: &mut [f64]
         for i in 0..nf {
             fp[i] = fp[i + 1] - ej * at[i];
         }
+    }
+}
+
+/// The inputs of pass 3 of [`ChannelDesign::design`].
+struct GammaArgs<'a> {
+    /// Number of Γ coefficients per input.
+    ng: usize,
+    /// Stride of `duf`.
+    nds: usize,
+    n2: usize,
+    /// b_{m+1} per input, row-major m × ng.
+    bsh: &'a [f64],
+    /// c_{m+1}, ng values.
+    csh: &'a [f64],
+    /// Filtered past increments, m × nds.
+    duf: &'a [f64],
+    /// e_0 … e_N2.
+    e: &'a [f64],
+    /// Step responses, m × n2.
+    g: &'a [f64],
+}
+
+/// Pass 3 of [`ChannelDesign::design`] with Γ_j of each of the `M` inputs in a fixed array
+/// of `N = ng` coefficients, so it stays in registers. Adds Γ_j Δu^f(t−1) to
+/// `free[j − 1]` in the same order of operations as [`gamma_slice`], so both give
+/// identical results.
+#[inline]
+fn gamma_fixed<const N: usize, const M: usize>(a: &GammaArgs<'_>, free: &mut [f64]) {
+    let ng = a.ng;
+    debug_assert_eq!(ng, N);
+    let mut b = [[0.0; N]; M];
+    let mut h = [[0.0; N]; M];
+    let mut c = [0.0; N];
+    for k in 0..M {
+        b[k][..ng].copy_from_slice(&a.bsh[k * ng..(k + 1) * ng]);
+        h[k][..ng].copy_from_slice(&a.duf[k * a.nds..k * a.nds + ng]);
+    }
+    c[..ng].copy_from_slice(&a.csh[..ng]);
+    let mut gam = [[0.0; N]; M];
+    for (j, fo) in free.iter_mut().enumerate() {
+        let ejm1 = a.e[j];
+        let mut fj = *fo;
+        for k in 0..M {
+            let gprev = a.g[k * a.n2 + j];
+            for mm in 0..N {
+                let next = if mm + 1 < N { gam[k][mm + 1] } else { 0.0 };
+                let v = next + ejm1 * b[k][mm] - gprev * c[mm];
+                gam[k][mm] = v;
+                fj += v * h[k][mm];
+            }
+        }
+        *fo = fj;
+    }
+}
+
+/// Pass 3 of [`ChannelDesign::design`] for any m and ng, on the stored `gam`
+/// (m × (ng + 1), the last coefficient of each input always 0).
+fn gamma_slice(a: &GammaArgs<'_>, gam: &mut [f64], m: usize, free: &mut [f64]) {
+    let ng = a.ng;
+    gam.fill(0.0);
+    for (j, fo) in free.iter_mut().enumerate() {
+        let ejm1 = a.e[j];
+        let mut fj = *fo;
+        for k in 0..m {
+            let bsh = &a.bsh[k * ng..(k + 1) * ng];
+            let gprev = a.g[k * a.n2 + j];
+            let gk = &mut gam[k * (ng + 1)..(k + 1) * (ng + 1)];
+            let h = &a.duf[k * a.nds..k * a.nds + ng];
+            for mm in 0..ng {
+                let v = gk[mm + 1] + ejm1 * bsh[mm] - gprev * a.csh[mm];
+                gk[mm] = v;
+                fj += v * h[mm];
+            }
+        }
+        *fo = fj;
     }
 }
