@@ -41,8 +41,9 @@
 //!
 //! and the free response is the first two terms. Three passes over j = 1..N2 compute all
 //! of it in O(N2 · (na + m·(nb + nc))) with no matrix products and no allocation (see
-//! [`ChannelDesign::design`]): the recursion itself with F_j kept in registers, then the
-//! step responses and the Γ_j term as vectorizable multiply-adds over the whole horizon.
+//! [`ChannelDesign::design`]): the recursion itself with F_j kept in registers, the step
+//! responses as vectorizable multiply-adds over the whole horizon, and Γ_j updated from
+//! Γ_{j−1} instead of being re-multiplied.
 
 /// The GPC design of one output channel with `m` inputs (SISO: m = 1).
 ///
@@ -219,23 +220,20 @@ impl ChannelDesign {
     /// 2. The step responses g^k_i = Σ_l e_{i−l} b^k_l − Σ_{l≥1} c_l g^k_{i−l} (the future
     ///    part of E_j B = G_j C + q⁻ʲ Γ_j), a convolution of e with each B: one
     ///    multiply-add over i per coefficient b^k_l.
-    /// 3. The input part of the free response, Γ_j Δu^f(t−1). Unrolling the update
-    ///    γ_{j,m} = γ_{j−1,m+1} + e_{j−1} b_{m+1} − g_{j−1} c_{m+1} (Γ₀ = 0) gives
-    ///    γ_{j,m} = Σ_{l<j} (e_l b_{m+j−l} − g_l c_{m+j−l}), so with h_m = Δu^f(t−1−m)
+    /// 3. The input part of the free response, Γ_j Δu^f(t−1), with Γ_j updated from
+    ///    Γ_{j−1}: E_jB = E_{j−1}B + e_{j−1} q^{−(j−1)} B and
+    ///    G_jC = G_{j−1}C + g_{j−1} q^{−(j−1)} C give
+    ///    γ_{j,m} = γ_{j−1,m+1} + e_{j−1} b_{m+1} − g_{j−1} c_{m+1}, with Γ_0 = 0, instead
+    ///    of re-multiplying E_j B. For one or two inputs and up to 8 coefficients Γ_j is
+    ///    held in exact-size arrays that stay in registers.
     ///
-    ///    ```text
-    ///    Γ_j Δu^f = Σ_{r=1..nbp} β_r e_{j−r} − Σ_k Σ_{r=1..nc} κ^k_r g^k_{j−r},
-    ///    β_r = Σ_k Σ_m h^k_m b^k_{m+r},   κ^k_r = Σ_m h^k_m c_{m+r},
-    ///    ```
-    ///
-    ///    β and κ are formed once per sample; then each β_r (and κ^k_r) is one
-    ///    multiply-add over the whole horizon, instead of updating m·nb Γ coefficients
-    ///    per j.
-    ///
-    /// Passes 2 and 3 run over j with no dependence between iterations, so they
-    /// vectorize; pass 1 is the only serial chain (e_j → F_{j+1}, one multiply and one
-    /// subtraction per j). The results equal the single-pass form of the recursion up to
-    /// the order of the floating-point additions.
+    /// Pass 2 runs over j with no dependence between iterations, so it vectorizes; pass 1
+    /// is the serial chain e_j → F_{j+1} (one multiply and one subtraction per j). The
+    /// operations and their order are those of the earlier single-pass form (the padding
+    /// of the fixed arrays only adds exact zeros), so the rounding is the same. That is on
+    /// purpose: the adaptive closed loops amplify rounding (a closed-form rewrite of pass
+    /// 3, equal up to round-off and passing the 1e-10 prediction tests, moved the thesis'
+    /// fig. 4-25 MIMO square from under 5 mm to 21 mm RMS error).
     pub fn design(&mut self) {
         let nf = self.nf;
         let n2 = self.n2;
