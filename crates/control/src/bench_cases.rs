@@ -2,6 +2,7 @@
 //! hydrac-control` and `hydrac bench` so both measure the same thing: one full adaptive
 //! step (estimator update, design, control law) on a realistic, exciting signal.
 
+pub use hydrac_estim::bench_data::{RegressorStream, STREAM_ROWS};
 use hydrac_estim::{UdRls, UdRlsConfig};
 
 use crate::{
@@ -215,79 +216,6 @@ pub fn bench_loop(name: &str) -> Option<BenchLoop> {
     })
 }
 
-/// Rows in a [`RegressorStream`].
-pub const STREAM_ROWS: usize = 1024;
-
-/// The data of the estimator benchmarks (`ud_rls_7`, `ud_rls_19`): [`STREAM_ROWS`]
-/// regressors of standard-normal entries and targets y = φᵀθ + 0.01·noise with
-/// θ_i = 0.1·i, from a fixed seed. `cargo bench -p hydrac-estim` builds the same rows with
-/// a copy of this generator (the estim crate cannot depend on this one).
-#[derive(Debug, Clone)]
-pub struct RegressorStream {
-    n: usize,
-    phis: Vec<f64>,
-    ys: Vec<f64>,
-}
-
-impl RegressorStream {
-    /// The stream for `n` parameters (seeded with `n`).
-    pub fn new(n: usize) -> Self {
-        let mut rng = NormalGen::new(n as u64);
-        let theta: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
-        let mut phis = Vec::with_capacity(STREAM_ROWS * n);
-        let mut ys = Vec::with_capacity(STREAM_ROWS);
-        for _ in 0..STREAM_ROWS {
-            let row: Vec<f64> = (0..n).map(|_| rng.next()).collect();
-            ys.push(row.iter().zip(&theta).map(|(a, b)| a * b).sum::<f64>() + 0.01 * rng.next());
-            phis.extend_from_slice(&row);
-        }
-        Self { n, phis, ys }
-    }
-
-    /// Row `t` (wrapping at [`STREAM_ROWS`]): (φ, y).
-    #[inline]
-    pub fn row(&self, t: usize) -> (&[f64], f64) {
-        let k = t % STREAM_ROWS;
-        (&self.phis[k * self.n..(k + 1) * self.n], self.ys[k])
-    }
-}
-
-/// Standard-normal numbers from SplitMix64 and the Box–Muller transform (a tiny seeded
-/// generator, so the library needs no `rand`).
-struct NormalGen {
-    state: u64,
-    spare: Option<f64>,
-}
-
-impl NormalGen {
-    fn new(seed: u64) -> Self {
-        Self {
-            state: seed,
-            spare: None,
-        }
-    }
-
-    fn uniform(&mut self) -> f64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        // 53 random bits in (0, 1].
-        ((z >> 11) as f64 + 1.0) / (1u64 << 53) as f64
-    }
-
-    fn next(&mut self) -> f64 {
-        if let Some(v) = self.spare.take() {
-            return v;
-        }
-        let r = (-2.0 * self.uniform().ln()).sqrt();
-        let a = std::f64::consts::TAU * self.uniform();
-        self.spare = Some(r * a.sin());
-        r * a.cos()
-    }
-}
-
 /// The U-D RLS of the estimator benchmarks: n parameters, λ = 0.99, P(0) = 10·I, θ(0) = 0,
 /// and the thesis' position-GPC bounds on the sums of D and U (section 6.1.3).
 pub fn ud_rls(n: usize) -> UdRls {
@@ -306,30 +234,6 @@ mod tests {
             assert_eq!(tab.sample(t), &[signal(t, 0), signal(t, 1)]);
         }
         assert_eq!(tab.sample(TABLE_LEN as u64 + 3), tab.sample(3));
-    }
-
-    #[test]
-    fn regressor_stream_is_standard_normal_with_the_stated_targets() {
-        let s = RegressorStream::new(7);
-        let (mut sum, mut sq, mut k) = (0.0, 0.0, 0.0);
-        for t in 0..STREAM_ROWS {
-            let (phi, y) = s.row(t);
-            let fit: f64 = phi
-                .iter()
-                .enumerate()
-                .map(|(i, p)| 0.1 * i as f64 * p)
-                .sum();
-            // Noise 0.01·N(0, 1): 6 σ.
-            assert!((y - fit).abs() < 0.06, "row {t}: y {y}, φᵀθ {fit}");
-            for p in phi {
-                sum += p;
-                sq += p * p;
-                k += 1.0;
-            }
-        }
-        // 7168 samples: the mean within 4.5/sqrt(k) ≈ 0.05, the variance within 0.1.
-        assert!((sum / k).abs() < 0.05, "mean {}", sum / k);
-        assert!((sq / k - 1.0).abs() < 0.1, "variance {}", sq / k);
     }
 
     /// Every controller bench case runs full steps for as long as a benchmark times it

@@ -3,63 +3,26 @@
 //! RLS update with 7 parameters, and batch least squares over 10^5 samples.
 
 use divan::{black_box, Bencher};
+use hydrac_estim::bench_data::{RegressorStream, STREAM_ROWS};
 use hydrac_estim::{batch_least_squares, Estimator, Rls, RlsConfig, UdRls, UdRlsConfig};
 
 fn main() {
     divan::main();
 }
 
-const ROWS: usize = 1024;
+const ROWS: usize = STREAM_ROWS;
 
-/// ROWS regressors of standard-normal entries and targets y = φᵀθ + 0.01·noise with
-/// θ_i = 0.1·i, seeded with n. The same rows as `hydrac_control::bench_cases::
-/// RegressorStream` (this is a copy of its generator: estim cannot depend on control), so
-/// `hydrac bench` times exactly these updates.
+/// The shared benchmark rows (`hydrac_estim::bench_data`), as flat (φ, y) vectors.
 fn stream(n: usize) -> (Vec<f64>, Vec<f64>) {
-    let mut rng = NormalGen::new(n as u64);
-    let theta: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
+    let s = RegressorStream::new(n);
     let mut phis = Vec::with_capacity(ROWS * n);
     let mut ys = Vec::with_capacity(ROWS);
-    for _ in 0..ROWS {
-        let row: Vec<f64> = (0..n).map(|_| rng.next()).collect();
-        ys.push(row.iter().zip(&theta).map(|(a, b)| a * b).sum::<f64>() + 0.01 * rng.next());
-        phis.extend_from_slice(&row);
+    for t in 0..ROWS {
+        let (phi, y) = s.row(t);
+        phis.extend_from_slice(phi);
+        ys.push(y);
     }
     (phis, ys)
-}
-
-/// SplitMix64 + Box–Muller, identical to the generator in `hydrac_control::bench_cases`.
-struct NormalGen {
-    state: u64,
-    spare: Option<f64>,
-}
-
-impl NormalGen {
-    fn new(seed: u64) -> Self {
-        Self {
-            state: seed,
-            spare: None,
-        }
-    }
-
-    fn uniform(&mut self) -> f64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        ((z >> 11) as f64 + 1.0) / (1u64 << 53) as f64
-    }
-
-    fn next(&mut self) -> f64 {
-        if let Some(v) = self.spare.take() {
-            return v;
-        }
-        let r = (-2.0 * self.uniform().ln()).sqrt();
-        let a = std::f64::consts::TAU * self.uniform();
-        self.spare = Some(r * a.sin());
-        r * a.cos()
-    }
 }
 
 fn run_updates(bencher: Bencher, mut est: impl Estimator, n: usize) {

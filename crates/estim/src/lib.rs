@@ -34,6 +34,7 @@
 
 mod arx;
 mod batch;
+pub mod bench_data;
 mod excitation;
 mod identify;
 mod rls;
