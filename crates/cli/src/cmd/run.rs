@@ -209,8 +209,24 @@ fn print_summary(info: &RunInfo, out: &Outcome, dir: &Path, sum: &Value) {
             "FAULT at t = {t_s:.3} s: {message}\n  valves nulled (u = 0), log kept up to the fault"
         ),
     }
+    // The first column fits the longest loop name and the longest (indented) window name.
+    let name_w = sum["loops"]
+        .as_object()
+        .map(|loops| {
+            loops
+                .iter()
+                .flat_map(|(name, l)| {
+                    let windows = l["windows"].as_object().into_iter().flatten();
+                    std::iter::once(name.chars().count())
+                        .chain(windows.map(|(wn, _)| wn.chars().count() + 2))
+                })
+                .max()
+                .unwrap_or(0)
+        })
+        .unwrap_or(0)
+        .max(10);
     println!(
-        "{:<10} {:>11} {:>11} {:>10} {:>10} {:>12} {:>9}",
+        "{:<name_w$} {:>11} {:>11} {:>10} {:>10} {:>12} {:>9}",
         "loop", "iae", "max|e|", "overshoot%", "settle_s", "steady_err", "ctrl_us"
     );
     let f = |v: &Value| match v.as_f64() {
@@ -221,7 +237,7 @@ fn print_summary(info: &RunInfo, out: &Outcome, dir: &Path, sum: &Value) {
         for (name, l) in loops {
             let m = &l["whole_run"];
             println!(
-                "{:<10} {:>11} {:>11} {:>10} {:>10} {:>12} {:>9}",
+                "{:<name_w$} {:>11} {:>11} {:>10} {:>10} {:>12} {:>9}",
                 name,
                 f(&m["iae"]),
                 f(&m["max_abs_error"]),
@@ -234,9 +250,10 @@ fn print_summary(info: &RunInfo, out: &Outcome, dir: &Path, sum: &Value) {
                     .unwrap_or_else(|| "-".into())
             );
             if let Some(ws) = l["windows"].as_object() {
+                let win_w = name_w - 2;
                 for (wn, m) in ws {
                     println!(
-                        "  {:<8} {:>11} {:>11} {:>10} {:>10} {:>12}",
+                        "  {:<win_w$} {:>11} {:>11} {:>10} {:>10} {:>12}",
                         wn,
                         f(&m["iae"]),
                         f(&m["max_abs_error"]),
