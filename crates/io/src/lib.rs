@@ -1,8 +1,8 @@
 //! # hydrac-io
 //!
-//! Everything between an algorithm and the outside world: the backends that close the loop
-//! (simulated plant, serial DAQ, log replay), the MCAP recorder, and streaming readers of
-//! signals from MCAP (`TOPIC.FIELD`) and CSV (column name) logs.
+//! Everything between an algorithm and the outside world: the MCAP recorder and streaming
+//! readers of signals from MCAP (`TOPIC.FIELD`) and CSV (column name) logs. (The serial DAQ
+//! backend of design.md is not built yet; the simulated plant lives in `hydrac-plant`.)
 //!
 //! - [`read`]: streaming signal readers ([`read::SignalReader`]) for MCAP files with JSON
 //!   messages and CSV files with a header row and a time column. Memory does not grow with
