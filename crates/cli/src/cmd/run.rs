@@ -87,6 +87,25 @@ pub struct RunInfo {
     pub kinds: Vec<(String, String)>,
 }
 
+impl RunInfo {
+    /// What a summary records of the scenario `sc` loaded from `file`.
+    pub fn of(file: &str, sc: &crate::scenario::Scenario) -> Self {
+        Self {
+            file: file.to_string(),
+            plant: sc.plant_name.clone(),
+            seed: sc.seed,
+            duration_s: sc.duration_s,
+            windows: sc.windows.clone(),
+            params: sc.params.clone(),
+            kinds: sc
+                .loops
+                .iter()
+                .flat_map(|l| l.signals.iter().map(|s| (s.clone(), l.kind.clone())))
+                .collect(),
+        }
+    }
+}
+
 fn parse_sets(sets: &[String]) -> anyhow::Result<Vec<(String, String)>> {
     sets.iter()
         .map(|s| match s.split_once('=') {
@@ -367,19 +386,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .unwrap_or_else(|| PathBuf::from("runs").join(&stem));
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
 
-    let info = RunInfo {
-        file: file.clone(),
-        plant: sc.plant_name.clone(),
-        seed: sc.seed,
-        duration_s: sc.duration_s,
-        windows: sc.windows.clone(),
-        params: sc.params.clone(),
-        kinds: sc
-            .loops
-            .iter()
-            .flat_map(|l| l.signals.iter().map(|s| (s.clone(), l.kind.clone())))
-            .collect(),
-    };
+    let info = RunInfo::of(&file, &sc);
 
     let cfg = RunConfig {
         profile: args.profile,

@@ -75,19 +75,7 @@ fn run_one(def: &RunDef, args: &Args, dir: &Path) -> anyhow::Result<RunResult> {
     let sc = scenario::load(&file, &source, &overrides, &registry, Limits::default())
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let info = RunInfo {
-        file: file.clone(),
-        plant: sc.plant_name.clone(),
-        seed: sc.seed,
-        duration_s: sc.duration_s,
-        windows: sc.windows.clone(),
-        params: sc.params.clone(),
-        kinds: sc
-            .loops
-            .iter()
-            .flat_map(|l| l.signals.iter().map(|s| (s.clone(), l.kind.clone())))
-            .collect(),
-    };
+    let info = RunInfo::of(&file, &sc);
     let cfg = RunConfig::default();
     let mut progress = |_k: u64, _n: u64| {};
     let out: Outcome = if args.no_log {

@@ -1314,27 +1314,79 @@ fn eval_ramp(c: &Ctx<'_>) -> Eval {
 }
 
 fn eval_cosine(c: &Ctx<'_>) -> Eval {
-    let crit = "GPC's max |error| over the cosine [5, 11) s below MVC's, and below 1 % of the \
-                cosine's 20° swing (0.2°).";
+    eval_cosine_pair(
+        c,
+        &CosinePair {
+            gpc: "fig4-13",
+            mvc: "fig4-23",
+            signal: "theta2",
+            unit: "deg",
+            key_suffix: "",
+            swing: "20°",
+            bound: 0.2,
+            why_ok:
+                "GPC follows the cosine within a small fraction of a degree, far closer than MVC.",
+        },
+    )
+}
+
+/// A GPC run and its MVC counterpart tracking the same cosine set-point (window `cosine`).
+pub(super) struct CosinePair {
+    /// The GPC run.
+    pub gpc: &'static str,
+    /// The MVC run.
+    pub mvc: &'static str,
+    /// The compared loop.
+    pub signal: &'static str,
+    /// The loop's unit.
+    pub unit: &'static str,
+    /// Appended to the result keys (`gpc_cos_max_err{suffix}`).
+    pub key_suffix: &'static str,
+    /// The cosine's swing, for the criterion text.
+    pub swing: &'static str,
+    /// The bound on GPC's max |error| (1 % of the swing), in `unit`.
+    pub bound: f64,
+    /// The explanation when the claim holds.
+    pub why_ok: &'static str,
+}
+
+/// GPC's max |error| over the cosine below MVC's and below 1 % of the swing.
+pub(super) fn eval_cosine_pair(c: &Ctx<'_>, p: &CosinePair) -> Eval {
+    let crit = format!(
+        "GPC's max |error| over the cosine [5, 11) s below MVC's, and below 1 % of the \
+         cosine's {} swing ({} {}).",
+        p.swing,
+        sig(p.bound),
+        p.unit
+    );
     let (Some(g), Some(m)) = (
-        c.wnum("fig4-13", "theta2", "cosine", "max_abs_error"),
-        c.wnum("fig4-23", "theta2", "cosine", "max_abs_error"),
+        c.wnum(p.gpc, p.signal, "cosine", "max_abs_error"),
+        c.wnum(p.mvc, p.signal, "cosine", "max_abs_error"),
     ) else {
         return Eval::missing(
-            crit,
-            &format!("{}; {}", c.end_note("fig4-13"), c.end_note("fig4-23")),
+            &crit,
+            &format!("{}; {}", c.end_note(p.gpc), c.end_note(p.mvc)),
         );
     };
-    let mut e = Eval::new(crit);
-    e.num("gpc_cos_max_err", "GPC max |error| on the cosine", g, "deg");
-    e.num("mvc_cos_max_err", "MVC max |error| on the cosine", m, "deg");
-    let ok = g < m && g < 0.2;
+    let mut e = Eval::new(&crit);
+    let (gk, mk) = (
+        format!("gpc_cos_max_err{}", p.key_suffix),
+        format!("mvc_cos_max_err{}", p.key_suffix),
+    );
+    e.num(&gk, "GPC max |error| on the cosine", g, p.unit);
+    e.num(&mk, "MVC max |error| on the cosine", m, p.unit);
+    let ok = g < m && g < p.bound;
     e.verdict = Verdict::from(ok, false);
-    e.headline = format!("max error GPC {} deg, MVC {} deg", sig(g), sig(m));
+    e.headline = format!(
+        "max error GPC {} {u}, MVC {} {u}",
+        sig(g),
+        sig(m),
+        u = p.unit
+    );
     e.why = if ok {
-        "GPC follows the cosine within a small fraction of a degree, far closer than MVC.".into()
+        p.why_ok.into()
     } else {
-        "GPC does not track the cosine better than the bound.".into()
+        "GPC does not track the cosine within the bound, or not better than MVC.".into()
     };
     e
 }

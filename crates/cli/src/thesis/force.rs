@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use super::figs::{eval_variant_on, steps_of, Trend, VariantBase};
+use super::figs::{eval_cosine_pair, eval_variant_on, steps_of, CosinePair, Trend, VariantBase};
 use super::{
     decimate, max_err, plot_compare, plot_curves, sig, Ctx, Eval, Figure, LoopView, RunDef, Verdict,
 };
@@ -796,29 +796,19 @@ fn eval_force_ramp(c: &Ctx<'_>) -> Eval {
 }
 
 fn eval_force_cosine(c: &Ctx<'_>) -> Eval {
-    let crit = "GPC's max |error| over the cosine [5, 11) s below MVC's, and below 1 % of the \
-                cosine's 100 N swing (1 N).";
-    let (Some(g), Some(m)) = (
-        c.wnum("fig5-13", "fx", "cosine", "max_abs_error"),
-        c.wnum("fig5-21", "fx", "cosine", "max_abs_error"),
-    ) else {
-        return Eval::missing(
-            crit,
-            &format!("{}; {}", c.end_note("fig5-13"), c.end_note("fig5-21")),
-        );
-    };
-    let mut e = Eval::new(crit);
-    e.num("gpc_cos_max_err_n", "GPC max |error| on the cosine", g, "N");
-    e.num("mvc_cos_max_err_n", "MVC max |error| on the cosine", m, "N");
-    let ok = g < m && g < 1.0;
-    e.verdict = Verdict::from(ok, false);
-    e.headline = format!("max error GPC {} N, MVC {} N", sig(g), sig(m));
-    e.why = if ok {
-        "GPC follows the cosine within 1 % of its swing, closer than MVC.".into()
-    } else {
-        "GPC does not track the cosine within the bound, or not better than MVC.".into()
-    };
-    e
+    eval_cosine_pair(
+        c,
+        &CosinePair {
+            gpc: "fig5-13",
+            mvc: "fig5-21",
+            signal: "fx",
+            unit: "N",
+            key_suffix: "_n",
+            swing: "100 N",
+            bound: 1.0,
+            why_ok: "GPC follows the cosine within 1 % of its swing, closer than MVC.",
+        },
+    )
 }
 
 fn eval_mvc_step(c: &Ctx<'_>) -> Eval {
