@@ -10,48 +10,20 @@
 //! (next to this test's executable) and, when built as workspace roots, to
 //! `<target>/<profile>/`. [`cdylib`] looks in both.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use hydrac::runlog::read_json_messages;
 use hydrac_control::plugin::{PluginContext, PluginLibrary};
 use hydrac_control::{ControlError, Controller, StepStatus};
 use hydrac_plugin_pole_placement::{PolePlacement, PolePlacementConfig};
 
-/// A global allocator that counts allocations on the threads that ask for it.
-struct Counting;
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-// SAFETY: every call is forwarded unchanged to the system allocator.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: forwarded unchanged.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded unchanged.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: forwarded unchanged.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocs_here;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
 
 /// The path of a workspace cdylib built alongside this test, e.g. `hydrac_plugin_pole_placement`.
 fn cdylib(lib_name: &str) -> PathBuf {
@@ -538,8 +510,7 @@ fn allocations_in_1000_steps(c: &mut dyn Controller) -> u64 {
     };
     let mut u = [0.0];
     c.start(&[0.0], &[0.0]);
-    ALLOCS.store(0, Ordering::Relaxed);
-    COUNTING.with(|f| f.set(true));
+    let before = allocs_here();
     let mut sum = 0.0;
     for t in 0..1000 {
         let y = m.next(u[0], 0.0);
@@ -548,9 +519,9 @@ fn allocations_in_1000_steps(c: &mut dyn Controller) -> u64 {
         assert_eq!(c.step(&[y], &[w; 1][..n], &mut u), StepStatus::Ok);
         sum += c.model(0).map_or(0.0, |v| v.theta[0]);
     }
-    COUNTING.with(|f| f.set(false));
+    let during = allocs_here() - before;
     assert!(sum.is_finite());
-    ALLOCS.load(Ordering::Relaxed)
+    during
 }
 
 /// A step through the table allocates nothing: all of it (host, shims and law) when the
@@ -568,14 +539,9 @@ fn steps_through_the_table_allocate_nothing() {
     }
     .unwrap();
     // The counter sees this thread's allocations (so a zero below is not vacuous).
-    COUNTING.with(|f| f.set(true));
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = allocs_here();
     drop(std::hint::black_box(Box::new(1u64)));
-    COUNTING.with(|f| f.set(false));
-    assert!(
-        ALLOCS.load(Ordering::Relaxed) > before,
-        "the counting allocator counts"
-    );
+    assert!(allocs_here() > before, "the counting allocator counts");
     let json = config_json(&[0.97, 0.97, 0.97], None);
     let mut c = in_process.create(&json, &context()).unwrap();
     assert_eq!(allocations_in_1000_steps(&mut c), 0, "in-process table");

@@ -3,43 +3,15 @@
 //! of the Cartesian square scenario. Counted with a global allocator wrapper that counts
 //! per thread.
 
-use std::alloc::{GlobalAlloc, Layout as AllocLayout, System};
-use std::cell::Cell;
-
 use hydrac::runlog::{McapRecorder, RunLogConfig};
 use hydrac::runner::{EstimatorLayout, Layout, Recorder, Sample};
 
-thread_local! {
-    // `const` init: no lazy initialisation (which could allocate) inside the allocator.
-    static ALLOCS_HERE: Cell<u64> = const { Cell::new(0) };
-}
-
-struct Counting;
-
-// SAFETY: forwards to the system allocator unchanged; only counts calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: AllocLayout) -> *mut u8 {
-        let _ = ALLOCS_HERE.try_with(|c| c.set(c.get() + 1));
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: AllocLayout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCS_HERE.try_with(|c| c.set(c.get() + 1));
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: AllocLayout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+#[path = "../../../tests/support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocs_here;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocs_here() -> u64 {
-    ALLOCS_HERE.with(|c| c.get())
-}
+static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
 
 #[test]
 fn recording_a_sample_does_not_allocate_on_the_control_thread() {

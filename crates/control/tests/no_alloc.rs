@@ -1,66 +1,36 @@
 //! Asserts that 1000 steps of each controller (unconstrained path) allocate nothing, with
 //! a counting global allocator that counts only on the thread that asks.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
-
 use hydrac_control::bench_cases::{gpc_mimo, gpc_siso_n2_60, mvc, BenchLoop};
 use hydrac_control::{Controller, GpcConfig, GpcSiso, ModelConfig, Pid, PidConfig};
 
-struct Counting;
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+#[path = "../../../tests/support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocs_here;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
 
 fn allocations_in_1000_steps(c: Box<dyn Controller>) -> u64 {
     let mut lp = BenchLoop::open(c);
-    ALLOCS.store(0, Ordering::Relaxed);
-    COUNTING.with(|f| f.set(true));
+    let before = allocs_here();
     for t in 0..1000u64 {
         lp.step();
         if t % 100 == 0 {
             lp.controller_mut().set_estimation_enabled(t % 200 == 0);
         }
     }
-    COUNTING.with(|f| f.set(false));
-    ALLOCS.load(Ordering::Relaxed)
+    allocs_here() - before
 }
 
 #[test]
 fn controllers_allocate_nothing_per_step() {
     // The counter itself works: a Vec allocation is seen.
-    COUNTING.with(|f| f.set(true));
-    ALLOCS.store(0, Ordering::Relaxed);
+    let before = allocs_here();
     let v: Vec<u8> = Vec::with_capacity(std::hint::black_box(16));
-    COUNTING.with(|f| f.set(false));
+    let seen = allocs_here() - before;
     drop(v);
-    assert_eq!(ALLOCS.load(Ordering::Relaxed), 1);
+    assert_eq!(seen, 1);
 
     let nu3 = GpcSiso::new(GpcConfig {
         nu: 3,

@@ -4,27 +4,13 @@
 use hydrac_estim::{
     ArxRegressor, ArxSpec, Estimator, Rls, RlsConfig, UdRls, UdRlsConfig, WindupGuard,
 };
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator unchanged; only counts calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+#[path = "../../../tests/support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocs_here;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
 
 #[test]
 fn updates_and_pushes_do_not_allocate() {
@@ -49,7 +35,7 @@ fn updates_and_pushes_do_not_allocate() {
         theta0: vec![0.0; n],
     })
     .unwrap();
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocs_here();
     let mut acc = 0.0;
     for t in 0..5000 {
         let x = t as f64 * 0.01;
@@ -58,7 +44,7 @@ fn updates_and_pushes_do_not_allocate() {
         acc += rls.update(reg.phi(), y);
         reg.push(y, &[x.cos(), (2.0 * x).sin()]);
     }
-    let after = ALLOCS.load(Ordering::SeqCst);
+    let after = allocs_here();
     assert!(acc.is_finite());
     assert_eq!(
         after - before,
