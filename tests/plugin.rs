@@ -213,7 +213,7 @@ fn a_panic_in_step_is_contained_and_nulls_the_command() {
     assert!(u[0] != 0.0);
     let s = plug.step(&[], &[1.0], &mut u);
     assert!(
-        matches!(s, StepStatus::Held(why) if why.contains("failed")),
+        matches!(s, StepStatus::Failed(why) if why.contains("failed")),
         "{s:?}"
     );
     assert_eq!(u, [0.0]);
@@ -226,7 +226,7 @@ fn a_panic_in_step_is_contained_and_nulls_the_command() {
     u[0] = 1.0;
     assert!(matches!(
         plug.step(&[0.0], &[1.0], &mut u),
-        StepStatus::Held(_)
+        StepStatus::Failed(_)
     ));
     assert_eq!(u, [0.0], "stays null once faulted");
 

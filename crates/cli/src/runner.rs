@@ -505,13 +505,22 @@ pub fn run(
             step_ns_total += step_ns;
             match status {
                 StepStatus::Ok => st.held_run = 0,
+                StepStatus::Failed(why) => {
+                    end = EndReason::Fault {
+                        t_s: t,
+                        message: format!(
+                            "the {} controller of loop {} ({}) failed: {why}",
+                            l.kind,
+                            li,
+                            l.signals.join(", ")
+                        ),
+                    };
+                    break 'run;
+                }
                 StepStatus::Held(why) => {
                     st.held_run += 1;
                     st.held_total += 1;
-                    // A failed plugin stays failed: end the run now (the valve is
-                    // already at null) instead of after `held_limit` samples.
-                    let failed = why == hydrac_control::plugin::STEP_FAILED;
-                    if st.held_run > cfg.held_limit || failed {
+                    if st.held_run > cfg.held_limit {
                         end = EndReason::Fault {
                             t_s: t,
                             message: format!(

@@ -190,7 +190,7 @@ impl BenchLoop {
     /// hold fired on ~90 % of the bench's steps.) The error names the sample and reason.
     pub fn warm_up(&mut self, steps: u64) -> Result<(), String> {
         for _ in 0..steps {
-            if let StepStatus::Held(why) = self.step() {
+            if let StepStatus::Held(why) | StepStatus::Failed(why) = self.step() {
                 return Err(format!(
                     "bench case held at sample {} ({why}): it would not time a full step",
                     self.t

@@ -92,7 +92,12 @@ pub enum StepStatus {
     Ok,
     /// The law could not be evaluated safely (e.g. a degenerate model with b0 ≈ 0 or a
     /// non-finite result); the previous command was held. The reason is static text.
+    /// A runner tolerates a run of these (it may recover) up to a limit.
     Held(&'static str),
+    /// The controller has failed and will not recover by itself (e.g. a plugin's step
+    /// returned an error or panicked); the command was set to null. A runner ends the run
+    /// at once. The reason is static text.
+    Failed(&'static str),
 }
 
 /// A read-only view of one on-line model of a controller.

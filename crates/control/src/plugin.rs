@@ -25,8 +25,8 @@
 //! UTF-8 through `last_error`. The host never lets a panic cross the boundary (a plugin
 //! built with `panic = "abort"` would still abort the process: do not). When a step
 //! fails, [`PluginController`] writes the null command (0) and reports
-//! [`StepStatus::Held`] from then on, so the runner's held-command limit ends the run with
-//! the valve at null; [`PluginController::reset`] rebuilds the instance.
+//! [`StepStatus::Failed`] from then on, so the runner ends the run at once with the valve
+//! at null; [`PluginController::reset`] rebuilds the instance.
 //!
 //! # Lifetime
 //!
@@ -635,6 +635,10 @@ pub mod guest {
                     held_len.write(why.len());
                     code::HELD
                 }
+                StepStatus::Failed(why) => {
+                    *inst.error.borrow_mut() = why.to_string();
+                    code::ERROR
+                }
             })
         }
     }
@@ -995,10 +999,8 @@ unsafe fn read_error(vt: &PluginVTable, h: Handle) -> String {
     String::from_utf8_lossy(bytes).into_owned()
 }
 
-/// The reason of a step that failed inside the plugin (an error or a panic). The plugin is
-/// faulted from then on, so a runner should end the run at once rather than wait out its
-/// held-step limit; `hydrac run` does.
-pub const STEP_FAILED: &str =
+/// The reason of a step that failed inside the plugin (an error or a panic).
+const STEP_FAILED: &str =
     "the plugin's step failed (error or panic; see PluginController::last_error); command set to null";
 /// The reason of a step that wrote a non-finite command.
 const NON_FINITE: &str = "the plugin wrote a non-finite command; command set to null";
@@ -1125,7 +1127,7 @@ impl Controller for PluginController {
     fn step(&mut self, y: &[f64], w: &[f64], u: &mut [f64]) -> StepStatus {
         if self.faulted {
             u.fill(0.0);
-            return StepStatus::Held(STEP_FAILED);
+            return StepStatus::Failed(STEP_FAILED);
         }
         let mut held: *const u8 = std::ptr::null();
         let mut held_len = 0usize;
@@ -1160,7 +1162,7 @@ impl Controller for PluginController {
             _ => {
                 self.faulted = true;
                 u.fill(0.0);
-                return StepStatus::Held(STEP_FAILED);
+                return StepStatus::Failed(STEP_FAILED);
             }
         };
         if u.iter().any(|v| !v.is_finite()) {
