@@ -59,8 +59,11 @@ if dcap > 0.0 { model.d_cap = [dcap, dcap, dcap, dcap, dcap, dcap, dcap]; }
 // one input is (3-8), and the control crate's tests show it equals the `gpc` kind step for
 // step (the scripts were written when `gpc` still held on a b0 sign flip, which stalled
 // the (4-8a) start; it no longer does). Model (4-4): na = 3, nb = 2, h.
-let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
-    lambda_r: lambda_r, t_filter: tf, model: model}]});
+let gate_band_m = param("gate_band_m", 0.0);
+let cfg = #{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
+    lambda_r: lambda_r, t_filter: tf, model: model}]};
+if gate_band_m > 0.0 { cfg.gate_band = gate_band_m; }
+let law = mimo_gpc(cfg);
 
 // Learning: +-5 deg steps around -60 deg (0.5 .. 2.2 s), so the model learnt by t = 2 s is
 // the one at the operating point of (4-7). Then steps of 20, 20, 10 and 20 deg in both
