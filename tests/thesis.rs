@@ -44,7 +44,7 @@ fn num(v: &serde_json::Value, fig: &str, key: &str) -> f64 {
 #[test]
 fn key_claims_hold_in_a_shortened_run() {
     let (v, dir) = thesis(
-        "fig4-2,best-fig4-2,fig4-19,fig4-9,fig4-14,fig4-4,fig4-5,fig4-6,fig4-12,fig4-13,fig4-25,fig5-31",
+        "fig4-2,best-fig4-2,fig4-19,fig4-9,fig4-14,fig4-4,fig4-5,fig4-6,fig4-7,fig4-8,fig4-12,fig4-13,fig4-25,fig5-31",
     );
 
     // Fig. 4-2: no overshoot (< 2 %), no offset (< 0.1 % of the step) after learning, and
@@ -133,6 +133,23 @@ fn key_claims_hold_in_a_shortened_run() {
         );
     }
     assert!(num(&v, "fig4-5", "fig4-5-nu-4_overshoot_pct") >= 2.0);
+
+    // Table 4-3, the trends hydrac reproduces of Figs. 4-7 and 4-8 (both stay "worse" for
+    // the others): lambda_r = 0.5 acts harder while learning (total variation of the spool
+    // command over 0-1.9 s 1.49x the standard's measured), and lambda_f = 0.95 brings
+    // a1..a3 within 10 % of (4-7) (for 0.1 s) well before the standard (0.354 vs 1.5 s).
+    assert!(
+        num(&v, "fig4-7", "fig4-7-lr-0.5_action_tv")
+            > 1.2 * num(&v, "fig4-7", "standard_action_tv"),
+        "{}",
+        v["figures"]["fig4-7"]
+    );
+    assert!(
+        num(&v, "fig4-8", "fig4-8-lf-0.95_a_reach_s") + 0.5
+            < num(&v, "fig4-8", "standard_a_reach_s"),
+        "{}",
+        v["figures"]["fig4-8"]
+    );
 
     // Figs. 4-12 vs 4-22: GPC's ramp error is under 1 % of MVC's.
     assert!(

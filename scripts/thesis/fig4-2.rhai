@@ -23,6 +23,9 @@
 //   40 samples the estimator has seen at t = 2 s, where the estimates are checked.
 // - Coulomb friction: the plant crate's default (50 N per cylinder, 5 mm/s smoothing);
 //   change it with --set coulomb_n=...
+// - Estimation gating: none (the thesis' chapter 4 gates nothing). `--set gate_band_m=B`
+//   switches the estimator off while |u| < B m (the chapter-6 dead-band device); measured
+//   worse at every band from 0.1 um to 0.5 mm (see the report), so it stays off.
 // - The loop sees radians (scale pi/180; the log stays in degrees): the thesis' (4-7) is
 //   in rad per metre of spool, and lambda_c = 1000 weighs spool increments in metres
 //   against errors in radians.

@@ -589,10 +589,7 @@ pub(super) fn eval_variant_on(c: &Ctx<'_>, b: &VariantBase, checks: &[(&str, Tre
          reach (4-7) earlier (first stay within 10 % of it for {} s, the memory of λf = \
          0.99); StrongerAction = higher total variation Σ|Δu| of the command over {}. \
          Checks: ",
-        b.standard,
-        b.learning_span,
-        REACH_DWELL_S,
-        b.learning_span
+        b.standard, b.learning_span, REACH_DWELL_S, b.learning_span
     ) + checks
         .iter()
         .map(|(r, t)| format!("{r} {t:?}"))
@@ -657,8 +654,13 @@ pub(super) fn eval_variant_on(c: &Ctx<'_>, b: &VariantBase, checks: &[(&str, Tre
                         &format!("a-estimates reach (4-7): {id} / standard"),
                         format!("{} / {} s", sig(a), sig(a0)),
                     );
-                    e.values.insert(format!("{id}_a_reach_s"), a);
-                    e.values.insert("standard_a_reach_s".into(), a0);
+                    // Only finite times: a value that never came is missing, not a number.
+                    if a.is_finite() {
+                        e.values.insert(format!("{id}_a_reach_s"), a);
+                    }
+                    if a0.is_finite() {
+                        e.values.insert("standard_a_reach_s".into(), a0);
+                    }
                 }
                 // Shown, not checked: whether they then stay within 10 % up to 2 s.
                 if let (Some(s), Some(s0)) = (a_settle_s(c, id), a_settle_s(c, b.standard)) {
@@ -670,9 +672,9 @@ pub(super) fn eval_variant_on(c: &Ctx<'_>, b: &VariantBase, checks: &[(&str, Tre
                 matches!((a, a0), (Some(a), Some(a0)) if a < a0)
             }
             Trend::StrongerAction(input) => {
-                let span = c.window(b.standard, b.signal, b.learning).and_then(|m| {
-                    Some((m["t0_s"].as_f64()?, m["t1_s"].as_f64()?))
-                });
+                let span = c
+                    .window(b.standard, b.signal, b.learning)
+                    .and_then(|m| Some((m["t0_s"].as_f64()?, m["t1_s"].as_f64()?)));
                 let tv = |r: &str| span.and_then(|(t0, t1)| command_variation(c, r, input, t0, t1));
                 let (v, v0) = (tv(id), tv(b.standard));
                 if let (Some(v), Some(v0)) = (v, v0) {
@@ -913,7 +915,10 @@ fn eval_4_2_of(c: &Ctx<'_>, id: &str) -> Eval {
              learnt); Coulomb friction 0, 10, 200 N: 44.1, 45.8, 44.1 %. The estimate at 2 s \
              is set by the transient of the last learning step (from 1.5 s): the settled \
              data after it leave it unchanged, and batch LS on [1.5, 2) s alone is ill \
-             conditioned (cond ~6.5e7).",
+             conditioned (cond ~6.5e7). Nine other learning schedules (larger steps to \
+             −70° or −50°, the order reversed, the last step to −62.5° or −70°, all steps \
+             0.2 s earlier, one or two steps only) give 86–1715 %: on the same plant, the split of \
+             the b's at 2 s varies with the schedule.",
             sig(100.0 * worst2),
             batch_mem.as_ref().map_or("?".into(), |(t, _)| sig(100.0 * worst_vs_4_7(t))),
             batch_mem.as_ref().map_or("?".into(), |(_, k)| sig(*k)),
