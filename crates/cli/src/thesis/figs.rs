@@ -912,7 +912,7 @@ fn eval_4_2_of(c: &Ctx<'_>, id: &str) -> Eval {
              (4-8a) start then learns slower; gated with P0 = 1e5–1e8: 118–337 %; P0 = \
              1e4–1e6 without the gate: 195–301 %; (3-22) caps c_i = 0.1–1000 on all d_i: \
              above 7000 % (they stop the b's, whose regressors are spool metres, from being \
-             learnt); Coulomb friction 0, 10, 200 N: 44.1, 45.8, 44.1 %. The estimate at 2 s \
+             learnt), per group (a's and h 10–1000, b's 1e6–1e8): above 4500 %; Coulomb friction 0, 10, 200 N: 44.1, 45.8, 44.1 %. The estimate at 2 s \
              is set by the transient of the last learning step (from 1.5 s): the settled \
              data after it leave it unchanged, and batch LS on [1.5, 2) s alone is ill \
              conditioned (cond ~6.5e7). Nine other learning schedules (larger steps to \
