@@ -142,10 +142,15 @@ pub struct UdRls {
     /// Column-major n×n unit upper triangular: `u[j*n + i] = U_ij` (i < j used).
     u: Vec<f64>,
     d: Vec<f64>,
-    d_cap: Option<Vec<f64>>,
-    d_sum_bounds: Option<(f64, f64)>,
-    u_sum_bounds: Option<(f64, f64)>,
-    windup: WindupGuard,
+    reg: Regularization,
+    /// `lambda * R`, `1 / (lambda R)` and `1 / lambda` of the configured lambda, formed
+    /// once (the same operations the update would do every call, so the same bits).
+    /// Not used under [`WindupGuard::VariableForgetting`], whose lambda changes per call.
+    alpha0: f64,
+    inv_alpha0: f64,
+    inv_lambda: f64,
+    /// Whether `update` may use the fixed-size kernel for this n (see [`UdRls::update`]).
+    fast: bool,
     f: Vec<f64>,
     g: Vec<f64>,
     k: Vec<f64>,
@@ -241,10 +246,11 @@ impl UdRls {
             theta: cfg.theta0,
             u: vec![0.0; n * n],
             d: vec![cfg.p0_diag; n],
-            d_cap: cfg.d_cap,
-            d_sum_bounds: cfg.d_sum_bounds,
-            u_sum_bounds: cfg.u_sum_bounds,
-            windup: cfg.windup,
+            reg: Regularization::new(cfg.windup, cfg.d_cap, cfg.d_sum_bounds, cfg.u_sum_bounds),
+            alpha0: 0.0,
+            inv_alpha0: 0.0,
+            inv_lambda: 0.0,
+            fast: has_fixed_kernel(n),
             f: vec![0.0; n],
             g: vec![0.0; n],
             k: vec![0.0; n],
@@ -252,6 +258,7 @@ impl UdRls {
             inv_alpha: vec![0.0; n + 1],
             last_lambda: cfg.lambda,
         };
+        s.set_lambda(cfg.lambda);
         for i in 0..n {
             s.u[i * n + i] = 1.0;
         }
@@ -305,87 +312,26 @@ impl UdRls {
 
     /// The windup guard in use.
     pub fn windup(&self) -> &WindupGuard {
-        &self.windup
+        &self.reg.windup
     }
 
     /// `tr P = sum_j d_j * sum_{i<=j} U_ij^2`, O(n²).
     fn trace(&self) -> f64 {
+        trace(self.n, &self.u, &self.d)
+    }
+
+    /// Sets lambda and the constants formed from it.
+    fn set_lambda(&mut self, lambda: f64) {
+        self.lambda = lambda;
+        self.alpha0 = lambda * self.r;
+        self.inv_alpha0 = 1.0 / self.alpha0;
+        self.inv_lambda = 1.0 / lambda;
+    }
+
+    /// The update for any n, on the scratch vectors (the reference the fixed-size
+    /// kernels are tested against). `phi.len() == n` is checked by the caller.
+    fn update_generic(&mut self, phi: &[f64], y: f64) -> f64 {
         let n = self.n;
-        (0..n)
-            .map(|j| {
-                let col = &self.u[j * n..j * n + j];
-                self.d[j] * (1.0 + col.iter().map(|v| v * v).sum::<f64>())
-            })
-            .sum()
-    }
-
-    #[inline]
-    /// Steps 2–6 of the update; `u_sum` is the current sum of the strictly-upper U.
-    fn regularize(&mut self, u_sum: f64) {
-        let n = self.n;
-        if let WindupGuard::ConstantTrace { max_trace } = self.windup {
-            let tr = self.trace();
-            if tr > max_trace {
-                let s = max_trace / tr;
-                self.d.iter_mut().for_each(|d| *d *= s);
-            }
-        }
-        if let Some(c) = &self.d_cap {
-            for (d, &ci) in self.d.iter_mut().zip(c) {
-                *d = d.min(ci);
-            }
-        }
-        if let Some((lo, hi)) = self.d_sum_bounds {
-            let s = self.d_sum();
-            let target = s.clamp(lo, hi);
-            if target != s && s > 0.0 && s.is_finite() {
-                let f = target / s;
-                self.d.iter_mut().for_each(|d| *d *= f);
-            }
-        }
-        if let (Some((lo, hi)), true) = (self.u_sum_bounds, n >= 2) {
-            let s = u_sum;
-            let target = s.clamp(lo, hi);
-            if target != s && s.is_finite() {
-                let f = target / s;
-                if f > 0.0 && f.is_finite() {
-                    for j in 1..n {
-                        self.u[j * n..j * n + j].iter_mut().for_each(|v| *v *= f);
-                    }
-                } else {
-                    let m = (n * (n - 1) / 2) as f64;
-                    let add = (target - s) / m;
-                    for j in 1..n {
-                        self.u[j * n..j * n + j].iter_mut().for_each(|v| *v += add);
-                    }
-                }
-            }
-        }
-        for d in self.d.iter_mut() {
-            // f64::max returns the non-NaN operand, so a NaN becomes D_FLOOR; `clamp`
-            // would propagate the NaN.
-            #[allow(clippy::manual_clamp)]
-            let v = d.max(D_FLOOR).min(D_CEIL);
-            *d = v;
-        }
-    }
-}
-
-impl Estimator for UdRls {
-    fn n_params(&self) -> usize {
-        self.n
-    }
-
-    fn theta(&self) -> &[f64] {
-        &self.theta
-    }
-
-    /// Bierman's update (3-21) followed by the regularization steps listed on [`UdRls`].
-    fn update(&mut self, phi: &[f64], y: f64) -> f64 {
-        let n = self.n;
-        if phi.len() != n {
-            return f64::NAN;
-        }
         // A NaN or infinite phi_i or y always makes the error non-finite (0 * inf = NaN),
         // so this one check rejects every non-finite sample.
         let err = y - dot(phi, &self.theta);
@@ -401,18 +347,16 @@ impl Estimator for UdRls {
             self.f[j] = fj;
             self.g[j] = self.d[j] * fj;
         }
-        let lam = match self.windup {
+        let lam = match self.reg.windup {
             WindupGuard::VariableForgetting { sigma0, lambda_min } => {
-                // phi^T P phi = sum_j f_j d_j f_j.
-                let r: f64 = self.f.iter().zip(&self.g).map(|(f, g)| f * g).sum();
-                (1.0 - err * err / (sigma0 * (1.0 + r))).clamp(lambda_min, 1.0)
+                variable_lambda(&self.f, &self.g, err, sigma0, lambda_min)
             }
             _ => self.lambda,
         };
         self.last_lambda = lam;
         // (3-21c..g) with alpha_0 = lambda R; one division per column. The row sums of the
         // new strictly-upper U are accumulated on the way for the chapter-6 U bound.
-        let track_u = self.u_sum_bounds.is_some();
+        let track_u = self.reg.u_sum_bounds.is_some();
         if track_u {
             self.row_sum.fill(0.0);
         }
@@ -480,9 +424,269 @@ impl Estimator for UdRls {
         } else {
             0.0
         };
-        self.regularize(u_sum);
+        self.reg.apply(n, &mut self.d, &mut self.u, u_sum);
         debug_assert!(self.d.iter().all(|&d| d > 0.0), "UdRls: D lost positivity");
         err
+    }
+
+    /// [`Estimator::update`] for n = N: the operations of [`UdRls::update_generic`] in
+    /// the same order, on fixed-size local arrays. The constants of the configured
+    /// lambda (`alpha0`, `1/alpha0`, `1/lambda`) are the values the generic update forms
+    /// each call. `phi.len() == N == self.n` is checked by the caller.
+    #[inline]
+    fn update_fixed<const N: usize>(&mut self, phi: &[f64], y: f64) -> f64 {
+        let phi: &[f64; N] = phi.try_into().expect("phi has N elements");
+        let theta: &mut [f64; N] = self
+            .theta
+            .as_mut_slice()
+            .try_into()
+            .expect("theta has N elements");
+        let err = y - dot(phi, theta);
+        if !err.is_finite() {
+            return f64::NAN;
+        }
+        if !self.enabled {
+            return err;
+        }
+        let u = &mut self.u[..N * N];
+        let d_ref: &mut [f64; N] = self.d.as_mut_slice().try_into().expect("d has N elements");
+        let mut d = *d_ref;
+        // (3-21a, b): f = U^T phi, g = v = D f.
+        let mut f = [0.0; N];
+        let mut g = [0.0; N];
+        for j in 0..N {
+            let fj = phi[j] + dot(&u[j * N..j * N + j], &phi[..j]);
+            f[j] = fj;
+            g[j] = d[j] * fj;
+        }
+        let (lam, alpha0, inv_alpha0, inv_l) = match self.reg.windup {
+            WindupGuard::VariableForgetting { sigma0, lambda_min } => {
+                let lam = variable_lambda(&f, &g, err, sigma0, lambda_min);
+                let alpha0 = lam * self.r;
+                (lam, alpha0, 1.0 / alpha0, 1.0 / lam)
+            }
+            _ => (self.lambda, self.alpha0, self.inv_alpha0, self.inv_lambda),
+        };
+        self.last_lambda = lam;
+        // alpha_{j+1} = alpha_j + f_j g_j (a[j] = alpha_{j+1}), then the N independent
+        // divisions.
+        let mut a = [0.0; N];
+        let mut alpha = alpha0;
+        for j in 0..N {
+            alpha += f[j] * g[j];
+            a[j] = alpha;
+        }
+        let inv_a = a.map(|v| 1.0 / v);
+        // (3-21c..g).
+        let track_u = self.reg.u_sum_bounds.is_some();
+        let mut row_sum = [0.0; N];
+        let mut k = [0.0; N];
+        for j in 0..N {
+            let fj = f[j];
+            let gj = g[j];
+            let (a_old, inv_old) = if j == 0 {
+                (alpha0, inv_alpha0)
+            } else {
+                (a[j - 1], inv_a[j - 1])
+            };
+            d[j] *= a_old * inv_a[j];
+            let mu = -fj * inv_old;
+            let col = &mut u[j * N..j * N + j];
+            for i in 0..j {
+                let old = col[i];
+                let new = old + mu * k[i];
+                col[i] = new;
+                if track_u {
+                    row_sum[i] += new;
+                }
+                k[i] += old * gj;
+            }
+            k[j] = gj;
+        }
+        // theta += K e / alpha_n, applied only if every increment is finite.
+        let gain = err * inv_a[N - 1];
+        let mut check = 0.0;
+        for k in k.iter_mut() {
+            *k *= gain;
+            check += *k;
+        }
+        if check.is_finite() {
+            for (t, k) in theta.iter_mut().zip(&k) {
+                *t += k;
+            }
+        }
+        d.iter_mut().for_each(|d| *d *= inv_l);
+        let u_sum = if track_u { row_sum.iter().sum() } else { 0.0 };
+        self.reg.apply(N, &mut d, u, u_sum);
+        debug_assert!(d.iter().all(|&d| d > 0.0), "UdRls: D lost positivity");
+        *d_ref = d;
+        err
+    }
+
+    /// Forces the generic (any-n) update even where a fixed-size kernel exists, or
+    /// re-enables the kernels. Only for the tests that prove both give the same bits.
+    #[doc(hidden)]
+    pub fn set_generic_update(&mut self, generic: bool) {
+        self.fast = !generic && has_fixed_kernel(self.n);
+    }
+}
+
+/// The n for which [`UdRls::update`] runs a fixed-size kernel (`update_fixed::<N>`): the
+/// thesis' model sizes (MVC 5 and 7, SISO GPC 7 and 8, force GPC 6 to 9). Others use the
+/// generic update.
+const FIXED_KERNELS: [usize; 7] = [3, 4, 5, 6, 7, 8, 9];
+
+fn has_fixed_kernel(n: usize) -> bool {
+    FIXED_KERNELS.contains(&n)
+}
+
+/// `tr P = sum_j d_j * sum_{i<=j} U_ij^2` for column-major U and diagonal D.
+fn trace(n: usize, u: &[f64], d: &[f64]) -> f64 {
+    (0..n)
+        .map(|j| {
+            let col = &u[j * n..j * n + j];
+            d[j] * (1.0 + col.iter().map(|v| v * v).sum::<f64>())
+        })
+        .sum()
+}
+
+/// The optional regularization of [`UdRls`] (steps 2–5 of the update).
+#[derive(Debug, Clone)]
+struct Regularization {
+    windup: WindupGuard,
+    d_cap: Option<Vec<f64>>,
+    d_sum_bounds: Option<(f64, f64)>,
+    u_sum_bounds: Option<(f64, f64)>,
+    /// Whether any of steps 2–5 is configured (else only the health clamp runs).
+    any: bool,
+}
+
+impl Regularization {
+    fn new(
+        windup: WindupGuard,
+        d_cap: Option<Vec<f64>>,
+        d_sum_bounds: Option<(f64, f64)>,
+        u_sum_bounds: Option<(f64, f64)>,
+    ) -> Self {
+        let any = matches!(windup, WindupGuard::ConstantTrace { .. })
+            || d_cap.is_some()
+            || d_sum_bounds.is_some()
+            || u_sum_bounds.is_some();
+        Self {
+            windup,
+            d_cap,
+            d_sum_bounds,
+            u_sum_bounds,
+            any,
+        }
+    }
+
+    /// Steps 2–6 of the update on D and the column-major U of size n; `u_sum` is the
+    /// current sum of the strictly-upper U.
+    #[inline]
+    fn apply(&self, n: usize, d: &mut [f64], u: &mut [f64], u_sum: f64) {
+        if self.any {
+            self.bound(n, d, u, u_sum);
+        }
+        clamp_health(d);
+    }
+
+    /// Steps 2–5.
+    #[inline]
+    fn bound(&self, n: usize, d: &mut [f64], u: &mut [f64], u_sum: f64) {
+        if let WindupGuard::ConstantTrace { max_trace } = self.windup {
+            let tr = trace(n, u, d);
+            if tr > max_trace {
+                let s = max_trace / tr;
+                d.iter_mut().for_each(|d| *d *= s);
+            }
+        }
+        if let Some(c) = &self.d_cap {
+            for (d, &ci) in d.iter_mut().zip(c) {
+                *d = d.min(ci);
+            }
+        }
+        if let Some((lo, hi)) = self.d_sum_bounds {
+            let s: f64 = d.iter().sum();
+            let target = s.clamp(lo, hi);
+            if target != s && s > 0.0 && s.is_finite() {
+                let f = target / s;
+                d.iter_mut().for_each(|d| *d *= f);
+            }
+        }
+        if let (Some((lo, hi)), true) = (self.u_sum_bounds, n >= 2) {
+            let s = u_sum;
+            let target = s.clamp(lo, hi);
+            if target != s && s.is_finite() {
+                let f = target / s;
+                if f > 0.0 && f.is_finite() {
+                    for j in 1..n {
+                        u[j * n..j * n + j].iter_mut().for_each(|v| *v *= f);
+                    }
+                } else {
+                    let m = (n * (n - 1) / 2) as f64;
+                    let add = (target - s) / m;
+                    for j in 1..n {
+                        u[j * n..j * n + j].iter_mut().for_each(|v| *v += add);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Step 6: each `d_i` clamped to `[D_FLOOR, D_CEIL]` (a NaN becomes `D_FLOOR`).
+#[inline]
+fn clamp_health(d: &mut [f64]) {
+    for d in d.iter_mut() {
+        // f64::max returns the non-NaN operand, so a NaN becomes D_FLOOR; `clamp`
+        // would propagate the NaN.
+        #[allow(clippy::manual_clamp)]
+        let v = d.max(D_FLOOR).min(D_CEIL);
+        *d = v;
+    }
+}
+
+/// lambda(t) of [`WindupGuard::VariableForgetting`] from `f = U^T phi`, `g = D f`.
+#[inline]
+fn variable_lambda(f: &[f64], g: &[f64], err: f64, sigma0: f64, lambda_min: f64) -> f64 {
+    // phi^T P phi = sum_j f_j d_j f_j.
+    let r: f64 = f.iter().zip(g).map(|(f, g)| f * g).sum();
+    (1.0 - err * err / (sigma0 * (1.0 + r))).clamp(lambda_min, 1.0)
+}
+
+impl Estimator for UdRls {
+    fn n_params(&self) -> usize {
+        self.n
+    }
+
+    fn theta(&self) -> &[f64] {
+        &self.theta
+    }
+
+    /// Bierman's update (3-21) followed by the regularization steps listed on [`UdRls`].
+    ///
+    /// For the model sizes of the thesis (n in 3..=9) this runs `update_fixed::<n>`, the
+    /// same floating-point operations in the same order on fixed-size arrays (so the
+    /// scratch vectors stay in registers and the loops unroll); the result is bit for
+    /// bit that of the generic update (tests `fixed_kernels_match_the_generic_update`).
+    fn update(&mut self, phi: &[f64], y: f64) -> f64 {
+        if phi.len() != self.n {
+            return f64::NAN;
+        }
+        if !self.fast {
+            return self.update_generic(phi, y);
+        }
+        match self.n {
+            3 => self.update_fixed::<3>(phi, y),
+            4 => self.update_fixed::<4>(phi, y),
+            5 => self.update_fixed::<5>(phi, y),
+            6 => self.update_fixed::<6>(phi, y),
+            7 => self.update_fixed::<7>(phi, y),
+            8 => self.update_fixed::<8>(phi, y),
+            9 => self.update_fixed::<9>(phi, y),
+            _ => self.update_generic(phi, y),
+        }
     }
 
     fn set_enabled(&mut self, enabled: bool) {
@@ -499,7 +703,7 @@ impl Estimator for UdRls {
 
     fn set_forgetting(&mut self, lambda: f64) -> Result<()> {
         check_lambda(lambda)?;
-        self.lambda = lambda;
+        self.set_lambda(lambda);
         Ok(())
     }
 
