@@ -138,34 +138,71 @@ pub struct ArxPolynomials {
 
 /// History of past outputs and inputs that builds the regressor phi.
 ///
-/// Implemented as fixed Vecs shifted by one element on each push (orders are small, so a
-/// shift of a few elements costs less than ring-buffer index arithmetic in [`Self::phi`]).
+/// φ itself is the storage of the recent past: a push shifts each of its segments
+/// (−y(t−1)..−y(t−na), and per input u(t−delay)..u(t−delay−nb)) by one element and writes
+/// the new value at the front, with a few scalar moves for the small orders of the thesis
+/// (no `memmove` call, no rebuild of φ). Only what φ does not hold is kept apart: the
+/// newest `delay − 1` inputs of each input (not yet in φ), and y(t−1) when na = 0.
 /// Allocates only in [`ArxRegressor::new`].
 #[derive(Debug, Clone)]
 pub struct ArxRegressor {
     spec: ArxSpec,
-    /// y(t-1-k) at index k; length max(na, 1).
-    y_hist: Vec<f64>,
-    /// Per input, u(t-1-k) at index input*u_len + k; u_len = delay + nb.
-    u_hist: Vec<f64>,
-    u_len: usize,
+    /// `[-y(t-1)..-y(t-na), u_1(t-delay)..u_1(t-delay-nb), ..., 1]`.
     phi: Vec<f64>,
+    /// Per input, u(t-1-k) for k < delay - 1 at index input*(delay-1) + k.
+    u_pending: Vec<f64>,
+    /// y(t-1), kept for [`Self::past_y`] when na = 0 (φ then holds no output).
+    y_last: f64,
+    /// delay + nb: past values per input.
+    u_len: usize,
+}
+
+/// Shifts `seg` one element towards the end (dropping the last) and writes `x` at the
+/// front. Exact moves; the lengths of the thesis' models get straight-line code.
+#[inline]
+fn shift_in(seg: &mut [f64], x: f64) {
+    #[inline(always)]
+    fn fixed<const L: usize>(seg: &mut [f64], x: f64) {
+        let s: &mut [f64; L] = seg.try_into().expect("segment of length L");
+        for i in (1..L).rev() {
+            s[i] = s[i - 1];
+        }
+        s[0] = x;
+    }
+    match seg.len() {
+        0 => {}
+        1 => seg[0] = x,
+        2 => fixed::<2>(seg, x),
+        3 => fixed::<3>(seg, x),
+        4 => fixed::<4>(seg, x),
+        5 => fixed::<5>(seg, x),
+        6 => fixed::<6>(seg, x),
+        7 => fixed::<7>(seg, x),
+        8 => fixed::<8>(seg, x),
+        n => {
+            seg.copy_within(0..n - 1, 1);
+            seg[0] = x;
+        }
+    }
 }
 
 impl ArxRegressor {
     /// Allocates the history (all zeros) for `spec`.
     pub fn new(spec: ArxSpec) -> Result<Self> {
         spec.validate()?;
-        let u_len = spec.delay + spec.nb;
-        let mut reg = Self {
-            y_hist: vec![0.0; spec.na.max(1)],
-            u_hist: vec![0.0; spec.n_inputs * u_len],
-            u_len,
-            phi: vec![0.0; spec.n_params()],
+        let mut phi = vec![0.0; spec.n_params()];
+        // −y of the zero history: −0.0, as the negation gives.
+        phi[..spec.na].fill(-0.0);
+        if spec.offset {
+            phi[spec.n_params() - 1] = 1.0;
+        }
+        Ok(Self {
+            phi,
+            u_pending: vec![0.0; spec.n_inputs * (spec.delay - 1)],
+            y_last: 0.0,
+            u_len: spec.delay + spec.nb,
             spec,
-        };
-        reg.rebuild_phi();
-        Ok(reg)
+        })
     }
 
     /// The structure.
@@ -182,43 +219,60 @@ impl ArxRegressor {
     /// Records y(t) and u(t) at the END of sample t (after u(t) was computed).
     /// Allocation-free. Panics if `u.len() != n_inputs`. Non-finite values are stored as
     /// given; the estimators reject a non-finite phi.
+    #[inline]
     pub fn push(&mut self, y: f64, u: &[f64]) {
+        let s = &self.spec;
         assert_eq!(
             u.len(),
-            self.spec.n_inputs,
+            s.n_inputs,
             "ArxRegressor::push: wrong number of inputs"
         );
-        let ny = self.y_hist.len();
-        self.y_hist.copy_within(0..ny - 1, 1);
-        self.y_hist[0] = y;
-        let l = self.u_len;
-        for (k, &uk) in u.iter().enumerate() {
-            let h = &mut self.u_hist[k * l..(k + 1) * l];
-            h.copy_within(0..l - 1, 1);
-            h[0] = uk;
+        let (na, nb1, dm1) = (s.na, s.nb + 1, s.delay - 1);
+        if na == 0 {
+            self.y_last = y;
+        } else {
+            shift_in(&mut self.phi[..na], -y);
         }
-        self.rebuild_phi();
+        for (k, &uk) in u.iter().enumerate() {
+            let seg = &mut self.phi[na + k * nb1..na + (k + 1) * nb1];
+            if dm1 == 0 {
+                shift_in(seg, uk);
+            } else {
+                // u(t-delay+1) leaves the pending inputs and enters φ as u(t-delay).
+                let pending = &mut self.u_pending[k * dm1..(k + 1) * dm1];
+                shift_in(seg, pending[dm1 - 1]);
+                shift_in(pending, uk);
+            }
+        }
     }
 
     /// Fills the whole history with a constant y0 and u0 (e.g. a rig at rest).
     /// Panics if `u0.len() != n_inputs`.
     pub fn fill(&mut self, y0: f64, u0: &[f64]) {
+        let s = &self.spec;
         assert_eq!(
             u0.len(),
-            self.spec.n_inputs,
+            s.n_inputs,
             "ArxRegressor::fill: wrong number of inputs"
         );
-        self.y_hist.fill(y0);
-        let l = self.u_len;
+        let (na, nb1, dm1) = (s.na, s.nb + 1, s.delay - 1);
+        self.y_last = y0;
+        self.phi[..na].fill(-y0);
         for (k, &uk) in u0.iter().enumerate() {
-            self.u_hist[k * l..(k + 1) * l].fill(uk);
+            self.phi[na + k * nb1..na + (k + 1) * nb1].fill(uk);
+            self.u_pending[k * dm1..(k + 1) * dm1].fill(uk);
         }
-        self.rebuild_phi();
     }
 
     /// Past output y(t-1-k) for `k < y_history_len()` (k = 0 is the last pushed y).
     pub fn past_y(&self, k: usize) -> f64 {
-        self.y_hist[k]
+        assert!(k < self.y_history_len(), "past_y({k}) out of range");
+        if self.spec.na == 0 {
+            self.y_last
+        } else {
+            // φ holds −y exactly; negating again gives the stored bits back.
+            -self.phi[k]
+        }
     }
 
     /// Past input u_input(t-1-k) for `k < u_history_len()` (k = 0 is the last pushed u).
@@ -227,34 +281,164 @@ impl ArxRegressor {
             input < self.spec.n_inputs && k < self.u_len,
             "past_u({input}, {k}) out of range"
         );
-        self.u_hist[input * self.u_len + k]
+        let dm1 = self.spec.delay - 1;
+        if k < dm1 {
+            self.u_pending[input * dm1 + k]
+        } else {
+            self.phi[self.spec.na + input * (self.spec.nb + 1) + k - dm1]
+        }
     }
 
     /// How many past outputs are stored: max(na, 1).
     pub fn y_history_len(&self) -> usize {
-        self.y_hist.len()
+        self.spec.na.max(1)
     }
 
     /// How many past values per input are stored: delay + nb.
     pub fn u_history_len(&self) -> usize {
         self.u_len
     }
+}
 
-    fn rebuild_phi(&mut self) {
-        let s = &self.spec;
-        for i in 0..s.na {
-            self.phi[i] = -self.y_hist[i];
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The previous implementation (histories shifted with `copy_within`, φ rebuilt after
+    /// every push), kept as the reference of the in-place φ.
+    struct Reference {
+        spec: ArxSpec,
+        y_hist: Vec<f64>,
+        u_hist: Vec<f64>,
+        u_len: usize,
+        phi: Vec<f64>,
+    }
+
+    impl Reference {
+        fn new(spec: ArxSpec) -> Self {
+            let u_len = spec.delay + spec.nb;
+            let mut r = Self {
+                y_hist: vec![0.0; spec.na.max(1)],
+                u_hist: vec![0.0; spec.n_inputs * u_len],
+                u_len,
+                phi: vec![0.0; spec.n_params()],
+                spec,
+            };
+            r.rebuild_phi();
+            r
         }
-        let mut j = s.na;
-        for k in 0..s.n_inputs {
-            let base = k * self.u_len + s.delay - 1;
-            for i in 0..=s.nb {
-                self.phi[j] = self.u_hist[base + i];
-                j += 1;
+        fn push(&mut self, y: f64, u: &[f64]) {
+            let ny = self.y_hist.len();
+            self.y_hist.copy_within(0..ny - 1, 1);
+            self.y_hist[0] = y;
+            let l = self.u_len;
+            for (k, &uk) in u.iter().enumerate() {
+                let h = &mut self.u_hist[k * l..(k + 1) * l];
+                h.copy_within(0..l - 1, 1);
+                h[0] = uk;
+            }
+            self.rebuild_phi();
+        }
+        fn fill(&mut self, y0: f64, u0: &[f64]) {
+            self.y_hist.fill(y0);
+            let l = self.u_len;
+            for (k, &uk) in u0.iter().enumerate() {
+                self.u_hist[k * l..(k + 1) * l].fill(uk);
+            }
+            self.rebuild_phi();
+        }
+        fn rebuild_phi(&mut self) {
+            let s = &self.spec;
+            for i in 0..s.na {
+                self.phi[i] = -self.y_hist[i];
+            }
+            let mut j = s.na;
+            for k in 0..s.n_inputs {
+                let base = k * self.u_len + s.delay - 1;
+                for i in 0..=s.nb {
+                    self.phi[j] = self.u_hist[base + i];
+                    j += 1;
+                }
+            }
+            if s.offset {
+                self.phi[j] = 1.0;
             }
         }
-        if s.offset {
-            self.phi[j] = 1.0;
+    }
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// Over every structure with na ≤ 9, nb ≤ 9 (segments past the straight-line
+    /// lengths too), delay 1–3, 1–2 inputs, with and without h: φ, past_y and past_u are
+    /// bit for bit those of the reference after every push of a varied stream (signed
+    /// zeros, a NaN and an infinity included), and after a fill.
+    #[test]
+    fn in_place_phi_matches_the_reference() {
+        let mut x = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            match x % 23 {
+                0 => -0.0,
+                1 => 0.0,
+                2 => f64::NAN,
+                3 => f64::INFINITY,
+                _ => (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5,
+            }
+        };
+        for na in 0..=9 {
+            for nb in 0..=9 {
+                for delay in 1..=3 {
+                    for n_inputs in 1..=2 {
+                        for offset in [false, true] {
+                            let spec = ArxSpec {
+                                na,
+                                nb,
+                                delay,
+                                n_inputs,
+                                offset,
+                            };
+                            let mut fast = ArxRegressor::new(spec.clone()).unwrap();
+                            let mut slow = Reference::new(spec.clone());
+                            let check = |fast: &ArxRegressor, slow: &Reference| {
+                                assert_eq!(bits(fast.phi()), bits(&slow.phi), "{spec:?}");
+                                for k in 0..fast.y_history_len() {
+                                    assert_eq!(
+                                        fast.past_y(k).to_bits(),
+                                        slow.y_hist[k].to_bits(),
+                                        "{spec:?} past_y({k})"
+                                    );
+                                }
+                                for i in 0..n_inputs {
+                                    for k in 0..fast.u_history_len() {
+                                        assert_eq!(
+                                            fast.past_u(i, k).to_bits(),
+                                            slow.u_hist[i * slow.u_len + k].to_bits(),
+                                            "{spec:?} past_u({i}, {k})"
+                                        );
+                                    }
+                                }
+                            };
+                            check(&fast, &slow);
+                            for t in 0..40 {
+                                if t == 25 {
+                                    let (y0, u0) = (next(), [next(), next()]);
+                                    fast.fill(y0, &u0[..n_inputs]);
+                                    slow.fill(y0, &u0[..n_inputs]);
+                                } else {
+                                    let (y, u) = (next(), [next(), next()]);
+                                    fast.push(y, &u[..n_inputs]);
+                                    slow.push(y, &u[..n_inputs]);
+                                }
+                                check(&fast, &slow);
+                            }
+                        }
+                    }
+                }
+            }
         }
     }
 }
