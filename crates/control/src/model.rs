@@ -298,6 +298,15 @@ impl OnlineModel {
             .map_err(|e| invalid("lambda_f", e, "a forgetting factor in (0, 1]"))
     }
 
+    /// Makes a U-D estimator run its generic update instead of its fixed-size kernel (see
+    /// `hydrac_estim::UdRls::update`); only for the bit-identity tests. No effect on RLS.
+    #[doc(hidden)]
+    pub fn set_generic_estimator_update(&mut self, generic: bool) {
+        if let ModelEstimator::Ud(e) = &mut self.est {
+            e.set_generic_update(generic);
+        }
+    }
+
     /// Switches adaptation on or off (fixed-gain mode).
     pub fn set_adapt(&mut self, adapt: bool) {
         self.adapt = adapt;

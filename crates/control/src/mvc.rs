@@ -103,6 +103,14 @@ impl Mvc {
         self.b0_prev
     }
 
+    /// Makes the estimator run its generic update instead of its fixed-size kernel (see
+    /// `hydrac_estim::UdRls::update`); only for the tests that prove both give the same
+    /// commands bit for bit.
+    #[doc(hidden)]
+    pub fn set_generic_estimator_update(&mut self, generic: bool) {
+        self.model.set_generic_estimator_update(generic);
+    }
+
     fn hold(&mut self, yv: f64, u: &mut [f64], why: &'static str) -> StepStatus {
         u[0] = self.u_prev;
         self.model.push(yv, &[self.u_prev]);
@@ -180,7 +188,13 @@ impl Controller for Mvc {
         if b0.is_finite() {
             self.b0_prev = b0;
         }
-        if self.model.theta().iter().any(|v| !v.is_finite()) {
+        // One branch for the whole estimate (not one per element).
+        if !self
+            .model
+            .theta()
+            .iter()
+            .fold(true, |ok, v| ok & v.is_finite())
+        {
             return self.hold(yt, u, "non-finite model estimate");
         }
         if b0 == 0.0 {
