@@ -531,10 +531,11 @@ impl UdRls {
     }
 }
 
-/// The n for which [`UdRls::update`] runs a fixed-size kernel (`update_fixed::<N>`): the
-/// thesis' model sizes (MVC 5 and 7, SISO GPC 7 and 8, force GPC 6 to 9). Others use the
-/// generic update.
-const FIXED_KERNELS: [usize; 7] = [3, 4, 5, 6, 7, 8, 9];
+/// The n for which [`UdRls::update`] runs a fixed-size kernel (`update_fixed::<N>`): every
+/// small size (3–9; the MVC velocity model (4-12) has 5 parameters, (4-4) and (5-2) have
+/// 7, na = nb = 3 has 8) and the 19 of the MIMO channel (5-11). Others use the generic
+/// update.
+const FIXED_KERNELS: [usize; 8] = [3, 4, 5, 6, 7, 8, 9, 19];
 
 fn has_fixed_kernel(n: usize) -> bool {
     FIXED_KERNELS.contains(&n)
@@ -666,7 +667,7 @@ impl Estimator for UdRls {
 
     /// Bierman's update (3-21) followed by the regularization steps listed on [`UdRls`].
     ///
-    /// For the model sizes of the thesis (n in 3..=9) this runs `update_fixed::<n>`, the
+    /// For the model sizes of the thesis (n in 3..=9 and 19) this runs `update_fixed::<n>`, the
     /// same floating-point operations in the same order on fixed-size arrays (so the
     /// scratch vectors stay in registers and the loops unroll); the result is bit for
     /// bit that of the generic update (tests `fixed_kernels_match_the_generic_update`).
@@ -685,6 +686,7 @@ impl Estimator for UdRls {
             7 => self.update_fixed::<7>(phi, y),
             8 => self.update_fixed::<8>(phi, y),
             9 => self.update_fixed::<9>(phi, y),
+            19 => self.update_fixed::<19>(phi, y),
             _ => self.update_generic(phi, y),
         }
     }

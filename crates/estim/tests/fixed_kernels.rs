@@ -1,4 +1,4 @@
-//! The fixed-size U-D kernels (`UdRls::update` for n = 3..=9) against the generic update
+//! The fixed-size U-D kernels (`UdRls::update` for n = 3..=9 and 19) against the generic update
 //! they replace: over long varied streams, with every optional feature, theta, D, U, the
 //! prediction error and the forgetting factor must agree bit for bit.
 
@@ -72,8 +72,8 @@ fn assert_same(fast: &UdRls, slow: &UdRls, what: &str) {
 /// 6000 updates per case (the stream of 1024 rows wraps), with the rows scaled by
 /// 1e-3..1e3 in stretches (so the D and U bounds and the caps switch on and off), a
 /// gated stretch, a change of the forgetting factor, non-finite samples, a constant φ
-/// (no excitation) and a reset; for every n from 1 to 20 (kernels exist for 3..=9, so the
-/// rest checks that the dispatch leaves them on the generic update).
+/// (no excitation) and a reset; for every n from 1 to 20 (kernels exist for 3..=9 and 19; at
+/// the other sizes both sides run the generic update).
 #[test]
 fn fixed_kernels_match_the_generic_update() {
     for n in 1..=20 {
