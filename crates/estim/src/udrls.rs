@@ -1,6 +1,11 @@
 //! Bierman's U-D factorized RLS (3-21) with the regularization of the thesis — the
 //! per-element cap (3-22) and the chapter-6 bounds on the sums of D and U — gating, and a
 //! windup guard from the literature.
+//!
+//! The update has two implementations with the same floating-point operations in the same
+//! order: a generic one for any n on scratch vectors, and fixed-size kernels for the
+//! model sizes in use (n = 3..=9 and 19), whose scratch lives in local arrays (registers)
+//! and whose loops unroll. `tests/fixed_kernels.rs` checks they agree bit for bit.
 
 use crate::{check_finite, check_lambda, check_p0, dot, EstimError, Estimator, Result};
 
