@@ -22,6 +22,7 @@
 use crate::contact::ContactAxis;
 use crate::cylinder::{CylinderConfig, Geometry};
 use crate::integrate::{first_non_finite, rk4_step, substeps_for};
+use crate::noise::NoiseSource;
 use crate::valve::{Branch, ValveConfig};
 use crate::{Plant, PlantError, Result};
 
@@ -37,7 +38,7 @@ pub const ARM_SIGNAL_NAMES: [&str; 13] = [
 ];
 
 /// Names of the parameters [`Arm`] accepts in [`Plant::set_param`].
-pub const ARM_PARAM_NAMES: [&str; 24] = [
+pub const ARM_PARAM_NAMES: [&str; 27] = [
     "payload_kg",
     "c1",
     "c2",
@@ -62,6 +63,9 @@ pub const ARM_PARAM_NAMES: [&str; 24] = [
     "substeps",
     "lock1",
     "lock2",
+    "noise_theta",
+    "noise_f",
+    "noise_p",
 ];
 
 const INPUT_NAMES: [&str; 2] = ["u1", "u2"];
@@ -125,6 +129,35 @@ pub struct ArmConfig {
     /// moves with the locked one's inertia and coupling removed. Its cylinder's lines still
     /// follow (2-5) with zero piston velocity.
     pub locked: [bool; 2],
+    /// Sensor noise (none by default).
+    pub noise: ArmSensorNoise,
+}
+
+/// Standard deviations of the arm's sensor noise (0 = noiseless) and the seed of its
+/// generator. The joint-angle noise is that of the encoders: the tip position `x`, `y` is
+/// computed from the noisy angles, as a real arm's would be. The velocities `omega1`,
+/// `omega2` are the model's, without noise.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmSensorNoise {
+    /// Seed of the ChaCha8 generator (the scenario's `seed(n)`).
+    pub seed: u64,
+    /// Joint-angle sensors, degrees.
+    pub theta_std_deg: f64,
+    /// Contact-force sensors, N.
+    pub f_std_n: f64,
+    /// Pressure sensors (the four line pressures and the supply), Pa.
+    pub p_std_pa: f64,
+}
+
+impl Default for ArmSensorNoise {
+    fn default() -> Self {
+        ArmSensorNoise {
+            seed: 1,
+            theta_std_deg: 0.0,
+            f_std_n: 0.0,
+            p_std_pa: 0.0,
+        }
+    }
 }
 
 impl Default for ArmConfig {
@@ -176,6 +209,7 @@ impl Default for ArmConfig {
             enforce_joint_limits: true,
             hydraulics_connected: true,
             locked: [false, false],
+            noise: ArmSensorNoise::default(),
         }
     }
 }
@@ -259,6 +293,9 @@ impl ArmConfig {
         )?;
         check("gravity", self.gravity_m_s2, 0.0, false, "m/s^2")?;
         check("payload_kg", self.payload_kg, 0.0, false, "kg")?;
+        check("noise_theta", self.noise.theta_std_deg, 0.0, false, "deg")?;
+        check("noise_f", self.noise.f_std_n, 0.0, false, "N")?;
+        check("noise_p", self.noise.p_std_pa, 0.0, false, "Pa")?;
         for (ax, c) in [("x", &self.contact_x), ("y", &self.contact_y)] {
             check(&format!("k{ax}"), c.k_n_per_m, 0.0, false, "N/m")?;
             check(&format!("d{ax}"), c.d_n_s_per_m, 0.0, false, "N s/m")?;
@@ -379,6 +416,7 @@ pub struct Arm {
     t_s: f64,
     last_spool_m: [f64; 2],
     rates: (f64, f64),
+    noise: NoiseSource,
 }
 
 impl Arm {
@@ -386,7 +424,9 @@ impl Arm {
     pub fn new(cfg: ArmConfig) -> Result<Self> {
         cfg.validate()?;
         let k = LinkCoefficients::new(&cfg.links, cfg.payload_kg, cfg.gravity_m_s2);
+        let noise = NoiseSource::new(cfg.noise.seed);
         let mut arm = Arm {
+            noise,
             cfg,
             k,
             x: [0.0; 8],
@@ -771,7 +811,6 @@ impl Plant for Arm {
 
     fn measure(&mut self, out: &mut [f64]) {
         let x = self.x;
-        let pos = self.forward_kinematics([x[0], x[1]]);
         // The contact forces need the accelerations (a whole derivative evaluation, about
         // 0.2 us); without contact they are exactly zero, as `derivative_and_forces` returns.
         let f = if self.cfg.contact_x.enabled || self.cfg.contact_y.enabled {
@@ -779,20 +818,32 @@ impl Plant for Arm {
         } else {
             [0.0; 2]
         };
+        // Sensor noise, drawn in signal order (angles, forces, pressures) and only for the
+        // sensors with a standard deviation above 0: a noiseless arm reads its exact state.
+        let n = self.cfg.noise;
+        let th_deg = [
+            x[0].to_degrees() + self.noise.sample(n.theta_std_deg),
+            x[1].to_degrees() + self.noise.sample(n.theta_std_deg),
+        ];
+        let pos = if n.theta_std_deg > 0.0 {
+            self.forward_kinematics([th_deg[0].to_radians(), th_deg[1].to_radians()])
+        } else {
+            self.forward_kinematics([x[0], x[1]])
+        };
         let vals = [
-            x[0].to_degrees(),
-            x[1].to_degrees(),
+            th_deg[0],
+            th_deg[1],
             x[2].to_degrees(),
             x[3].to_degrees(),
             pos[0],
             pos[1],
-            f[0],
-            f[1],
-            x[4],
-            x[5],
-            x[6],
-            x[7],
-            self.cfg.supply_pa,
+            f[0] + self.noise.sample(n.f_std_n),
+            f[1] + self.noise.sample(n.f_std_n),
+            x[4] + self.noise.sample(n.p_std_pa),
+            x[5] + self.noise.sample(n.p_std_pa),
+            x[6] + self.noise.sample(n.p_std_pa),
+            x[7] + self.noise.sample(n.p_std_pa),
+            self.cfg.supply_pa + self.noise.sample(n.p_std_pa),
         ];
         for (o, v) in out.iter_mut().zip(vals) {
             *o = v;
@@ -872,6 +923,9 @@ impl Plant for Arm {
             "substeps" => f64::from(c.substeps.unwrap_or(0)),
             "lock1" => f64::from(u8::from(c.locked[0])),
             "lock2" => f64::from(u8::from(c.locked[1])),
+            "noise_theta" => c.noise.theta_std_deg,
+            "noise_f" => c.noise.f_std_n,
+            "noise_p" => c.noise.p_std_pa,
             _ => return Err(unknown_param(name, &ARM_PARAM_NAMES)),
         })
     }
@@ -941,6 +995,9 @@ impl Plant for Arm {
             "m1" => self.cfg.links[0].mass_kg = pos(value)?,
             "m2" => self.cfg.links[1].mass_kg = pos(value)?,
             "gravity" => self.cfg.gravity_m_s2 = nonneg(value)?,
+            "noise_theta" => self.cfg.noise.theta_std_deg = nonneg(value)?,
+            "noise_f" => self.cfg.noise.f_std_n = nonneg(value)?,
+            "noise_p" => self.cfg.noise.p_std_pa = nonneg(value)?,
             "substeps" => {
                 if value < 0.0 || value.fract() != 0.0 || value > 100_000.0 {
                     return Err(bad("an integer in [0, 100000]; 0 = automatic"));

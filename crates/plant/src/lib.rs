@@ -23,6 +23,7 @@ pub mod cylinder;
 pub mod discretize;
 pub mod integrate;
 pub mod linearize;
+pub mod noise;
 pub mod poly;
 pub mod rig;
 pub mod valve;

@@ -22,14 +22,11 @@
 //! (81.65 kg) load the mode drops to about 12 rad/s and is lightly damped, as the thesis
 //! observes ("slight oscillations").
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
-
 use crate::arm::{check, unknown_param};
 use crate::contact::ContactAxis;
 use crate::cylinder::CylinderConfig;
 use crate::integrate::{first_non_finite, rk4_step, substeps_for};
+use crate::noise::NoiseSource;
 use crate::valve::{Branch, CommandMap, ValveConfig};
 use crate::{Plant, PlantError, Result};
 
@@ -263,7 +260,7 @@ pub struct Rig {
     x: [f64; 4],
     t_s: f64,
     last_spool_m: f64,
-    rng: ChaCha8Rng,
+    noise: NoiseSource,
     rates: (f64, f64),
 }
 
@@ -271,13 +268,13 @@ impl Rig {
     /// Builds the rig from a validated configuration.
     pub fn new(cfg: RigConfig) -> Result<Self> {
         cfg.validate()?;
-        let rng = ChaCha8Rng::seed_from_u64(cfg.noise.seed);
+        let noise = NoiseSource::new(cfg.noise.seed);
         let mut rig = Rig {
             cfg,
             x: [0.0; 4],
             t_s: 0.0,
             last_spool_m: 0.0,
-            rng,
+            noise,
             rates: (0.0, 0.0),
         };
         let p = match rig.cfg.initial_pressures_pa {
@@ -379,13 +376,7 @@ impl Rig {
     }
 
     fn noise(&mut self, std: f64) -> f64 {
-        if std > 0.0 {
-            Normal::new(0.0, std)
-                .map(|n| n.sample(&mut self.rng))
-                .unwrap_or(0.0)
-        } else {
-            0.0
-        }
+        self.noise.sample(std)
     }
 }
 

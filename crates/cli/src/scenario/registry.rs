@@ -159,6 +159,7 @@ impl Registry {
 
 fn make_arm(r: &PlantRequest<'_>) -> Result<Box<dyn Plant>, String> {
     let mut cfg = hydrac_plant::ArmConfig::default();
+    cfg.noise.seed = r.seed;
     for (name, v) in r.initial {
         match name.as_str() {
             "theta1" => cfg.initial_theta_deg[0] = *v,
