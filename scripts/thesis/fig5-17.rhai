@@ -1,5 +1,5 @@
-// Fig. 5-17 (and, with --set force_scale=2.5, Fig. 5-18): fig5-2.rhai's force steps under
-// adaptive MVC with law (5-8) on link 2.
+// Fig. 5-17: fig5-2.rhai's force steps under adaptive MVC with law (5-8) on link 2.
+// (Fig. 5-18, the same with 2.5 times larger set-points, is fig5-18.rhai.)
 //
 // Thesis settings used as given: the start, arm, environment and spool limit of
 // fig5-2.rhai; model (5-2) (na = 3, nb = 2, forcing term h) from (5-9a) a = 0, b0 = 1,

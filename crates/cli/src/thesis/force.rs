@@ -61,6 +61,7 @@ pub fn force_runs() -> Vec<RunDef> {
         r("fig5-28", "fig5-28.rhai", &[], 20.0),
         // MVC (5-8) on the same set-ups.
         r("fig5-17", "fig5-17.rhai", &[], 8.0),
+        r("fig5-18", "fig5-18.rhai", &[], 8.0),
         r("fig5-23", "fig5-23.rhai", &[], 11.0),
     ]
 }
@@ -148,6 +149,32 @@ pub fn force_figures() -> Vec<Figure> {
             },
         },
         Figure {
+            id: "fig5-18",
+            title: "SISO MVC force steps 2.5 times larger (Fig. 5-18)",
+            short: "MVC stays smooth and overshoot-free with 2.5× set-points",
+            claim: "The text says only that Fig. 5-18 repeats Fig. 5-17 with the set-point \
+                    magnitude increased 2.5 times (caption: large step set-point) and makes no \
+                    remark on a change, so Fig. 5-17's description is the claim tested: the \
+                    response stays smooth, without overshoot and without offset. (For GPC the \
+                    same scaling, Fig. 5-4, deteriorates a little with slight overshoots.)",
+            setting: "`fig5-18.rhai`: `fig5-17.rhai` with `force_scale` 2.5 (250 N at 0.5 s, \
+                      then 500 N, 125 N and 375 N); compared step by step with `fig5-17` and \
+                      with GPC at the same set-points (`fig5-4-scale-2.5`).",
+            runs: &["fig5-18", "fig5-17", "fig5-4-scale-2.5"],
+            eval: eval_mvc_large,
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Fig. 5-18: MVC force steps x 2.5 (GPC at x 2.5 for comparison)",
+                    &[
+                        ("fig5-18", "fx", "MVC x 2.5"),
+                        ("fig5-4-scale-2.5", "fx", "GPC x 2.5"),
+                    ],
+                )
+            },
+        },
+        Figure {
             id: "fig5-23",
             title: "Environment changes: GPC (Fig. 5-15) vs MVC (Fig. 5-23)",
             short: "MVC adapts to the environment changes less well than GPC",
@@ -214,8 +241,11 @@ pub fn force_figures() -> Vec<Figure> {
                     force steps along both axes; the large overshoot is at the beginning, \
                     while the model is unknown.",
             setting: "`fig5-25.rhai`: fig5-2's pose, environments (k = 5000 N/m, d = 80 N s/m) \
-                      attached along x and y; fx 100 N at 0.5 s, 200 N at 4 s, 100 N at 8 s; \
-                      fy 100 N at 0.5 s, 50 N at 6 s, 150 N at 10 s.",
+                      attached along x and y; learning (to 3.9 s) with the channels stepping \
+                      in turn: fx 100 N at 0.5 s, fy 100 N at 1 s, fx 150 N at 2 s, fy 50 N at \
+                      2.5 s, fx 100 N at 3 s, fy 100 N at 3.5 s; then fx 200 N at 4 s, 100 N \
+                      at 8 s, fy 50 N at 6 s, 150 N at 10 s; (3-22) caps c_i = 1 for the a's, \
+                      P0 = 1e7 for the b's and h.",
             runs: &["fig5-25"],
             eval: eval_cart_steps,
             plot: |c, p, _| plot_cart(c, p, "fig5-25", "Fig. 5-25: MIMO GPC force in x and y"),
@@ -657,7 +687,15 @@ fn eval_cart_steps(c: &Ctx<'_>) -> Eval {
     e.why = if claim {
         format!(
             "both forces settle on every post-learning step without offset and without a \
-             large overshoot (worst fx {} %, fy {} %).",
+             large overshoot (worst fx {} %, fy {} %), and a step in one channel moves the \
+             other by a few newtons (the coupling rows). Two of our choices get there, both \
+             documented in the script: the learning steps come in turn, one channel at a \
+             time, so the cross-coupling b's of (5-11) are identified, and the (3-22) caps \
+             are scaled to each parameter (1 for the a's, P0 for the b's and h). With the \
+             earlier equal caps and both channels stepping together at 0.5 s the worst \
+             overshoot was 51.6 % and the coupling 98 N; the caps alone give 4.2 %, the \
+             staggered steps alone 9.2 %; over a's caps 0.3 .. 3 and two staggered designs \
+             3.7 .. 8.6 %. Not better: the steps still overshoot more than 2 %.",
             sig(osx),
             sig(osy)
         )
@@ -665,13 +703,7 @@ fn eval_cart_steps(c: &Ctx<'_>) -> Eval {
         format!(
             "both forces settle on every post-learning step without offset, but the steps \
              after learning still overshoot (worst fx {} %, fy {} %), and a step in one \
-             channel disturbs the other (the coupling rows). The 19-parameter models (5-11) are \
-             learnt on the first steps, where both channels step together and u1, u2 move \
-             together, and then held by λf = 0.99 and the (3-22) caps: the cross-coupling \
-             b's are weakly determined. In one trial with the channels' learning steps \
-             staggered (fx at 0.5 s, fy at 1.5 s, one more step each) the coupling fell to \
-             4–15 N and the worst overshoot to 10.9 %; other estimator starts (P0 1e5 .. 1e8, \
-             caps 1e5, none) move the overshoot between the channels without removing it.",
+             channel disturbs the other (the coupling rows).",
             sig(osx),
             sig(osy)
         )
@@ -744,7 +776,8 @@ fn eval_cart_ramp(c: &Ctx<'_>) -> Eval {
     e.why = if ok {
         "both forces follow their ramps within a fraction of a newton and have settled a \
          second after the stiffness doubles. The fy step at 12 s is not overshoot-free (see \
-         its row), as in fig5-25."
+         its row), as in fig5-25; with fig5-25's (3-22) caps it moves fx by a few newtons \
+         (with equal caps c_i = P0 it overshot 318 % and moved fx by 247 N)."
             .into()
     } else {
         "a ramp error or the error after the stiffening exceeds its bound.".into()
@@ -870,6 +903,114 @@ fn eval_mvc_step(c: &Ctx<'_>) -> Eval {
     e
 }
 
+/// Share of the samples of run `id` over [t0_s, t1_s) at which input `input` sits at the
+/// ±5 mm spool limit of the force scripts; `None` without that input or samples.
+fn at_spool_limit(c: &Ctx<'_>, id: &str, input: &str, t0_s: f64, t1_s: f64) -> Option<f64> {
+    const LIMIT_M: f64 = 0.005;
+    let t = c.t(id)?;
+    let u = &c.ok(id)?.outcome.inputs.iter().find(|(n, _)| n == input)?.1;
+    let (mut at, mut n) = (0usize, 0usize);
+    for (ts, uk) in t.iter().zip(u.iter()) {
+        if *ts >= t0_s - 1e-9 && *ts < t1_s - 1e-9 {
+            n += 1;
+            if uk.abs() >= LIMIT_M * (1.0 - 1e-9) {
+                at += 1;
+            }
+        }
+    }
+    (n > 0).then(|| at as f64 / n as f64)
+}
+
+/// Fig. 5-18: MVC at 2.5 times the set-points of Fig. 5-17.
+fn eval_mvc_large(c: &Ctx<'_>) -> Eval {
+    const SCALE: f64 = 2.5;
+    let crit = "on the post-learning force steps at 2.5× the set-points (fig5-18): worst \
+                overshoot < 2 % and |steady-state error| < 0.1 % of the step, the bounds \
+                Fig. 5-17 meets at 1×. Shown besides: each step's 2 % settling time and IAE \
+                per newton of set-point against fig5-17, the time at the spool limit, and \
+                GPC's overshoot at the same set-points (fig5-4-scale-2.5).";
+    let Some((os, sse, n)) = steps_of(c, "fig5-18", "fx", &FORCE_STEPS) else {
+        return Eval::missing(crit, &c.why_missing("fig5-18"));
+    };
+    let mut e = Eval::new(crit);
+    e.num(
+        "mvc_overshoot_pct",
+        &format!("MVC x 2.5: worst overshoot over {n} steps"),
+        os,
+        "%",
+    );
+    e.num(
+        "mvc_sse_pct",
+        "MVC x 2.5: worst |steady-state error| / step",
+        sse,
+        "%",
+    );
+    for w in FORCE_STEPS {
+        if let (Some(a), Some(b)) = (
+            c.wnum("fig5-18", "fx", w, "settling_time_s"),
+            c.wnum("fig5-17", "fx", w, "settling_time_s"),
+        ) {
+            e.row(
+                &format!("{w}: 2 % settling time x 2.5 / x 1"),
+                format!("{} / {} s", sig(a), sig(b)),
+            );
+        }
+    }
+    if let Some((big, small)) = steps_iae(c, "fig5-18", "fig5-17") {
+        e.num(
+            "iae_per_n_ratio",
+            "step IAE per newton of set-point, x 2.5 / x 1",
+            big / SCALE / small,
+            "",
+        );
+    }
+    if let Some(f) = at_spool_limit(c, "fig5-18", "u2", 3.0, 10.5) {
+        e.num(
+            "spool_limit_pct",
+            "MVC x 2.5: time at the ±5 mm spool limit from 3 s",
+            100.0 * f,
+            "%",
+        );
+    }
+    let gpc = steps_of(c, "fig5-4-scale-2.5", "fx", &FORCE_STEPS);
+    if let Some((g, _, _)) = gpc {
+        e.num(
+            "gpc_overshoot_pct",
+            "GPC x 2.5 (Fig. 5-4): worst overshoot",
+            g,
+            "%",
+        );
+    }
+    let ok = os < 2.0 && sse < 0.1;
+    e.verdict = Verdict::from(ok, false);
+    e.headline = format!(
+        "MVC x 2.5: overshoot {}%, offset {}% of step (GPC x 2.5: {}%)",
+        sig(os),
+        sig(sse),
+        gpc.map_or("-".into(), |g| sig(g.0))
+    );
+    e.why = if ok {
+        format!(
+            "MVC steps the 2.5 times larger forces as smoothly as in Fig. 5-17: worst \
+             overshoot {} % and no offset, where GPC at the same set-points overshoots {} %. \
+             The law (5-8) is linear in the set-point, the valve is not (its flow depends on \
+             the pressure drop, and the large steps reach the ±5 mm spool limit, see the \
+             row), so per newton the large steps take somewhat longer (the IAE ratio), \
+             without overshoot.",
+            sig(os),
+            gpc.map_or("-".into(), |g| sig(g.0))
+        )
+    } else {
+        format!(
+            "with the 2.5 times larger set-points MVC overshoots {} % or keeps an offset \
+             of {} % of the step.",
+            sig(os),
+            sig(sse)
+        )
+    };
+    e
+}
+
 /// Summed IAEs of fig5-2.rhai's post-learning step windows that both runs `a` and `b`
 /// cover (a shortened run covers fewer); `None` if they share none.
 fn steps_iae(c: &Ctx<'_>, a: &str, b: &str) -> Option<(f64, f64)> {
@@ -930,29 +1071,85 @@ fn eval_env_vs(c: &Ctx<'_>, gpc: &str, mvc: &str) -> Eval {
             );
         }
     }
+    let mut settle = [None, None];
+    for (k, (id, who)) in [(gpc, "gpc"), (mvc, "mvc")].into_iter().enumerate() {
+        let Some(v) = c.loop_view(id, "fx") else {
+            continue;
+        };
+        settle[k] = settle_after(&v, 4.5, 8.5, 5.0);
+        if let Some(ts) = settle[k] {
+            e.num(
+                &format!("{who}_settle_after_stiffening_s"),
+                &format!(
+                    "{}: time from 4.5 s until |error| stays < 5 N",
+                    who.to_uppercase()
+                ),
+                ts,
+                "s",
+            );
+        }
+        if let Some(lo) = min_in(&v, 4.5, 8.5) {
+            e.num(
+                &format!("{who}_min_fx_stiffer_n"),
+                &format!("{}: lowest fx over [4.5, 8.5) s", who.to_uppercase()),
+                lo,
+                "N",
+            );
+        }
+    }
     e.verdict = Verdict::from(all, false);
     let (gs, ms) = (e.values["gpc_iae_stiffer"], e.values["mvc_iae_stiffer"]);
+    let fmt_s = |v: Option<f64>| v.map_or("-".into(), sig);
     e.headline = format!(
         "IAE after the stiffening: GPC {} N·s, MVC {} N·s",
         sig(gs),
         sig(ms)
     );
     e.why = if all {
-        "GPC's error integral is the smaller after the stiffening.".into()
+        format!(
+            "GPC's error integral is the smaller after the stiffening (it settles within 5 N \
+             after {} s, MVC after {} s).",
+            fmt_s(settle[0]),
+            fmt_s(settle[1])
+        )
     } else {
         format!(
-            "MVC's IAE after the stiffening is not above GPC's ({} vs {} N·s). The stiffening \
-             makes the force jump by 300 N within one sample, which no (5-2) model explains: \
-             GPC's estimates leave (5-5) at once (b0 changes sign and grows beyond 1e4) and its \
-             N2 = 60 prediction acts on them, while MVC with λr = 0.01 applies only 1 % of its \
-             law. GPC's IAE here is erratic (29 to 261 N·s under small changes of the caps, \
-             λr, λf, N2 or a T-filter), while its recovery a second later is not (below \
-             0.03 N in all of them).",
+            "MVC's IAE after the stiffening is not above GPC's ({} vs {} N·s), and MVC also \
+             settles within 5 N sooner ({} vs {} s): both recover within the thesis' second, \
+             but GPC is not the better one here. Traced sample by sample: the stiffening \
+             turns the held 100 N into 400 N within one sample at an unchanged spool. To the \
+             (5-2) model, close to an integrator, that history reads as a force rising 300 N \
+             per sample, so both laws command the −5 mm limit at once. The next two \
+             prediction errors (about −580 and +285 N), which no (5-2) model explains, meet \
+             a covariance wound up to the (3-22) caps during the 4 s hold: within one sample \
+             GPC's a's move from (−2.94, 2.89, −0.95) to (−0.99, −0.94, 0.90), its law then \
+             commands +5 mm, the wrong way, and the force swings (lowest row) until the \
+             estimator has settled on a new model (b0 ≈ −1.1e4, b1 ≈ 7.7e3, b2 ≈ 5.3e3: \
+             valid, the sum of the b's is positive). MVC's estimator goes through the same \
+             jump, but there b0 changes sign, and hydrac's MVC holds its command while b0 has \
+             the wrong sign (mvc.rs' rule for the division by b0² + b0*²; the thesis states \
+             none): it holds about −0.07 mm for 70 samples (4.503 to 4.578 s) and the force \
+             drifts back without swinging. So the comparison is decided by that hold, not by \
+             (5-8) against (3-13). GPC's IAE here is erratic (24 to 261 N·s under small \
+             changes of the caps, also per parameter group, λr, λf, N2 or a T-filter), while \
+             its recovery a second later is not (below 0.03 N in all of them).",
             sig(gs),
-            sig(ms)
+            sig(ms),
+            fmt_s(settle[0]),
+            fmt_s(settle[1])
         )
     };
     e
+}
+
+/// Lowest measured value of a loop over [t0_s, t1_s).
+fn min_in(v: &LoopView<'_>, t0_s: f64, t1_s: f64) -> Option<f64> {
+    v.t_s
+        .iter()
+        .zip(v.y)
+        .filter(|(t, _)| **t >= t0_s - 1e-9 && **t < t1_s - 1e-9)
+        .map(|(_, y)| *y)
+        .reduce(f64::min)
 }
 
 /// Time from `t0_s` after which |set-point − measured| stays below `band` until `t1_s`;
