@@ -11,9 +11,26 @@
 // - The start: fig5-2.rhai's pose (theta1 = 70 deg, theta2 = -100 deg), both links now
 //   controlled, each environment attached to the tip (contact = 2, the linear (2-18)) with
 //   its rest surface at the start (0 N), as in fig5-2.rhai.
-// - Estimator start P0 = 1e7 I with the (3-22) caps c_i = P0, for fig5-2.rhai's reasons.
-// - Set-points: fx 100 N at 0.5 s, 200 N at 4 s, 100 N at 8 s; fy 100 N at 0.5 s, 50 N at
-//   6 s, 150 N at 10 s: one channel steps while the other holds, so the coupling shows.
+// - Estimator start P0 = 1e7 I, for fig5-2.rhai's reasons. The (3-22) caps bound each d_i,
+//   which is in units of its parameter squared, so we set each to the square of its
+//   parameter's scale: c_i = P0 for the b's (N per m of spool, ~1e3) and h, c_i = 1 for the
+//   six a's (dimensionless polynomial coefficients of order 1). With c_i = P0 for the a's
+//   too, every hold winds the a's up to a variance of 1e7, and the first samples of the
+//   next step move them by whole units: measured, the post-learning steps then overshoot
+//   up to 51.6 % and a step in one channel moves the other by up to 98 N (with the
+//   simultaneous learning steps of the earlier set-points). --set dcap_a=1e7 restores equal
+//   caps. (The SISO force scripts keep equal caps: fig5-2.rhai with c_i = 1 for its three
+//   a's overshoots 481 %, its a's being those of a near triple integrator where small
+//   errors matter, so this choice is made for the 19-parameter models only.)
+// - Set-points: during learning (0 .. 3.9 s) the channels step in turn, each while the
+//   other holds, so each input's effect on both forces is seen on its own and the
+//   cross-coupling b's of (5-11) are identified: fx 100 N at 0.5 s, fy 100 N at 1 s, fx
+//   150 N at 2 s, fy 50 N at 2.5 s, fx 100 N at 3 s, fy 100 N at 3.5 s. (With both
+//   channels stepping together at 0.5 s, u1 and u2 move together and the cross b's are
+//   weakly determined.) Measured: 0.5 s-apart designs with c_i = 0.3 .. 3 for the a's give
+//   worst post-learning overshoots of 3.7 .. 8.6 % and coupling below 6.4 N. After
+//   learning, fx 200 N at 4 s and 100 N at 8 s, fy 50 N at 6 s and 150 N at 10 s: one
+//   channel steps while the other holds, so the coupling shows.
 // - Coulomb friction as fig4-2.rhai.
 
 let arm = plant("arm");
@@ -45,15 +62,21 @@ let lambda_r = param("lambda_r", 0.35);
 let lambda_f = param("lambda_f", 0.99);
 let t_filter = param("t_filter", 0.0);      // beyond the thesis; 0 = none
 let p0 = param("p0", 1.0e7);
-let dcap = param("dcap", p0);               // (3-22) caps c_i; 0 = off
+let dcap = param("dcap", p0);               // (3-22) caps c_i of the b's and h; 0 = off
+let dcap_a = param("dcap_a", 1.0);          // (3-22) caps c_i of the six a's
 let model = #{na: 6, nb: 5, lambda_f: lambda_f, p0_diag: p0};
-if dcap > 0.0 { let caps = []; for i in 0..19 { caps.push(dcap); } model.d_cap = caps; }
+if dcap > 0.0 {
+    let caps = [];
+    for i in 0..6 { caps.push(dcap_a); }
+    for i in 6..19 { caps.push(dcap); }
+    model.d_cap = caps;
+}
 let ch_x = #{n1: n1, n2: n2, lambda_c: lambda_c, lambda_r: lambda_r, model: model};
 let ch_y = #{n1: n1, n2: n2, lambda_c: lambda_c, lambda_r: lambda_r, model: model};
 if t_filter != 0.0 { ch_x.t_filter = [t_filter]; ch_y.t_filter = [t_filter]; }
 
-let sp_x = steps([[0.0, 0.0], [0.5, 100.0], [4.0, 200.0], [8.0, 100.0]]);
-let sp_y = steps([[0.0, 0.0], [0.5, 100.0], [6.0, 50.0], [10.0, 150.0]]);
+let sp_x = steps([[0.0, 0.0], [0.5, 100.0], [2.0, 150.0], [3.0, 100.0], [4.0, 200.0], [8.0, 100.0]]);
+let sp_y = steps([[0.0, 0.0], [1.0, 100.0], [2.5, 50.0], [3.5, 100.0], [6.0, 50.0], [10.0, 150.0]]);
 loop_mimo(["fx", "fy"], mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [ch_x, ch_y]}),
           [sp_x, sp_y], #{inputs: ["u1", "u2"]});
 

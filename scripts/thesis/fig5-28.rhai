@@ -6,8 +6,10 @@
 // from the same start, tuning N1 = 1, N2 = 17, Nu = 1, lambda_c = 1, lambda_r = 0.35,
 // lambda_f = 0.99, (3-22) regularization), and the stiffness change at 15 s.
 //
-// Choices where the text is silent (ours): start, attached environments and estimator
-// start as fig5-25.rhai; the set-points (described only as steps and ramps): fx 100 N at
+// Choices where the text is silent (ours): start, attached environments, estimator
+// start and (3-22) caps (c_i = 1 for the a's, P0 for the b's and h) as fig5-25.rhai; with
+// equal caps c_i = P0 (--set dcap_a=1e7) the fy step at 12 s overshoots 318 % and moves fx
+// by 247 N (measured), with these caps 6.3 % and 2.1 N; the set-points (described only as steps and ramps): fx 100 N at
 // 0.5 s, a ramp to 250 N over [4, 8] s, held; fy 100 N at 0.5 s, a ramp to 200 N over
 // [5, 9] s, held, then a step to 150 N at 12 s; the change applies to both axes at once.
 
@@ -40,9 +42,15 @@ let lambda_r = param("lambda_r", 0.35);
 let lambda_f = param("lambda_f", 0.99);
 let t_filter = param("t_filter", 0.0);      // beyond the thesis; 0 = none
 let p0 = param("p0", 1.0e7);
-let dcap = param("dcap", p0);               // (3-22) caps c_i; 0 = off
+let dcap = param("dcap", p0);               // (3-22) caps c_i of the b's and h; 0 = off
+let dcap_a = param("dcap_a", 1.0);          // (3-22) caps c_i of the six a's
 let model = #{na: 6, nb: 5, lambda_f: lambda_f, p0_diag: p0};
-if dcap > 0.0 { let caps = []; for i in 0..19 { caps.push(dcap); } model.d_cap = caps; }
+if dcap > 0.0 {
+    let caps = [];
+    for i in 0..6 { caps.push(dcap_a); }
+    for i in 6..19 { caps.push(dcap); }
+    model.d_cap = caps;
+}
 let ch_x = #{n1: n1, n2: n2, lambda_c: lambda_c, lambda_r: lambda_r, model: model};
 let ch_y = #{n1: n1, n2: n2, lambda_c: lambda_c, lambda_r: lambda_r, model: model};
 if t_filter != 0.0 { ch_x.t_filter = [t_filter]; ch_y.t_filter = [t_filter]; }
