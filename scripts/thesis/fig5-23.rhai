@@ -24,8 +24,11 @@ let p0 = param("p0", 1.0e7);
 let dcap = param("dcap", p0);          // (3-22) caps c_i; 0 = off
 let model = #{na: 3, nb: 2, lambda_f: lambda_f, p0_diag: p0};
 if dcap > 0.0 { let caps = []; for i in 0..7 { caps.push(dcap); } model.d_cap = caps; }
+// hydrac's MVC holds its command while b0 has the wrong sign (mvc.rs; not in the thesis);
+// --set b0_hold=0 runs (5-8) as printed.
+let b0_hold = param("b0_hold", 1.0) != 0.0;
 let law = mvc(#{mode: #{kind: "force"}, u_limits: [-0.005, 0.005], lambda_r: lambda_r,
-               model: model});
+               model: model, b0_sign_hold: b0_hold});
 
 // Set-point: 100 N from 0.5 s, held; the environment stiffens four-fold at 4.5 s
 // (k_ex 5000 -> 20000 N/m) and its damping drops at 8.5 s (d_ex 80 -> 20 N s/m).

@@ -238,6 +238,10 @@ pub struct MvcConfig {
     pub gate_band: Option<f64>,
     /// The on-line model; (4-12) for position, (5-2) for force. Its delay must be 1.
     pub model: ModelConfig,
+    /// Hold the last command while the estimated b0 has the opposite sign of its start
+    /// value (beyond the thesis, which states no such rule; on by default). Off, the law is
+    /// (4-13)/(5-8) as printed, which stays defined while b0² + b0*² > 0.
+    pub b0_sign_hold: bool,
 }
 
 impl Default for MvcConfig {
@@ -258,6 +262,7 @@ impl Default for MvcConfig {
                 lambda_f: 0.98,
                 ..ModelConfig::default()
             },
+            b0_sign_hold: true,
         }
     }
 }

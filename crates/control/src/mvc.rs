@@ -13,6 +13,11 @@
 //! `+ a3 f(t−2)`, the same sign as the a1 and a2 terms (and as (4-13)). The printed minus
 //! is a misprint; this implementation uses `+ a3`.
 //!
+//! **The b0 hold (beyond the thesis).** While the estimated b0 has the opposite sign of its
+//! start value the last command is held ([`StepStatus::Held`]) and the estimator keeps
+//! running; the thesis states no such rule. `b0_sign_hold = false` runs the law as printed,
+//! which stays defined while b0² + b0*² > 0.
+//!
 //! **Velocity.** In position mode y(t) of the model is the joint velocity. By default the
 //! controller takes the position θ(t) and differences it, v(t) = (θ(t) − θ(t−1))/T; with
 //! `velocity_input = true` it takes y = [θ, v] and uses the measured v. The desired
@@ -186,7 +191,7 @@ impl Controller for Mvc {
         if b0 == 0.0 {
             return self.hold(yt, u, "b0 is zero");
         }
-        if self.b0_sign * b0 < 0.0 {
+        if self.cfg.b0_sign_hold && self.b0_sign * b0 < 0.0 {
             return self.hold(yt, u, "b0 changed sign");
         }
         let den = b0 * b0 + b0_star * b0_star;

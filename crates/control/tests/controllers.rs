@@ -455,6 +455,43 @@ fn degenerate_b0_holds_and_never_outputs_nan() {
     assert_eq!(u[0], 0.001);
 }
 
+#[test]
+fn mvc_b0_sign_hold_is_a_switch() {
+    // A plant with a negative gain, MVC started from (5-9a) b0 = +1: the estimate learns
+    // the negative b0. With the hold (the default) MVC holds its command while b0 has the
+    // wrong sign; without it the law (5-8) as printed keeps commanding, every command
+    // finite, and the model still learns the negative gain.
+    let run = |hold: bool| -> (usize, usize, f64) {
+        let mut m = Mvc::new(MvcConfig {
+            b0_sign_hold: hold,
+            ..MvcConfig::thesis_force()
+        })
+        .unwrap();
+        let mut p = ArxPlant::new(&[-0.5], &[vec![-0.8, 0.0, 0.0]], 0.0, 0.01, 5);
+        m.start(&[0.0], &[0.0]);
+        let mut u = [0.0];
+        let (mut held, mut other_holds) = (0, 0);
+        for t in 0..600 {
+            let w = if (t / 100) % 2 == 0 { 1.0 } else { -1.0 };
+            match m.step(&[p.y()], &[w], &mut u) {
+                StepStatus::Held("b0 changed sign") => held += 1,
+                StepStatus::Held(_) => other_holds += 1,
+                _ => {}
+            }
+            assert!(u[0].is_finite(), "t = {t}");
+            p.advance(&[u[0] + 0.01 * ((t as f64) * 1.3).sin()]);
+        }
+        (held, other_holds, m.online_model().b(0, 0))
+    };
+    let (held_on, other_on, b0_on) = run(true);
+    assert!(held_on > 0 && other_on == 0, "{held_on} {other_on}");
+    assert!(b0_on < 0.0, "b0 = {b0_on}");
+    let (held_off, other_off, b0_off) = run(false);
+    assert_eq!((held_off, other_off), (0, 0));
+    assert!(b0_off < 0.0, "b0 = {b0_off}");
+    assert!(MvcConfig::default().b0_sign_hold);
+}
+
 fn setting_name(e: ControlError) -> String {
     match e {
         ControlError::InvalidSetting { name, .. } => name,

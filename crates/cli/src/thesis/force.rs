@@ -63,6 +63,7 @@ pub fn force_runs() -> Vec<RunDef> {
         r("fig5-17", "fig5-17.rhai", &[], 8.0),
         r("fig5-18", "fig5-18.rhai", &[], 8.0),
         r("fig5-23", "fig5-23.rhai", &[], 11.0),
+        r("fig5-23-nohold", "fig5-23.rhai", &[("b0_hold", "0")], 11.0),
     ]
 }
 
@@ -180,15 +181,21 @@ pub fn force_figures() -> Vec<Figure> {
             short: "MVC adapts to the environment changes less well than GPC",
             claim: "Under the same stiffening (4.5 s) and damping change (8.5 s) as Fig. 5-15, \
                     MVC does not adapt as well as GPC.",
-            setting: "`fig5-15.rhai` (GPC) and `fig5-23.rhai` (MVC (5-8), (5-9)).",
-            runs: &["fig5-15", "fig5-23"],
+            setting: "`fig5-15.rhai` (GPC) and `fig5-23.rhai` (MVC (5-8), (5-9)); \
+                      `fig5-23-nohold` is MVC without hydrac's b0 hold (`--set b0_hold=0`, \
+                      (5-8) as printed).",
+            runs: &["fig5-15", "fig5-23", "fig5-23-nohold"],
             eval: |c| eval_env_vs(c, "fig5-15", "fig5-23"),
             plot: |c, p, _| {
                 plot_compare(
                     c,
                     p,
                     "Figs. 5-15 / 5-23: environment changes, GPC vs MVC",
-                    &[("fig5-15", "fx", "GPC"), ("fig5-23", "fx", "MVC")],
+                    &[
+                        ("fig5-15", "fx", "GPC"),
+                        ("fig5-23", "fx", "MVC"),
+                        ("fig5-23-nohold", "fx", "MVC, no b0 hold"),
+                    ],
                 )
             },
         },
@@ -1097,6 +1104,27 @@ fn eval_env_vs(c: &Ctx<'_>, gpc: &str, mvc: &str) -> Eval {
             );
         }
     }
+    let nohold = format!("{mvc}-nohold");
+    let nh = c.wnum(&nohold, "fx", "stiffer", "iae");
+    if let Some(v) = nh {
+        e.num(
+            "mvc_nohold_iae_stiffer",
+            &format!("MVC without the b0 hold ({nohold}): IAE over [4.5, 8.5) s"),
+            v,
+            "N·s",
+        );
+    }
+    if let Some(ts) = c
+        .loop_view(&nohold, "fx")
+        .and_then(|v| settle_after(&v, 4.5, 8.5, 5.0))
+    {
+        e.num(
+            "mvc_nohold_settle_after_stiffening_s",
+            "MVC without the b0 hold: time until |error| stays < 5 N",
+            ts,
+            "s",
+        );
+    }
     e.verdict = Verdict::from(all, false);
     let (gs, ms) = (e.values["gpc_iae_stiffer"], e.values["mvc_iae_stiffer"]);
     let fmt_s = |v: Option<f64>| v.map_or("-".into(), sig);
@@ -1114,29 +1142,33 @@ fn eval_env_vs(c: &Ctx<'_>, gpc: &str, mvc: &str) -> Eval {
         )
     } else {
         format!(
-            "MVC's IAE after the stiffening is not above GPC's ({} vs {} N·s), and MVC also \
-             settles within 5 N sooner ({} vs {} s): both recover within the thesis' second, \
+            "MVC's IAE after the stiffening is not above GPC's (GPC {}, MVC {} N·s), and the \
+             force settles within 5 N later under GPC (GPC {}, MVC {} s): both recover within \
+             the thesis' second, \
              but GPC is not the better one here. Traced sample by sample: the stiffening \
              turns the held 100 N into 400 N within one sample at an unchanged spool. To the \
              (5-2) model, close to an integrator, that history reads as a force rising 300 N \
              per sample, so both laws command the −5 mm limit at once. The next two \
              prediction errors (about −580 and +285 N), which no (5-2) model explains, meet \
              a covariance wound up to the (3-22) caps during the 4 s hold: within one sample \
-             GPC's a's move from (−2.94, 2.89, −0.95) to (−0.99, −0.94, 0.90), its law then \
+             GPC's a's move from (−2.94, 2.89, −0.95) to (−0.99, −0.94, 0.90), a model with \
+             a pole at 1.10, which GPC's N2 = 60 prediction extrapolates (1.10^60 ≈ 240); it \
              commands +5 mm, the wrong way, and the force swings (lowest row) until the \
-             estimator has settled on a new model (b0 ≈ −1.1e4, b1 ≈ 7.7e3, b2 ≈ 5.3e3: \
-             valid, the sum of the b's is positive). MVC's estimator goes through the same \
-             jump, but there b0 changes sign, and hydrac's MVC holds its command while b0 has \
-             the wrong sign (mvc.rs' rule for the division by b0² + b0*²; the thesis states \
-             none): it holds about −0.07 mm for 70 samples (4.503 to 4.578 s) and the force \
-             drifts back without swinging. So the comparison is decided by that hold, not by \
-             (5-8) against (3-13). GPC's IAE here is erratic (24 to 261 N·s under small \
-             changes of the caps, also per parameter group, λr, λf, N2 or a T-filter), while \
-             its recovery a second later is not (below 0.03 N in all of them).",
+             estimator has settled on a new, valid model. MVC's estimate goes through a \
+             similar jump (a pole at 1.03), but its one-step law looks one sample ahead and \
+             applies λr = 0.01 of it; besides, hydrac's MVC holds its command while b0 has \
+             the wrong sign (mvc.rs; the thesis states no such rule), here 70 samples from \
+             4.503 s. Without that hold (5-8) as printed reaches {} N·s: the hold halves \
+             MVC's IAE, but MVC stays below GPC either way. GPC's IAE here is erratic (24 to \
+             261 N·s under small changes of the caps, also per parameter group, λr, λf, N2 \
+             or a T-filter; 12 to 29 N·s even when its estimator is told to skip the first \
+             3 to 50 ms after the change, which no real controller knows), while its \
+             recovery a second later is not (below 0.03 N in all of them).",
             sig(gs),
             sig(ms),
             fmt_s(settle[0]),
-            fmt_s(settle[1])
+            fmt_s(settle[1]),
+            nh.map_or("-".into(), sig)
         )
     };
     e
