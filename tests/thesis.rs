@@ -206,7 +206,8 @@ fn unknown_figure_is_an_error_listing_the_figures() {
 
 #[test]
 fn force_claims_hold_in_a_shortened_run() {
-    let (v, _dir) = thesis("fig5-2,fig5-11,fig5-13,fig5-15,fig5-17,fig5-18,fig5-28,fig5-8,fig5-9");
+    let (v, _dir) =
+        thesis("fig5-2,fig5-11,fig5-13,fig5-15,fig5-17,fig5-18,fig5-25,fig5-28,fig5-8,fig5-9");
     let fig = |f: &str| v["figures"][f].clone();
 
     // Fig. 5-2 (8 s: the steps at 3 s and at 5.5 s, the 200 -> 50 N step that used to lose
@@ -299,6 +300,25 @@ fn force_claims_hold_in_a_shortened_run() {
         fig("fig5-18")
     );
 
+    // Fig. 5-25: after the staggered learning MIMO GPC steps both forces without offset
+    // (< 0.1 % of the step) and without a large overshoot (< 10 %), and a step in one
+    // channel moves the other by less than 10 N.
+    for ch in ["fx", "fy"] {
+        assert!(
+            num(&v, "fig5-25", &format!("{ch}_overshoot_pct")) < 10.0,
+            "{}",
+            fig("fig5-25")
+        );
+        assert!(
+            num(&v, "fig5-25", &format!("{ch}_sse_pct")) < 0.1,
+            "{}",
+            fig("fig5-25")
+        );
+    }
+    for key in ["fy_max_err_in_x_steps_n", "fx_max_err_in_y_steps_n"] {
+        assert!(num(&v, "fig5-25", key) < 10.0, "{}", fig("fig5-25"));
+    }
+
     // Fig. 5-28: MIMO GPC follows both force ramps within 1 % of their rise, and both forces
     // are within 5 N from 1 s after the stiffness doubles.
     assert!(
@@ -325,8 +345,8 @@ fn force_claims_hold_in_a_shortened_run() {
     // Table 5-2: lambda_r = 0.12 worsens the learning, lambda_f = 0.98 makes the steps more
     // sensitive (both against fig5-2 over the shortened run).
     for f in [
-        "fig5-2", "fig5-11", "fig5-13", "fig5-15", "fig5-17", "fig5-18", "fig5-28", "fig5-8",
-        "fig5-9",
+        "fig5-2", "fig5-11", "fig5-13", "fig5-15", "fig5-17", "fig5-18", "fig5-25", "fig5-28",
+        "fig5-8", "fig5-9",
     ] {
         assert_ne!(fig(f)["verdict"], "worse", "{f}: {}", fig(f));
     }
