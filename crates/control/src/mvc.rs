@@ -20,6 +20,13 @@
 //! corrected target of (4-13) is v_d*(t+1) = v_d(t+1) + c (θ_d(t−1) − θ(t−1))/T, with the
 //! time indices exactly as the thesis writes them. Before the first sample w(t) and
 //! θ_d(t−1) are taken equal to the starting position.
+//!
+//! **No hold on a b0 sign change.** The law divides by b0² + b0*², which is zero only if
+//! both are, so a b0 estimate that changes sign leaves it defined and MVC applies it. (An
+//! earlier version held its command then: a held command is constant, the estimator cannot
+//! tell b0 from b1 and h on such data, and the hold never ended; Fig. 4-21 faulted that way
+//! at rest.) It holds only on a genuinely undefined step: a non-finite measurement,
+//! estimate or command, or b0 = 0.
 
 use crate::config::{check_forgetting, check_limits, check_nonneg, invalid, MvcConfig, MvcMode};
 use crate::model::OnlineModel;
@@ -29,7 +36,6 @@ use crate::{Controller, ModelView, Result, StepStatus};
 pub struct Mvc {
     cfg: MvcConfig,
     model: OnlineModel,
-    b0_sign: f64,
     b0_prev: f64,
     u_prev: f64,
     /// θ(t−1) in position mode.
@@ -76,7 +82,6 @@ impl Mvc {
             MvcMode::Force => 1.0,
         };
         Ok(Self {
-            b0_sign: b0.signum() * f64::from(u8::from(b0 != 0.0)),
             b0_prev: b0,
             cfg,
             model,
@@ -185,9 +190,6 @@ impl Controller for Mvc {
         }
         if b0 == 0.0 {
             return self.hold(yt, u, "b0 is zero");
-        }
-        if self.b0_sign * b0 < 0.0 {
-            return self.hold(yt, u, "b0 changed sign");
         }
         let den = b0 * b0 + b0_star * b0_star;
         // Bracket of (4-13)/(5-8): y_d(t+1) + Σ a_i y(t+1−i) − Σ_{i≥1} b_i u(t−i) − h.

@@ -376,6 +376,48 @@ fn gpc_keeps_controlling_when_b0_estimate_crosses_zero() {
 }
 
 #[test]
+fn mvc_keeps_controlling_when_b0_estimate_changes_sign() {
+    // Started with b0 = -1 on a plant whose b0 is +0.8, the estimate must change sign.
+    // (4-13)/(5-8) stay defined (they divide by b0² + b0*², not by b0), so MVC must not
+    // hold for it: a held command is constant, it gives the estimator nothing to tell b0
+    // from the other b's and h, and the hold never ends (Fig. 4-21 faulted that way at
+    // rest, with b0 and b1 drifting along b0 + b1 = const). Every step is Ok, the estimate
+    // learns b0 = 0.8, and the output settles where the law puts it: with λr = 1 and
+    // b0* = b0, u = (w - 0.5 y)/(2·0.8), so y(t+1) = 0.25 y + 0.5 w and y settles at 2/3 w.
+    let mut m = Mvc::new(MvcConfig {
+        mode: MvcMode::Force,
+        lambda_r: 1.0,
+        model: ModelConfig {
+            na: 1,
+            nb: 1,
+            theta0: Some(vec![0.0, -1.0, 0.0, 0.0]),
+            ..ModelConfig::default()
+        },
+        ..MvcConfig::default()
+    })
+    .unwrap();
+    let mut p = ArxPlant::new(&[-0.5], &[vec![0.8, 0.0]], 0.0, 0.01, 7);
+    m.start(&[0.0], &[0.0]);
+    let mut u = [0.0];
+    let (mut b0_pos, mut err_late) = (false, 0.0_f64);
+    for t in 0..3000 {
+        let w = if (t / 300) % 2 == 0 { 1.0 } else { -1.0 };
+        let st = m.step(&[p.y()], &[w], &mut u);
+        assert!(u[0].is_finite());
+        assert_eq!(st, StepStatus::Ok, "t = {t}");
+        b0_pos |= m.online_model().b(0, 0) > 0.0;
+        if t >= 2400 && (100..300).contains(&(t % 300)) {
+            err_late = err_late.max((p.y() - 2.0 / 3.0 * w).abs());
+        }
+        p.advance(&u);
+    }
+    assert!(b0_pos, "the b0 estimate must have changed sign");
+    let b0 = m.online_model().b(0, 0);
+    assert!((b0 - 0.8).abs() < 0.04, "b0 estimate {b0}");
+    assert!(err_late < 0.05, "late error against 2/3 w: {err_late}");
+}
+
+#[test]
 fn degenerate_b0_holds_and_never_outputs_nan() {
     // b = 0 in a fixed model: GPC (zero step response) and MVC (b0 = 0) hold the last
     // command.

@@ -428,7 +428,13 @@ pub fn notes() -> &'static str {
      diverges on the first large step.\n\
      - **MVC uses the measured joint velocity** (the thesis allows a measurement or a \
      calculation); with the backward difference, its b0 estimate changes sign while learning \
-     and hydrac's MVC holds its command until the run faults.\n\
+     (hydrac's MVC then held its command until the run faulted; it no longer holds on a b0 \
+     sign change, see below).\n\
+     - **MVC does not hold on a b0 sign change.** (4-13) and (5-8) divide by b0² + b0*², so \
+     the law stays defined. A hold keeps the command constant, and a constant command gives \
+     the estimator nothing to tell b0 from b1 and h, so the hold never ended: Fig. 4-21 \
+     faulted that way at rest (b0 and b1 of the velocity model drifted along b0 + b1 ≈ const \
+     until b0 crossed zero at t = 4.084 s). MVC now applies the law as printed.\n\
      - **The plant.** Link 1 has no control effort in the single-link runs: its closed-centre \
      valve locks the cylinder, whose compliant lines make link 2's response fifth order with a \
      lightly damped 56 rad/s mode (`hydrac linearize --method numeric-full`), not the \

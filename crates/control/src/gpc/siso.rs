@@ -34,7 +34,7 @@ use crate::{Controller, ModelView, Result, StepStatus};
 /// (4-8a) start), the learning model's `s` reverses for a while and a hold removes the
 /// excitation the estimator needs to correct it, so the hold never ends. The law stays
 /// well defined there (λc > 0, relaxed by λr) and the estimate recovers.
-/// (MVC keeps its b0 rule: (4-13) divides by b0² + b0*².)
+/// (MVC dropped its b0 sign rule for the same reason; see `mvc.rs`.)
 pub struct GpcSiso {
     cfg: GpcConfig,
     model: OnlineModel,
