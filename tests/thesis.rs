@@ -44,7 +44,7 @@ fn num(v: &serde_json::Value, fig: &str, key: &str) -> f64 {
 #[test]
 fn key_claims_hold_in_a_shortened_run() {
     let (v, dir) = thesis(
-        "fig4-2,best-fig4-2,fig4-19,fig4-9,fig4-14,fig4-4,fig4-5,fig4-6,fig4-12,fig4-13,fig4-25,fig5-31",
+        "fig4-2,best-fig4-2,fig4-19,fig4-9,fig4-10,best-fig4-9,fig4-14,fig4-4,fig4-5,fig4-6,fig4-12,fig4-13,fig4-25,fig5-31",
     );
 
     // Fig. 4-2: no overshoot (< 2 %), no offset (< 0.1 % of the step) after learning, and
@@ -108,13 +108,40 @@ fn key_claims_hold_in_a_shortened_run() {
     let m = num(&v, "fig4-9", "mvc_iae_change_4_s");
     assert!(g < m, "GPC IAE {g} not below MVC IAE {m}");
     assert!(num(&v, "fig4-9", "gpc_step_overshoot_changed") < 2.0);
-    // The loaded step is slower because of the valve: held at the spool limit the arm is
-    // at least 25 % slower with 40 kg (206.6 vs 315.9 deg/s measured).
+    // Why 5° steps: on the first version's 15° steps the spool saturates, held at its limit
+    // the arm is at least 25 % slower with 40 kg (209.6 vs 317.2 deg/s measured), and the
+    // slew floor of the loaded step is above 1.2x the unloaded step's IAE (0.537 vs 0.285
+    // deg·s): no law could pass there. On the 5° steps the floor is below that bound.
+    let f9 = &v["figures"]["fig4-9"];
     assert!(
-        num(&v, "fig4-9", "peak_speed_changed") < 0.75 * num(&v, "fig4-9", "peak_speed_before"),
-        "{}",
-        v["figures"]["fig4-9"]
+        num(&v, "fig4-9", "peak_speed_changed_15deg")
+            < 0.75 * num(&v, "fig4-9", "peak_speed_before_15deg"),
+        "{f9}"
     );
+    assert!(
+        num(&v, "fig4-9", "slew_floor_changed_15deg")
+            > 1.2 * num(&v, "fig4-9", "gpc_step_iae_before_15deg"),
+        "{f9}"
+    );
+    assert!(
+        num(&v, "fig4-9", "slew_floor_changed") < 1.2 * num(&v, "fig4-9", "gpc_step_iae_before"),
+        "{f9}"
+    );
+    // hydrac's tuning (N2 = 80, λc = 2000, λr = 0.7) meets "as good as" on the payload:
+    // loaded step IAE ≤ 1.2x the unloaded one (1.16 measured), overshoot < 2 % (0.09 %).
+    assert!(
+        num(&v, "best-fig4-9", "gpc_step_iae_changed")
+            <= 1.2 * num(&v, "best-fig4-9", "gpc_step_iae_before"),
+        "{}",
+        v["figures"]["best-fig4-9"]
+    );
+    assert!(num(&v, "best-fig4-9", "gpc_step_overshoot_changed") < 2.0);
+    // Fig. 4-10 vs 4-21: MVC no longer faults (it held on a b0 sign change at rest, with a
+    // constant command that could never correct b0), it runs through the soft period and
+    // its IAE there is above GPC's (12.6 vs 3.4 deg·s measured).
+    let g = num(&v, "fig4-10", "gpc_iae_period_4_s");
+    let m = num(&v, "fig4-10", "mvc_iae_period_4_s");
+    assert!(g < m, "GPC IAE {g} not below MVC IAE {m}");
 
     // Fig. 4-14: with both links under SISO GPC, link 2 steps without overshoot and both
     // links without offset (link 1's overshoot and the coupling are "worse" in the report).

@@ -15,6 +15,9 @@ const ARX_4_7: [(&str, f64); 6] = [
     ("b2", 0.0029146),
 ];
 
+/// hydrac's tuning of link 2 for the plant changes (best-fig4-9, best-fig4-10).
+const BEST_CHANGE: &[(&str, &str)] = &[("n2", "80"), ("lambda_c", "2000.0"), ("lambda_r", "0.7")];
+
 /// The runs of the report.
 pub fn runs() -> Vec<RunDef> {
     let r = |id, script, sets, quick_s| RunDef {
@@ -31,6 +34,14 @@ pub fn runs() -> Vec<RunDef> {
         r("fig4-10", "fig4-10.rhai", &[], 8.0),
         r("fig4-21", "fig4-21.rhai", &[], 8.0),
         r("fig4-9-slew", "fig4-9-slew.rhai", &[], 8.0),
+        // The first version's 15° steps, on which the spool saturates.
+        r("fig4-9-15deg", "fig4-9.rhai", &[("step_deg", "15.0")], 8.0),
+        r(
+            "fig4-9-slew-15deg",
+            "fig4-9-slew.rhai",
+            &[("step_deg", "15.0")],
+            8.0,
+        ),
         r("fig4-14", "fig4-14.rhai", &[], 8.0),
         r("fig4-12", "fig4-12.rhai", &[], 9.0),
         r("fig4-13", "fig4-13.rhai", &[], 11.0),
@@ -64,25 +75,19 @@ pub fn runs() -> Vec<RunDef> {
         ),
         // Beyond the thesis: hydrac's best joint tuning on link 2, N2 = 60 (the thesis' own
         // link-1 horizon (4-9b)) and λc = 500 (the best of a sweep of 8 settings around it
-        // on fig4-2, also the better one on fig4-9 and fig4-10).
+        // on fig4-2).
         r(
             "best-fig4-2",
             "fig4-2.rhai",
             &[("n2", "60"), ("lambda_c", "500.0")],
             4.0,
         ),
-        r(
-            "best-fig4-9",
-            "fig4-9.rhai",
-            &[("n2", "60"), ("lambda_c", "500.0")],
-            8.0,
-        ),
-        r(
-            "best-fig4-10",
-            "fig4-10.rhai",
-            &[("n2", "60"), ("lambda_c", "500.0")],
-            8.0,
-        ),
+        // The plant changes: one setting for both, N2 = 80, λc = 2000, λr = 0.7 (Nu = 1, the
+        // estimation gate of the scripts), the best of 193 settings swept on both scripts
+        // (Nu 1..4, N2 40..100, λc 500..20000, λr 0.4..1, T-filter none or 1 − 0.8 q⁻¹); none
+        // of them met "as good as" on both changes.
+        r("best-fig4-9", "fig4-9.rhai", BEST_CHANGE, 8.0),
+        r("best-fig4-10", "fig4-10.rhai", BEST_CHANGE, 8.0),
         r(
             "best-fig4-14",
             "fig4-14.rhai",
@@ -134,12 +139,18 @@ pub fn figures() -> Vec<Figure> {
             claim: "GPC rejects a sudden 40 kg payload (and its removal) immediately, and its \
                     step response with the load is as good as without; MVC under the same \
                     change oscillates (Fig. 4-20).",
-            setting: "`fig4-9.rhai` (GPC) and `fig4-20.rhai` (MVC): identical 15° steps at 2 s \
-                      (no load), 6 s (40 kg) and 10 s (no load), back at 3 s, 7 s, 11 s; \
-                      constant set-point from each change to 1.9 s after it; `fig4-9-slew.rhai` \
-                      (a saturating P loop) measures the fastest the valve allows.",
-            runs: &["fig4-9", "fig4-20", "fig4-9-slew"],
-            eval: |c| eval_change(c, "fig4-9", "fig4-20", "step loaded", "40 kg"),
+            setting: CHANGE_SETTING_4_9,
+            runs: &["fig4-9", "fig4-20", "fig4-9-slew", "fig4-9-15deg", "fig4-9-slew-15deg"],
+            eval: |c| {
+                eval_change(
+                    c,
+                    "fig4-9",
+                    "fig4-20",
+                    "step loaded",
+                    "40 kg",
+                    Some(("fig4-9-15deg", "fig4-9-slew-15deg")),
+                )
+            },
             plot: |c, p, _| {
                 plot_compare(
                     c,
@@ -155,10 +166,9 @@ pub fn figures() -> Vec<Figure> {
             short: "GPC rejects compliance changes; MVC does not adapt as well",
             claim: "GPC copes with the 20-fold softer and then 4000-fold stiffer lines as it \
                     does with the payload; MVC adapts less well (Fig. 4-21).",
-            setting: "`fig4-10.rhai` (GPC) and `fig4-21.rhai` (MVC): the steps of fig4-9.rhai, \
-                      C2 changed at 4 s and 8 s.",
+            setting: CHANGE_SETTING_4_10,
             runs: &["fig4-10", "fig4-21"],
-            eval: |c| eval_change(c, "fig4-10", "fig4-21", "step soft", "C2 = 4.4e-11"),
+            eval: |c| eval_change(c, "fig4-10", "fig4-21", "step soft", "C2 = 4.4e-11", None),
             plot: |c, p, _| {
                 plot_compare(
                     c,
@@ -331,37 +341,37 @@ pub fn figures() -> Vec<Figure> {
         },
         Figure {
             id: "best-fig4-9",
-            title: "Beyond the thesis: the payload change with N2 = 60, λc = 500",
+            title: "Beyond the thesis: the payload change with N2 = 80, λc = 2000, λr = 0.7",
             short: "as fig4-9, hydrac's tuning",
-            claim: "Not a thesis claim: Fig. 4-9's criteria with N2 = 60, λc = 500 (MVC as in \
-                    Fig. 4-20).",
-            setting: "`fig4-9.rhai --set n2=60 --set lambda_c=500` vs `fig4-20.rhai`.",
+            claim: "Not a thesis claim: Fig. 4-9's criteria with hydrac's tuning N2 = 80, \
+                    λc = 2000, λr = 0.7 (Nu = 1; MVC as in Fig. 4-20).",
+            setting: BEST_CHANGE_SETTING,
             runs: &["best-fig4-9", "fig4-20", "fig4-9-slew"],
-            eval: |c| eval_change(c, "best-fig4-9", "fig4-20", "step loaded", "40 kg"),
+            eval: |c| eval_change(c, "best-fig4-9", "fig4-20", "step loaded", "40 kg", None),
             plot: |c, p, _| {
                 plot_compare(
                     c,
                     p,
-                    "payload change, GPC N2 = 60, lambda_c = 500 vs MVC",
-                    &[("best-fig4-9", "theta2", "GPC N2=60"), ("fig4-20", "theta2", "MVC")],
+                    "payload change, GPC N2 = 80, lambda_c = 2000, lambda_r = 0.7 vs MVC",
+                    &[("best-fig4-9", "theta2", "GPC N2=80"), ("fig4-20", "theta2", "MVC")],
                 )
             },
         },
         Figure {
             id: "best-fig4-10",
-            title: "Beyond the thesis: the compliance changes with N2 = 60, λc = 500",
+            title: "Beyond the thesis: the compliance changes with N2 = 80, λc = 2000, λr = 0.7",
             short: "as fig4-10, hydrac's tuning",
-            claim: "Not a thesis claim: Fig. 4-10's criteria with N2 = 60, λc = 500 (MVC as in \
-                    Fig. 4-21).",
-            setting: "`fig4-10.rhai --set n2=60 --set lambda_c=500` vs `fig4-21.rhai`.",
+            claim: "Not a thesis claim: Fig. 4-10's criteria with hydrac's tuning N2 = 80, \
+                    λc = 2000, λr = 0.7 (Nu = 1; MVC as in Fig. 4-21).",
+            setting: BEST_CHANGE_SETTING,
             runs: &["best-fig4-10", "fig4-21"],
-            eval: |c| eval_change(c, "best-fig4-10", "fig4-21", "step soft", "C2 = 4.4e-11"),
+            eval: |c| eval_change(c, "best-fig4-10", "fig4-21", "step soft", "C2 = 4.4e-11", None),
             plot: |c, p, _| {
                 plot_compare(
                     c,
                     p,
-                    "compliance changes, GPC N2 = 60, lambda_c = 500 vs MVC",
-                    &[("best-fig4-10", "theta2", "GPC N2=60"), ("fig4-21", "theta2", "MVC")],
+                    "compliance changes, GPC N2 = 80, lambda_c = 2000, lambda_r = 0.7 vs MVC",
+                    &[("best-fig4-10", "theta2", "GPC N2=80"), ("fig4-21", "theta2", "MVC")],
                 )
             },
         },
@@ -931,6 +941,33 @@ fn peak_speed(c: &Ctx<'_>, id: &str, t0_s: f64, t1_s: f64) -> Option<f64> {
         .reduce(f64::max)
 }
 
+/// The setting of Figs. 4-9 / 4-20.
+const CHANGE_SETTING_4_9: &str = "`fig4-9.rhai` (GPC) and `fig4-20.rhai` (MVC): 5° learning \
+    steps at 0.5, 1 and 1.5 s, then identical 5° steps at 2 s (no load), 6 s (40 kg) and 10 s \
+    (no load), back at 3 s, 7 s, 11 s; constant set-point from each change to 1.9 s after it. \
+    Both laws' estimators are gated off while |u| < 0.02 mm (at rest the data say nothing \
+    about the model and λf alone lets it drift; the thesis has no gate). The first version \
+    used 15° steps; on those the spool sits at its 5 mm limit and the valve's flow limit, not \
+    the law, sets the loaded step (`fig4-9-slew.rhai`, a saturating P loop, measures the \
+    fastest the valve allows); they are kept below as `--set step_deg=15`. Plant, for the \
+    reason of the result: with link 1 locked by its valve, `hydrac linearize --method \
+    numeric-full --at theta1=60,theta2=-62.5` gives link 2's dominant hydraulic mode at \
+    57 rad/s (ζ 0.11) unloaded and 26 rad/s (ζ 0.06) with 40 kg (`--set payload_kg=40`).";
+
+/// The setting of Figs. 4-10 / 4-21.
+const CHANGE_SETTING_4_10: &str = "`fig4-10.rhai` (GPC) and `fig4-21.rhai` (MVC): the steps, \
+    windows and estimation gate of fig4-9.rhai, C2 changed at 4 s and 8 s. Plant (as for \
+    fig4-9): with C2 = 4.4e-11 the 57 rad/s mode becomes a real pole at 8.2 rad/s and a \
+    69 rad/s mode (ζ 0.31); with 1.1e-14, 64 rad/s (ζ 0.09) and 1815 rad/s.";
+
+/// The setting of the best-* plant-change entries.
+const BEST_CHANGE_SETTING: &str = "`fig4-9.rhai` / `fig4-10.rhai` `--set n2=80 --set \
+    lambda_c=2000 --set lambda_r=0.7` vs `fig4-20.rhai` / `fig4-21.rhai`: one setting for both \
+    changes, the best of 193 swept on both scripts (Nu 1..4, N2 40..100, λc 500..20000, λr \
+    0.4..1, T-filter none or 1 − 0.8 q⁻¹, all with the scripts' gate). None of the 193 met \
+    \"as good as\" on both changes; single settings that meet it on one change exist, but are \
+    not kept, since an adaptive law is not told which change is coming.";
+
 /// The change periods GPC and MVC are compared over: (window, end s).
 const CHANGE_PERIODS: [(&str, f64); 2] = [("period 4 s", 7.9), ("period 8 s", 11.9)];
 
@@ -938,18 +975,52 @@ const CHANGE_PERIODS: [(&str, f64); 2] = [("period 4 s", 7.9), ("period 8 s", 11
 /// same step's before the change.
 const AS_GOOD_IAE_RATIO: f64 = 1.2;
 
+/// The slew floor of a step pair: the peak speed of the saturating P loop `slew` over the
+/// step windows [a0, a1) (before) and [b0, b1) (with the change), and Δ²/(2·v) for the
+/// set-point step Δ of `gpc` in each: (v before, v with, floor before, floor with).
+fn slew_floor(
+    c: &Ctx<'_>,
+    gpc: &str,
+    slew: &str,
+    (a0, a1): (f64, f64),
+    (b0, b1): (f64, f64),
+) -> Option<(f64, f64, f64, f64)> {
+    let floor = |t0: f64, t1: f64| {
+        let v = peak_speed(c, slew, t0, t1)?;
+        let d = step_size(&c.loop_view(gpc, "theta2")?, t0, t1)?;
+        Some((v, d * d / (2.0 * v)))
+    };
+    let ((v0, f0), (v1, f1)) = (floor(a0, a1)?, floor(b0, b1)?);
+    Some((v0, v1, f0, f1))
+}
+
+/// The span [t0, t1) of a window's metrics.
+fn span(m: &serde_json::Value) -> Option<(f64, f64)> {
+    Some((m["t0_s"].as_f64()?, m["t1_s"].as_f64()?))
+}
+
 /// GPC vs MVC over the change periods, and GPC's step with the change vs without.
-fn eval_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str, what: &str) -> Eval {
+/// `steps15` = (GPC run, slew run) of the same scenario with the first version's saturating
+/// 15° steps, reported for the record (not part of the criterion).
+fn eval_change(
+    c: &Ctx<'_>,
+    gpc: &str,
+    mvc: &str,
+    changed_step: &str,
+    what: &str,
+    steps15: Option<(&str, &str)>,
+) -> Eval {
     let crit = format!(
         "GPC's IAE lower than MVC's over each change period present, [4, 7.9) s and [8, 11.9) s \
-         (each change at rest and the two steps that follow it; a compliance change at rest \
-         disturbs nothing, its effect shows when the arm moves). A run that faults inside a \
-         period (its law became undefined and it held its command past the limit) loses that \
-         period. \"As good as\": GPC's step with {what} (\"{changed_step}\") overshoots < 2 % \
-         and has an IAE at most {AS_GOOD_IAE_RATIO}× that of the same 15° step before the \
-         change (\"step unloaded\") — a difference of a fifth in the error area is about what \
-         a reader sees as a different response on the thesis' plots; the overshoot bound is \
-         the one of Fig. 4-2."
+         (each change at rest and the two steps that follow it: the effect of a change shows \
+         mostly when the arm moves). A run that faults inside a period (it held its command \
+         past the limit) loses that period. \"As good as\": GPC's step with {what} \
+         (\"{changed_step}\", [5.9, 6.9) s) overshoots < 2 % and has an IAE at most \
+         {AS_GOOD_IAE_RATIO}× that of the same 5° step before the change (\"step unloaded\", \
+         [1.9, 2.9) s) — a difference of a fifth in the error area is about what a reader sees \
+         as a different response on the thesis' plots; the overshoot bound is the one of \
+         Fig. 4-2. Both step windows start 0.1 s before their step, because GPC's preview moves \
+         the arm up to N2 samples early and that motion's error belongs to the step."
     );
     let mut e = Eval::new(crit.clone());
     let mut all_lower = true;
@@ -1010,6 +1081,7 @@ fn eval_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str, what: &str
         }
     }
     // The at-rest windows alone, for the record (not part of the criterion).
+    let mut rest_worse: Vec<String> = Vec::new();
     for w in ["change 4 s", "change 8 s"] {
         if let (Some(g), Some(m)) = (
             c.wnum(gpc, "theta2", w, "iae"),
@@ -1022,6 +1094,27 @@ fn eval_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str, what: &str
                 &format!("IAE at rest only, {w} window: GPC / MVC"),
                 format!("{} / {} deg·s", sig(g), sig(m)),
             );
+            if let (Some(eg), Some(em)) = (
+                c.wnum(gpc, "theta2", w, "max_abs_error"),
+                c.wnum(mvc, "theta2", w, "max_abs_error"),
+            ) {
+                e.row(
+                    &format!("max |error| at rest, {w} window: GPC / MVC"),
+                    format!("{} / {} deg", sig(eg), sig(em)),
+                );
+                if g > m {
+                    rest_worse.push(format!(
+                        "at rest after the change at {} GPC's error is larger than MVC's (IAE \
+                         {} vs {} deg·s, max |error| {} vs {} deg): its loop with the \
+                         pre-change model does not hold the changed plant still",
+                        w.trim_start_matches("change "),
+                        sig(g),
+                        sig(m),
+                        sig(eg),
+                        sig(em)
+                    ));
+                }
+            }
         }
     }
     let (Some(iae0), Some(iae1), Some(os1), Some(w0), Some(w1)) = (
@@ -1057,36 +1150,32 @@ fn eval_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str, what: &str
         os1,
         "%",
     );
-    // The valve's flow limit: the 15° steps drive the spool to its 5 mm limit, so the
-    // response is slew-limited: IAE ≥ Δ²/(2 v_max) for any response that starts at the step
-    // (GPC's preview may start it a little earlier). v_max is the
-    // peak speed of the saturating P loop (the `<gpc>-slew` run, which only the payload
-    // figure has).
+    // The valve's flow limit: held at the spool limit the response is slew-limited, IAE ≥
+    // Δ²/(2 v_max) for any response that starts at the step (GPC's preview may start it a
+    // little earlier). v_max is the peak speed of the saturating P loop (the `<gpc>-slew`
+    // run, which only the payload figure has).
     let slew_id = format!("{}-slew", gpc.trim_start_matches("best-"));
-    let spans = [w0, w1].map(|m| Some((m["t0_s"].as_f64()?, m["t1_s"].as_f64()?)));
-    if let [Some((a0, a1)), Some((b0, b1))] = spans {
-        if let (Some(g0), Some(g1)) = (peak_speed(c, gpc, a0, a1), peak_speed(c, gpc, b0, b1)) {
+    if let (Some(sa), Some(sb)) = (span(w0), span(w1)) {
+        if let (Some(g0), Some(g1)) = (
+            peak_speed(c, gpc, sa.0, sa.1),
+            peak_speed(c, gpc, sb.0, sb.1),
+        ) {
             e.row(
                 &format!("GPC step peak |ω2| before / with {what}"),
                 format!("{} / {} deg/s", sig(g0), sig(g1)),
             );
         }
         // Only a figure with a slew run (the payload) can say what the valve allows.
-        let floor = |t0: f64, t1: f64| {
-            let v = peak_speed(c, &slew_id, t0, t1)?;
-            let d = step_size(&c.loop_view(gpc, "theta2")?, t0, t1)?;
-            Some((v, d * d / (2.0 * v)))
-        };
-        if let (Some((v0, f0)), Some((v1, f1))) = (floor(a0, a1), floor(b0, b1)) {
+        if let Some((v0, v1, f0, f1)) = slew_floor(c, gpc, &slew_id, sa, sb) {
             e.num(
                 "peak_speed_before",
-                "fastest the valve allows (peak |ω2|, saturating P loop), step before",
+                "fastest the valve allows on these steps (peak |ω2|, saturating P loop), before",
                 v0,
                 "deg/s",
             );
             e.num(
                 "peak_speed_changed",
-                &format!("fastest the valve allows, step with {what}"),
+                &format!("fastest the valve allows on these steps, with {what}"),
                 v1,
                 "deg/s",
             );
@@ -1096,6 +1185,45 @@ fn eval_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str, what: &str
             );
             e.values.insert("slew_floor_ratio".into(), f1 / f0);
             e.values.insert("slew_floor_changed".into(), f1);
+        }
+        // The first version's 15° steps: the valve, not the law, sets the loaded step there.
+        if let Some((g15, s15)) = steps15 {
+            let iae = |w: &str| c.wnum(g15, "theta2", w, "iae");
+            if let (Some(i0), Some(i1)) = (iae("step unloaded"), iae(changed_step)) {
+                e.num(
+                    "gpc_step_iae_before_15deg",
+                    "15° steps (spool saturated): GPC step IAE before the change",
+                    i0,
+                    "deg·s",
+                );
+                e.num(
+                    "gpc_step_iae_changed_15deg",
+                    &format!("15° steps: GPC step IAE with {what}"),
+                    i1,
+                    "deg·s",
+                );
+            }
+            if let Some((v0, v1, f0, f1)) = slew_floor(c, g15, s15, sa, sb) {
+                e.num(
+                    "peak_speed_before_15deg",
+                    "15° steps: fastest the valve allows, before",
+                    v0,
+                    "deg/s",
+                );
+                e.num(
+                    "peak_speed_changed_15deg",
+                    &format!("15° steps: fastest the valve allows, with {what}"),
+                    v1,
+                    "deg/s",
+                );
+                e.num(
+                    "slew_floor_changed_15deg",
+                    "15° steps: slew floor with the change Δ²/(2·fastest |ω2|)",
+                    f1,
+                    "deg·s",
+                );
+                e.values.insert("slew_floor_before_15deg".into(), f0);
+            }
         }
     }
     if let Some(ctrl) = c.ctrl_mean_ns(gpc) {
@@ -1128,17 +1256,50 @@ fn eval_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str, what: &str
             sig(*f1),
             sig(iae0)
         ),
-        _ => String::new(),
+        Some(f1) => format!(
+            " The valve's flow limit does not set this: held at the spool limit the arm would \
+             still reach {} deg/s on the step with the change, a slew floor Δ²/(2·v) of {} \
+             deg·s, below {AS_GOOD_IAE_RATIO}× the {} deg·s before it.",
+            sig(e.values["peak_speed_changed"]),
+            sig(*f1),
+            sig(iae0)
+        ),
+        None => String::new(),
+    };
+    let v = &e.values;
+    let slew15 =
+        match (
+            v.get("gpc_step_iae_before_15deg"),
+            v.get("gpc_step_iae_changed_15deg"),
+            v.get("slew_floor_changed_15deg"),
+        ) {
+            (Some(i0), Some(i1), Some(f1)) => {
+                format!(
+            " On the first version's 15° steps the ratio is ×{:.2}; there the spool saturates \
+             and the slew floor with the change, {} deg·s, is {} {AS_GOOD_IAE_RATIO}× the {} \
+             deg·s of the step before it.",
+            i1 / i0,
+            sig(*f1),
+            if *f1 > AS_GOOD_IAE_RATIO * i0 { "already above" } else { "below" },
+            sig(*i0)
+        )
+            }
+            _ => String::new(),
+        };
+    let rest = if rest_worse.is_empty() {
+        String::new()
+    } else {
+        format!(" Not in the criterion: {}.", rest_worse.join("; "))
     };
     e.why = match (all_lower, as_good) {
-        (true, true) => format!("GPC does better than MVC over every change period{mvc_note}, and its step with the change is as good as before it."),
+        (true, true) => format!("GPC does better than MVC over every change period{mvc_note}, and its step with the change is as good as before it.{slew15}{rest}"),
         (false, _) => format!(
             "MVC's IAE is not higher than GPC's over every change period present (MVC run: {}; GPC run: {}).",
             c.end_note(mvc),
             c.end_note(gpc)
         ),
         (true, false) => format!(
-            "GPC beats MVC over the change periods{mvc_note}, but its step with {what} is worse than before it (IAE ×{:.2}, overshoot {} %).{slew}",
+            "GPC beats MVC over the change periods{mvc_note}, but its step with {what} is worse than before it (IAE ×{:.2}, overshoot {} %).{slew}{slew15}{rest}",
             iae1 / iae0,
             sig(os1)
         ),
