@@ -63,7 +63,6 @@ pub fn force_runs() -> Vec<RunDef> {
         r("fig5-17", "fig5-17.rhai", &[], 8.0),
         r("fig5-18", "fig5-18.rhai", &[], 8.0),
         r("fig5-23", "fig5-23.rhai", &[], 11.0),
-        r("fig5-23-nohold", "fig5-23.rhai", &[("b0_hold", "0")], 11.0),
     ]
 }
 
@@ -181,21 +180,15 @@ pub fn force_figures() -> Vec<Figure> {
             short: "MVC adapts to the environment changes less well than GPC",
             claim: "Under the same stiffening (4.5 s) and damping change (8.5 s) as Fig. 5-15, \
                     MVC does not adapt as well as GPC.",
-            setting: "`fig5-15.rhai` (GPC) and `fig5-23.rhai` (MVC (5-8), (5-9)); \
-                      `fig5-23-nohold` is MVC without hydrac's b0 hold (`--set b0_hold=0`, \
-                      (5-8) as printed).",
-            runs: &["fig5-15", "fig5-23", "fig5-23-nohold"],
+            setting: "`fig5-15.rhai` (GPC) and `fig5-23.rhai` (MVC (5-8), (5-9)).",
+            runs: &["fig5-15", "fig5-23"],
             eval: |c| eval_env_vs(c, "fig5-15", "fig5-23"),
             plot: |c, p, _| {
                 plot_compare(
                     c,
                     p,
                     "Figs. 5-15 / 5-23: environment changes, GPC vs MVC",
-                    &[
-                        ("fig5-15", "fx", "GPC"),
-                        ("fig5-23", "fx", "MVC"),
-                        ("fig5-23-nohold", "fx", "MVC, no b0 hold"),
-                    ],
+                    &[("fig5-15", "fx", "GPC"), ("fig5-23", "fx", "MVC")],
                 )
             },
         },
@@ -1104,27 +1097,6 @@ fn eval_env_vs(c: &Ctx<'_>, gpc: &str, mvc: &str) -> Eval {
             );
         }
     }
-    let nohold = format!("{mvc}-nohold");
-    let nh = c.wnum(&nohold, "fx", "stiffer", "iae");
-    if let Some(v) = nh {
-        e.num(
-            "mvc_nohold_iae_stiffer",
-            &format!("MVC without the b0 hold ({nohold}): IAE over [4.5, 8.5) s"),
-            v,
-            "N·s",
-        );
-    }
-    if let Some(ts) = c
-        .loop_view(&nohold, "fx")
-        .and_then(|v| settle_after(&v, 4.5, 8.5, 5.0))
-    {
-        e.num(
-            "mvc_nohold_settle_after_stiffening_s",
-            "MVC without the b0 hold: time until |error| stays < 5 N",
-            ts,
-            "s",
-        );
-    }
     e.verdict = Verdict::from(all, false);
     let (gs, ms) = (e.values["gpc_iae_stiffer"], e.values["mvc_iae_stiffer"]);
     let fmt_s = |v: Option<f64>| v.map_or("-".into(), sig);
@@ -1156,10 +1128,9 @@ fn eval_env_vs(c: &Ctx<'_>, gpc: &str, mvc: &str) -> Eval {
              commands +5 mm, the wrong way, and the force swings (lowest row) until the \
              estimator has settled on a new, valid model. MVC's estimate goes through a \
              similar jump (a pole at 1.03), but its one-step law looks one sample ahead and \
-             applies λr = 0.01 of it; besides, hydrac's MVC holds its command while b0 has \
-             the wrong sign (mvc.rs; the thesis states no such rule), here 70 samples from \
-             4.503 s. Without that hold (5-8) as printed reaches {} N·s: the hold halves \
-             MVC's IAE, but MVC stays below GPC either way. GPC's IAE here is erratic (24 to \
+             applies λr = 0.01 of it. (An earlier hydrac MVC held its command while b0 had \
+             the wrong sign, which halved its IAE here to 11.6 N·s; the hold is gone, see \
+             mvc.rs.) GPC's IAE here is erratic (24 to \
              261 N·s under small changes of the caps, also per parameter group, λr, λf, N2 \
              or a T-filter; 12 to 29 N·s even when its estimator is told to skip the first \
              3 to 50 ms after the change, which no real controller knows), while its \
@@ -1167,8 +1138,7 @@ fn eval_env_vs(c: &Ctx<'_>, gpc: &str, mvc: &str) -> Eval {
             sig(gs),
             sig(ms),
             fmt_s(settle[0]),
-            fmt_s(settle[1]),
-            nh.map_or("-".into(), sig)
+            fmt_s(settle[1])
         )
     };
     e
