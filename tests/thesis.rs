@@ -161,8 +161,8 @@ fn key_claims_hold_in_a_shortened_run() {
     }
     assert!(num(&v, "fig4-5", "fig4-5-nu-4_overshoot_pct") >= 2.0);
 
-    // Table 4-3, the trends hydrac reproduces of Figs. 4-7 and 4-8 (both stay "worse" for
-    // the others): lambda_r = 0.5 acts harder while learning (total variation of the spool
+    // Table 4-3, the trends hydrac reproduces of Figs. 4-7 and 4-8 (fig4-7 stays "worse"
+    // for its learning IAE): lambda_r = 0.5 acts harder while learning (total variation of the spool
     // command over 0-1.9 s 1.49x the standard's measured), and lambda_f = 0.95 brings
     // a1..a3 within 10 % of (4-7) (for 0.1 s) well before the standard (0.354 vs 1.5 s).
     assert!(
@@ -174,6 +174,15 @@ fn key_claims_hold_in_a_shortened_run() {
     assert!(
         num(&v, "fig4-8", "fig4-8-lf-0.95_a_reach_s") + 0.5
             < num(&v, "fig4-8", "standard_a_reach_s"),
+        "{}",
+        v["figures"]["fig4-8"]
+    );
+    // ... and, with the same seeded 0.01 deg angle noise in both, its post-learning steps'
+    // error integral is well above the standard's (2.4x in this short run, 2.2x in the full
+    // one): "more sensitive to errors".
+    assert!(
+        num(&v, "fig4-8", "fig4-8-lf-0.95-noise_step_iae")
+            > 1.5 * num(&v, "fig4-8", "fig4-8-noise_step_iae"),
         "{}",
         v["figures"]["fig4-8"]
     );

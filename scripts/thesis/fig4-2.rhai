@@ -34,6 +34,10 @@ let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});
 arm.set("payload_kg", 0.0);
 arm.set("lock1", param("lock1", 1));
+// Sensor noise on the joint angles, deg (default 0, as the thesis' simulation; Fig. 4-8's
+// report entry runs the standard and the lambda_f = 0.95 setting with 0.01 deg to measure
+// "more sensitive to errors").
+arm.set("noise_theta", param("noise_theta_deg", 0.0));
 let coulomb_n = param("coulomb_n", 50.0);
 arm.set("coulomb1", coulomb_n);
 arm.set("coulomb2", coulomb_n);

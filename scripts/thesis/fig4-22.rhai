@@ -16,8 +16,8 @@ seed(1);
 // (na = 2, nb = 1, forcing term h) started at (4-14b) a = 0, b0 = 1, h = 0. The joint
 // velocity is measured (the plant's omega2; the thesis allows a measurement or a
 // calculation). With the backward difference of the angle instead (`velocity_input:
-// false`), the b0 estimate of the velocity model changes sign while learning and hydrac's
-// MVC holds its command until the run faults.
+// false`), the b0 estimate of the velocity model changes sign while learning (an earlier
+// hydrac MVC then held its command until the run faulted; it no longer holds, see mvc.rs).
 let c = param("c", 0.5);
 let lambda_r = param("lambda_r", 0.0003);
 let lambda_f = param("lambda_f", 0.98);

@@ -73,6 +73,20 @@ pub fn runs() -> Vec<RunDef> {
             &[("lambda_f", "0.95")],
             4.0,
         ),
+        // Fig. 4-8's "more sensitive to errors", measured with sensor error: the same seeded
+        // angle noise (sigma = 0.01 deg) in the standard run and in the lambda_f = 0.95 one.
+        r(
+            "fig4-8-noise",
+            "fig4-2.rhai",
+            &[("noise_theta_deg", "0.01")],
+            4.0,
+        ),
+        r(
+            "fig4-8-lf-0.95-noise",
+            "fig4-2.rhai",
+            &[("lambda_f", "0.95"), ("noise_theta_deg", "0.01")],
+            4.0,
+        ),
         // Beyond the thesis: hydrac's best joint tuning on link 2, N2 = 60 (the thesis' own
         // link-1 horizon (4-9b)) and λc = 500 (the best of a sweep of 8 settings around it
         // on fig4-2).
@@ -316,13 +330,16 @@ pub fn figures() -> Vec<Figure> {
             "λf = 0.95 (Fig. 4-8)",
             "A smaller forgetting factor makes the estimates converge faster and the response \
              more sensitive to errors.",
-            &["fig4-8-lf-0.95", "fig4-2"],
+            &["fig4-8-lf-0.95", "fig4-2", "fig4-8-lf-0.95-noise", "fig4-8-noise"],
             |c| {
                 eval_variant(
                     c,
                     &[
                         ("fig4-8-lf-0.95", Trend::ConvergesFaster),
-                        ("fig4-8-lf-0.95", Trend::MoreSensitive),
+                        (
+                            "fig4-8-lf-0.95-noise",
+                            Trend::MoreSensitiveWithNoise("fig4-8-noise"),
+                        ),
                     ],
                 )
             },
@@ -435,6 +452,10 @@ pub(super) enum Trend {
     WorseLearning,
     /// Summed IAE of the post-learning step windows higher.
     MoreSensitive,
+    /// Summed IAE of the post-learning step windows higher than that of the named run,
+    /// the standard setting with the same seeded sensor noise: "sensitive to errors"
+    /// measured with a measurement error present (a noiseless simulation has none).
+    MoreSensitiveWithNoise(&'static str),
     /// The a-estimates reach (4-7) earlier: the first time from which a1..a3 stay within
     /// 10 % of (4-7) for [`REACH_DWELL_S`] is earlier than the standard's.
     ConvergesFaster,
@@ -595,7 +616,9 @@ pub(super) fn eval_variant_on(c: &Ctx<'_>, b: &VariantBase, checks: &[(&str, Tre
         "against the standard run ({}): Faster/Slower = mean 10–90 % rise time of the \
          post-learning steps shorter/longer; MoreOvershoot = worst overshoot ≥ 2 % and \
          above the standard's; WorseLearning = higher IAE over {}; MoreSensitive = \
-         higher summed IAE over the post-learning steps; ConvergesFaster = the a-estimates \
+         higher summed IAE over the post-learning steps; MoreSensitiveWithNoise(run) = the \
+         same, against the named standard-setting run with the same seeded sensor noise \
+         (a noiseless run has no measurement error to be sensitive to); ConvergesFaster = the a-estimates \
          reach (4-7) earlier (first stay within 10 % of it for {} s, the memory of λf = \
          0.99); StrongerAction = higher total variation Σ|Δu| of the command over {}. \
          Checks: ",
@@ -657,6 +680,18 @@ pub(super) fn eval_variant_on(c: &Ctx<'_>, b: &VariantBase, checks: &[(&str, Tre
             Trend::MoreOvershoot => os >= 2.0 && os > os0,
             Trend::WorseLearning => l > l0,
             Trend::MoreSensitive => iae > iae0,
+            Trend::MoreSensitiveWithNoise(reference) => {
+                let r = rise_and_iae(c, b, reference).map(|(_, i)| i);
+                if let Some(r) = r {
+                    e.row(
+                        &format!("step IAE with sensor noise: {id} / {reference}"),
+                        format!("{} / {} {}·s", sig(iae), sig(r), b.unit),
+                    );
+                    e.values.insert(format!("{id}_step_iae"), iae);
+                    e.values.insert(format!("{reference}_step_iae"), r);
+                }
+                matches!(r, Some(r) if iae > r)
+            }
             Trend::ConvergesFaster => {
                 let (a, a0) = (a_reach_s(c, id), a_reach_s(c, b.standard));
                 if let (Some(a), Some(a0)) = (a, a0) {

@@ -441,7 +441,8 @@ pub fn notes() -> &'static str {
      third-order (4-5). Figs. 4-2 and 4-19 hold link 1 rigidly instead (`lock1`), the \
      single-link plant (2-16) whose model (4-7) the estimates are checked against; there \
      the arm's own local model is (4-7) within 0.4 % (`hydrac linearize --method \
-     numeric-full --set lock1=1,coulomb2=0`). There is no sensor noise. Coulomb friction (not given in the thesis) \
+     numeric-full --set lock1=1,coulomb2=0`). There is no sensor noise unless a script asks for it (`noise_theta`, \
+     `noise_f`, `noise_p`: seeded Gaussian, off in every thesis script). Coulomb friction (not given in the thesis) \
      is 50 N per cylinder, a parameter of every script (`--set coulomb_n=...`).\n\
      - **Trajectories, step sizes and the start of Fig. 5-31** are ours where the text gives \
      none; each script documents its choices.\n\
@@ -452,10 +453,7 @@ pub fn notes() -> &'static str {
      pushes; `--set contact=1` gives a one-sided wall) and start the estimator at \
      P0 = 1e7 I with the thesis' regularization (3-22), caps c_i = P0: with P0 = 1000 the \
      b's (hundreds of N per m of spool) learn too slowly, and without the caps the \
-     covariance winds up while a force is held.\n\
-     - **Not yet scripted:** Fig. 5-18 (MVC with 2.5 times larger set-points; the text makes \
-     no claim about it). It is absent from this report rather than reported without \
-     evidence.\n\n"
+     covariance winds up while a force is held.\n\n"
 }
 
 /// The note on the machine and the build, for the report's end.
