@@ -32,8 +32,12 @@ let p0 = param("p0", 1.0e7);
 let dcap = param("dcap", p0);          // (3-22) caps c_i; 0 = off
 let model = #{na: 3, nb: 2, lambda_f: lambda_f, p0_diag: p0};
 if dcap > 0.0 { let caps = []; for i in 0..7 { caps.push(dcap); } model.d_cap = caps; }
-let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2: n2,
-    lambda_c: lambda_c, lambda_r: lambda_r, t_filter: tf, model: model}]});
+// Beyond the thesis (0 = off, the thesis' law): the design keeps its last model while the
+// estimate has a pole on or outside |z| = pole_radius_max (report entry best-fig5-23).
+let pole_radius_max = param("pole_radius_max", 0.0);
+let ch = #{n1: n1, n2: n2, lambda_c: lambda_c, lambda_r: lambda_r, t_filter: tf, model: model};
+if pole_radius_max > 0.0 { ch.pole_radius_max = pole_radius_max; }
+let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [ch]});
 
 // Set-point: 100 N from 0.5 s, held; the environment stiffens four-fold at 4.5 s
 // (k_ex 5000 -> 20000 N/m) and its damping drops at 8.5 s (d_ex 80 -> 20 N s/m).

@@ -146,6 +146,11 @@ pub struct MimoChannelConfig {
     pub t_filter: Vec<f64>,
     /// The channel's ARX model on all inputs.
     pub model: ModelConfig,
+    /// Beyond the thesis: model admissibility. When set, a sample whose estimate has a
+    /// pole (a root of A) on or outside this radius keeps the last admissible model for
+    /// the design (the estimator itself runs on). `None` (the default): every estimate is
+    /// used, as in the thesis. See [`crate::stability`].
+    pub pole_radius_max: Option<f64>,
 }
 
 impl Default for MimoChannelConfig {
@@ -163,6 +168,7 @@ impl Default for MimoChannelConfig {
                 nb: 4,
                 ..ModelConfig::default()
             },
+            pole_radius_max: None,
         }
     }
 }

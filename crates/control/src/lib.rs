@@ -30,6 +30,7 @@ pub mod model;
 pub mod mvc;
 pub mod pid;
 pub mod plugin;
+pub mod stability;
 
 pub use config::{
     EstimatorKind, GpcConfig, GpcConstraints, MimoChannelConfig, MimoGpcConfig, ModelConfig,

@@ -43,6 +43,7 @@ fn mimo_with_one_channel_equals_siso_step_for_step() {
                 lambda_r: scfg.lambda_r,
                 t_filter: vec![],
                 model: scfg.model.clone(),
+                pole_radius_max: None,
             }],
             nu,
             ..MimoGpcConfig::default()
@@ -113,6 +114,7 @@ fn mimo_two_by_two_decouples_and_is_offset_free() {
             p0_diag: 100.0,
             ..ModelConfig::default()
         },
+        pole_radius_max: None,
     };
     let mut c = GpcMimo::new(MimoGpcConfig {
         channels: vec![ch("fx"), ch("y")],
@@ -622,4 +624,83 @@ fn pid_integrates_to_zero_error() {
         p.advance(&u);
     }
     assert!((p.y() - 1.0).abs() < 1e-6, "{}", p.y());
+}
+
+/// One-channel GPC with first-order model on `y(t) = -a1 y(t-1) + 0.5 u(t-1)`, run 1500
+/// samples on a square wave; returns the commands and the count of inadmissible samples.
+fn pole_check_run(a1: f64, radius: Option<f64>) -> (Vec<f64>, u64) {
+    let mut c = GpcMimo::new(MimoGpcConfig {
+        channels: vec![MimoChannelConfig {
+            name: "y".into(),
+            n1: 1,
+            n2: 10,
+            lambda_c: 0.1,
+            lambda_r: 1.0,
+            t_filter: vec![],
+            model: ModelConfig {
+                na: 1,
+                nb: 0,
+                p0_diag: 100.0,
+                ..ModelConfig::default()
+            },
+            pole_radius_max: radius,
+        }],
+        nu: 1,
+        ..MimoGpcConfig::default()
+    })
+    .unwrap();
+    let mut p = ArxPlant::new(&[a1], &[vec![0.5, 0.0, 0.0]], 0.0, 0.001, 3);
+    c.start(&[0.0], &[0.0]);
+    let mut u = [0.0];
+    let mut us = Vec::new();
+    for t in 0..1500 {
+        let w = square_wave(t, 10, 1.0);
+        c.step(&[p.y()], &w, &mut u);
+        assert!(u[0].is_finite(), "t = {t}");
+        us.push(u[0]);
+        p.advance(&u);
+    }
+    (us, c.inadmissible_steps(0))
+}
+
+#[test]
+fn pole_radius_check_refuses_unstable_estimates_and_is_inert_otherwise() {
+    // A stable plant (pole 0.9): the estimate's pole stays inside 1.02, so the check never
+    // acts and the commands equal those without it bit for bit.
+    let (free, n0) = pole_check_run(-0.9, None);
+    let (checked, n1) = pole_check_run(-0.9, Some(1.02));
+    assert_eq!(n0, 0);
+    assert_eq!(n1, 0);
+    assert!(free
+        .iter()
+        .zip(&checked)
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
+    // An unstable plant (pole 1.05): once the estimate has learnt the pole, the design
+    // refuses it with a radius of 1.02 and keeps the last admissible model; the commands
+    // then differ, and every one is finite. A radius of 1.1 admits the pole again.
+    let (free, _) = pole_check_run(-1.05, None);
+    let (checked, n) = pole_check_run(-1.05, Some(1.02));
+    assert!(n > 1000, "inadmissible samples: {n}");
+    assert!(free.iter().zip(&checked).any(|(a, b)| a != b));
+    let (wide, n_wide) = pole_check_run(-1.05, Some(1.1));
+    assert_eq!(n_wide, 0);
+    assert!(free
+        .iter()
+        .zip(&wide)
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
+}
+
+#[test]
+fn pole_radius_must_be_a_positive_radius() {
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let e = GpcMimo::new(MimoGpcConfig {
+            channels: vec![MimoChannelConfig {
+                pole_radius_max: Some(bad),
+                ..MimoChannelConfig::default()
+            }],
+            ..MimoGpcConfig::default()
+        })
+        .unwrap_err();
+        assert_eq!(setting_name(e), "channels[0].pole_radius_max");
+    }
 }

@@ -63,6 +63,12 @@ pub fn force_runs() -> Vec<RunDef> {
         r("fig5-17", "fig5-17.rhai", &[], 8.0),
         r("fig5-18", "fig5-18.rhai", &[], 8.0),
         r("fig5-23", "fig5-23.rhai", &[], 11.0),
+        r(
+            "best-fig5-15",
+            "fig5-15.rhai",
+            &[("pole_radius_max", "1.02")],
+            11.0,
+        ),
     ]
 }
 
@@ -189,6 +195,53 @@ pub fn force_figures() -> Vec<Figure> {
                     p,
                     "Figs. 5-15 / 5-23: environment changes, GPC vs MVC",
                     &[("fig5-15", "fx", "GPC"), ("fig5-23", "fx", "MVC")],
+                )
+            },
+        },
+        Figure {
+            id: "best-fig5-23",
+            title: "Beyond the thesis: GPC refusing models with a pole outside |z| = 1.02, vs MVC",
+            short: "as fig5-23, GPC with the pole-radius check",
+            claim: "Not a thesis claim: Fig. 5-23's criterion with GPC's design keeping its last \
+                    admissible model while the estimate has a pole on or outside |z| = 1.02 \
+                    (the estimator runs on; `pole_radius_max` of a mimo_gpc channel).",
+            setting: "`fig5-15.rhai --set pole_radius_max=1.02` (GPC) vs `fig5-23.rhai` (MVC).",
+            runs: &["best-fig5-15", "fig5-15", "fig5-23"],
+            eval: |c| {
+                let mut e = eval_env_vs(c, "best-fig5-15", "fig5-23");
+                if e.verdict == Verdict::Worse {
+                    if let (Some(g0), Some(g), Some(m)) = (
+                        c.wnum("fig5-15", "fx", "stiffer", "iae"),
+                        c.wnum("best-fig5-15", "fx", "stiffer", "iae"),
+                        c.wnum("fig5-23", "fx", "stiffer", "iae"),
+                    ) {
+                        e.why = format!(
+                            "the check keeps GPC off the transient estimates with a pole \
+                             outside the circle (fig5-23's trace: a pole at 1.10, which the \
+                             N2 = 60 prediction extrapolates): GPC's IAE over [4.5, 8.5) s \
+                             falls from {} to {} N·s, but stays above MVC's {} N·s. Measured \
+                             by hand (`--set pole_radius_max=R`): R from 1.015 to 1.05 gives \
+                             29.1 to 29.5 N·s, R = 1.01 gives 105 N·s; with a T-filter \
+                             (−0.5), λr = 0.04, N2 = 40 or caps 1e5 on top of R = 1.02, \
+                             30.2 to 35.5 N·s.",
+                            sig(g0),
+                            sig(g),
+                            sig(m)
+                        );
+                    }
+                }
+                e
+            },
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Fig. 5-23 beyond the thesis: GPC with the pole-radius check vs MVC",
+                    &[
+                        ("best-fig5-15", "fx", "GPC, |z| < 1.02"),
+                        ("fig5-15", "fx", "GPC"),
+                        ("fig5-23", "fx", "MVC"),
+                    ],
                 )
             },
         },

@@ -9,6 +9,7 @@ use crate::config::{
     check_forgetting, check_horizons, check_limits, check_nonneg, invalid, MimoGpcConfig,
 };
 use crate::model::OnlineModel;
+use crate::stability::roots_within;
 use crate::{Controller, ModelView, Result, StepStatus};
 
 /// MIMO adaptive Generalized Predictive Control.
@@ -37,6 +38,11 @@ pub struct GpcMimo {
     du_buf: Vec<f64>,
     h: Vec<f64>,
     r: Vec<f64>,
+    /// Scratch of the pole-radius test (max na + 1).
+    pole_scratch: Vec<f64>,
+    /// Samples at which a channel's estimate was not admissible (`pole_radius_max`) and
+    /// the design kept its last admissible model.
+    inadmissible_steps: Vec<u64>,
 }
 
 impl std::fmt::Debug for GpcMimo {
@@ -65,6 +71,15 @@ impl GpcMimo {
             check_nonneg(&format!("{pre}lambda_c"), ch.lambda_c)?;
             check_nonneg(&format!("{pre}lambda_r"), ch.lambda_r)?;
             check_forgetting(&format!("{pre}model.lambda_f"), ch.model.lambda_f)?;
+            if let Some(r) = ch.pole_radius_max {
+                if !(r.is_finite() && r > 0.0) {
+                    return Err(invalid(
+                        &format!("{pre}pole_radius_max"),
+                        r,
+                        "a finite radius > 0 (e.g. 1.02), or absent",
+                    ));
+                }
+            }
             models.push(OnlineModel::new(
                 &ch.name,
                 &ch.model,
@@ -97,8 +112,16 @@ impl GpcMimo {
             du_buf: vec![0.0; p],
             h: vec![0.0; n * n],
             r: vec![0.0; n],
+            pole_scratch: vec![0.0; cfg.channels.iter().map(|c| c.model.na).max().unwrap_or(0) + 1],
+            inadmissible_steps: vec![0; p],
             cfg,
         })
+    }
+
+    /// How many samples channel `i`'s estimate was not admissible (a pole on or outside
+    /// its `pole_radius_max`), so that its design kept the last admissible model.
+    pub fn inadmissible_steps(&self, i: usize) -> u64 {
+        self.inadmissible_steps[i]
     }
 
     /// The configuration in force.
@@ -175,7 +198,15 @@ impl Controller for GpcMimo {
         }
         for i in 0..p {
             let m = &self.models[i];
-            self.designs[i].set_model(|a| m.a(a), |k, b| m.b(k, b));
+            let admissible = match self.cfg.channels[i].pole_radius_max {
+                None => true,
+                Some(r) => roots_within(&m.theta()[..m.spec().na], r, &mut self.pole_scratch),
+            };
+            if admissible {
+                self.designs[i].set_model(|a| m.a(a), |k, b| m.b(k, b));
+            } else {
+                self.inadmissible_steps[i] += 1;
+            }
             self.designs[i].design();
         }
         let nu = self.cfg.nu;
