@@ -55,6 +55,9 @@ let lambda_f = param("lambda_f", 0.99);
 // Beyond the thesis: a T-filter C = 1 + t_filter q^-1 (0 = none, the thesis' choice).
 let t_filter = param("t_filter", 0.0);
 let tf = if t_filter != 0.0 { [t_filter] } else { [] };
+// With t_filter_est = 1 the estimator is fed the T-filtered y/T, u/T (Clarke, Mohtadi &
+// Tuffs 1987) instead of the raw data (0, the default: the predictor alone is filtered).
+let t_filter_est = param("t_filter_est", 0) != 0;
 // Initial covariance P0 = p0 * I (not stated in the thesis; 1000 is our default) and the
 // U-D regularization (3-22) d_i = min(c_i, d_i) with every c_i = dcap (no value in the
 // thesis; 0 = off).
@@ -68,7 +71,7 @@ if dcap > 0.0 { model.d_cap = [dcap, dcap, dcap, dcap, dcap, dcap, dcap]; }
 // the (4-8a) start; it no longer does). Model (4-4): na = 3, nb = 2, h.
 let gate_band_m = param("gate_band_m", 0.0);
 let cfg = #{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
-    lambda_r: lambda_r, t_filter: tf, model: model}]};
+    lambda_r: lambda_r, t_filter: tf, t_filter_estimation: t_filter_est, model: model}]};
 if gate_band_m > 0.0 { cfg.gate_band = gate_band_m; }
 let law = mimo_gpc(cfg);
 

@@ -99,6 +99,10 @@ pub struct GpcConfig {
     pub lambda_r: f64,
     /// T-filter (Clarke's C polynomial) coefficients [c1, c2, …]; empty = C = 1.
     pub t_filter: Vec<f64>,
+    /// Feed the estimator the T-filtered data y/C, u/C (Clarke, Mohtadi & Tuffs 1987)
+    /// instead of the raw y, u. `false` (the default) = raw data, the behaviour of every
+    /// earlier run. A no-op without a T-filter (C = 1).
+    pub t_filter_estimation: bool,
     /// Limits solved as a QP when the unconstrained law breaks them; `None` = none.
     pub constraints: Option<GpcConstraints>,
     /// Plain saturation of the command [min, max] (applied last, also without constraints).
@@ -119,6 +123,7 @@ impl Default for GpcConfig {
             lambda_c: 1000.0,
             lambda_r: 0.4,
             t_filter: Vec::new(),
+            t_filter_estimation: false,
             constraints: None,
             u_limits: None,
             gate_band: None,
@@ -144,6 +149,9 @@ pub struct MimoChannelConfig {
     pub lambda_r: f64,
     /// T-filter of this channel; empty = none.
     pub t_filter: Vec<f64>,
+    /// Feed this channel's estimator the T-filtered data (see
+    /// [`GpcConfig::t_filter_estimation`]); `false` = raw data.
+    pub t_filter_estimation: bool,
     /// The channel's ARX model on all inputs.
     pub model: ModelConfig,
 }
@@ -158,6 +166,7 @@ impl Default for MimoChannelConfig {
             lambda_c: 1.0,
             lambda_r: 0.15,
             t_filter: Vec::new(),
+            t_filter_estimation: false,
             model: ModelConfig {
                 na: 5,
                 nb: 4,

@@ -42,6 +42,7 @@ fn mimo_with_one_channel_equals_siso_step_for_step() {
                 lambda_c: scfg.lambda_c,
                 lambda_r: scfg.lambda_r,
                 t_filter: vec![],
+                t_filter_estimation: false,
                 model: scfg.model.clone(),
             }],
             nu,
@@ -107,6 +108,7 @@ fn mimo_two_by_two_decouples_and_is_offset_free() {
         lambda_c: 0.1,
         lambda_r: 0.5,
         t_filter: vec![],
+        t_filter_estimation: false,
         model: ModelConfig {
             na: 2,
             nb: 1,

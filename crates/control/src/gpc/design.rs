@@ -89,6 +89,13 @@ pub struct ChannelDesign {
     yf: Vec<f64>,
     /// Δu_k^f(t−1−i) at `duf[k * nds + i]`.
     duf: Vec<f64>,
+    /// u_k^f(t−i) = (u_k / C)(t−i) at `uf[k * (nc + 1) + i]`: the filtered inputs the
+    /// estimator is fed when it works on T-filtered data (`t_filter_estimation`).
+    uf: Vec<f64>,
+    /// u_k^f(t) of the last [`ChannelDesign::filter_inputs`], one per input.
+    uf_now: Vec<f64>,
+    /// The last raw output y(t) given to [`ChannelDesign::observe`] (or `reset`).
+    y_raw: f64,
 }
 
 impl ChannelDesign {
@@ -126,6 +133,9 @@ impl ChannelDesign {
             free: vec![0.0; n2],
             yf: vec![0.0; nf.max(nc + 1)],
             duf: vec![0.0; m * ngam.max(nc + 1)],
+            uf: vec![0.0; m * (nc + 1)],
+            uf_now: vec![0.0; m],
+            y_raw: 0.0,
         }
     }
 
@@ -182,11 +192,58 @@ impl ChannelDesign {
         let csum: f64 = self.c.iter().sum();
         self.yf.fill(y0 / csum);
         self.duf.fill(0.0);
+        self.y_raw = y0;
+    }
+
+    /// Fills the filtered-input histories for inputs at rest at `u0` (u^f = u0 / C(1)),
+    /// for an estimator fed T-filtered data. Returns u^f(0), one per input.
+    pub fn reset_inputs(&mut self, u0: &[f64]) -> &[f64] {
+        let csum: f64 = self.c.iter().sum();
+        let n = self.c.len();
+        for (k, (h, now)) in self.uf.chunks_exact_mut(n).zip(&mut self.uf_now).enumerate() {
+            let v = u0.get(k).copied().unwrap_or(0.0) / csum;
+            h.fill(v);
+            *now = v;
+        }
+        &self.uf_now
+    }
+
+    /// Filters the commands u_k(t) of this sample by 1/C and returns u_k^f(t), one per
+    /// input (the estimator's input data when it works on T-filtered data). Call once per
+    /// sample. Allocation-free.
+    pub fn filter_inputs(&mut self, u: &[f64]) -> &[f64] {
+        let n = self.c.len();
+        for ((h, now), &uk) in self.uf.chunks_exact_mut(n).zip(&mut self.uf_now).zip(u) {
+            shift_in(h, uk);
+            let mut v = uk;
+            for i in 1..n {
+                v -= self.c[i] * h[i];
+            }
+            h[0] = v;
+            *now = v;
+        }
+        &self.uf_now
+    }
+
+    /// y^f(t) = (y / C)(t), valid after [`ChannelDesign::observe`].
+    pub fn filtered_output(&self) -> f64 {
+        self.yf[0]
+    }
+
+    /// y^f at rest at output `y0`: y0 / C(1).
+    pub fn filtered_level(&self, y0: f64) -> f64 {
+        y0 / self.c.iter().sum::<f64>()
+    }
+
+    /// The last raw output given to [`ChannelDesign::observe`] or `reset`.
+    pub fn last_output(&self) -> f64 {
+        self.y_raw
     }
 
     /// Records y(t) at the start of sample t: shifts the history and filters y by 1/C.
     /// Allocation-free.
     pub fn observe(&mut self, y: f64) {
+        self.y_raw = y;
         shift_in(&mut self.yf, y);
         let mut v = y;
         for i in 1..self.c.len() {

@@ -24,6 +24,12 @@ use crate::{Controller, ModelView, Result, StepStatus};
 /// that is not positive definite, a non-finite command) hold the last commands and
 /// return [`StepStatus::Held`]. There is no sign check on b0: cross-coupled gains of a
 /// MIMO plant have no fixed sign, and the law never divides by a single b0.
+///
+/// With a T-filter and `t_filter_estimation`, channel i's estimator is fed y_i/C_i and
+/// u_k/C_i instead of y_i, u_k (Clarke, Mohtadi & Tuffs 1987): A y^f = B u^f + h/C(1)
+/// holds for the same A, B, so the design is unchanged while the regressors lose the
+/// high-frequency part of the measurement noise (the estimate of h becomes h/C(1); the
+/// design does not use h).
 pub struct GpcMimo {
     cfg: MimoGpcConfig,
     p: usize,
@@ -122,9 +128,25 @@ impl GpcMimo {
         self.du_buf.fill(0.0);
         for i in 0..self.p {
             self.designs[i].record_increments(&self.du_buf);
-            self.models[i].push(y[i], &self.u_prev);
         }
+        let u_prev = std::mem::take(&mut self.u_prev);
+        self.push_models(y, &u_prev);
+        self.u_prev = u_prev;
         StepStatus::Held(why)
+    }
+
+    /// Records y(t), u(t) in every channel's regressor: the raw data, or with
+    /// `t_filter_estimation` the T-filtered y^f(t), u^f(t) (the design has observed y(t)).
+    fn push_models(&mut self, y: &[f64], u: &[f64]) {
+        for i in 0..self.p {
+            if self.cfg.channels[i].t_filter_estimation {
+                let yf = self.designs[i].filtered_output();
+                let uf = self.designs[i].filter_inputs(u);
+                self.models[i].push(yf, uf);
+            } else {
+                self.models[i].push(y[i], u);
+            }
+        }
     }
 }
 
@@ -146,7 +168,13 @@ impl Controller for GpcMimo {
         }
         for i in 0..self.p {
             let yi = y0.get(i).copied().unwrap_or(0.0);
-            self.models[i].start(yi, &self.u_prev);
+            if self.cfg.channels[i].t_filter_estimation {
+                let yf = self.designs[i].filtered_level(yi);
+                let uf = self.designs[i].reset_inputs(&self.u_prev);
+                self.models[i].start(yf, uf);
+            } else {
+                self.models[i].start(yi, &self.u_prev);
+            }
         }
     }
 
@@ -154,7 +182,7 @@ impl Controller for GpcMimo {
         let p = self.p;
         if y[..p].iter().any(|v| !v.is_finite()) {
             for i in 0..p {
-                self.u_buf[i] = self.models[i].past_y(0);
+                self.u_buf[i] = self.designs[i].last_output();
                 self.designs[i].observe(self.u_buf[i]);
             }
             let last = std::mem::take(&mut self.u_buf);
@@ -163,8 +191,13 @@ impl Controller for GpcMimo {
             return st;
         }
         for i in 0..p {
-            self.models[i].update(y[i]);
-            self.designs[i].observe(y[i]);
+            if self.cfg.channels[i].t_filter_estimation {
+                self.designs[i].observe(y[i]);
+                self.models[i].update(self.designs[i].filtered_output());
+            } else {
+                self.models[i].update(y[i]);
+                self.designs[i].observe(y[i]);
+            }
         }
         if self
             .models
@@ -205,8 +238,10 @@ impl Controller for GpcMimo {
         }
         for i in 0..p {
             self.designs[i].record_increments(&self.du_buf);
-            self.models[i].push(y[i], &self.u_buf);
         }
+        let u_now = std::mem::take(&mut self.u_buf);
+        self.push_models(y, &u_now);
+        self.u_buf = u_now;
         self.u_prev.copy_from_slice(&self.u_buf);
         u[..p].copy_from_slice(&self.u_buf);
         StepStatus::Ok

@@ -35,6 +35,11 @@ use crate::{Controller, ModelView, Result, StepStatus};
 /// excitation the estimator needs to correct it, so the hold never ends. The law stays
 /// well defined there (λc > 0, relaxed by λr) and the estimate recovers.
 /// (MVC dropped its b0 sign rule for the same reason; see `mvc.rs`.)
+///
+/// With a T-filter and `t_filter_estimation` the estimator is fed y/C and u/C instead of
+/// y and u (Clarke, Mohtadi & Tuffs 1987): A y^f = B u^f + h/C(1) holds for the same A
+/// and B, so the design is unchanged while the regressors lose the high-frequency part of
+/// the measurement noise (the estimate of h becomes h/C(1); the design does not use h).
 pub struct GpcSiso {
     cfg: GpcConfig,
     model: OnlineModel,
@@ -167,8 +172,20 @@ impl GpcSiso {
         u[0] = self.u_prev;
         self.last_du = 0.0;
         self.design.record_increments(&[0.0]);
-        self.model.push(y, &[self.u_prev]);
+        self.push_model(y, self.u_prev);
         StepStatus::Held(why)
+    }
+
+    /// Records y(t), u(t) in the regressor: the raw data, or with `t_filter_estimation`
+    /// the T-filtered y^f(t), u^f(t) (the design has observed y(t)).
+    fn push_model(&mut self, y: f64, u: f64) {
+        if self.cfg.t_filter_estimation {
+            let yf = self.design.filtered_output();
+            let uf = self.design.filter_inputs(&[u]);
+            self.model.push(yf, uf);
+        } else {
+            self.model.push(y, &[u]);
+        }
     }
 
     fn model_degenerate(&self) -> Option<&'static str> {
@@ -283,8 +300,14 @@ impl Controller for GpcSiso {
     fn start(&mut self, y0: &[f64], u0: &[f64]) {
         let y0 = y0.first().copied().unwrap_or(0.0);
         let u0 = u0.first().copied().unwrap_or(0.0);
-        self.model.start(y0, &[u0]);
         self.design.reset(y0);
+        if self.cfg.t_filter_estimation {
+            let yf = self.design.filtered_level(y0);
+            let uf = self.design.reset_inputs(&[u0]);
+            self.model.start(yf, uf);
+        } else {
+            self.model.start(y0, &[u0]);
+        }
         self.u_prev = u0;
         self.last_du = 0.0;
     }
@@ -293,12 +316,17 @@ impl Controller for GpcSiso {
         let yt = y[0];
         if !yt.is_finite() {
             // Keep the histories aligned with a repeated output; do not feed the estimator.
-            let last = self.model.past_y(0);
+            let last = self.design.last_output();
             self.design.observe(last);
             return self.hold(last, u, "non-finite measurement");
         }
-        self.model.update(yt);
-        self.design.observe(yt);
+        if self.cfg.t_filter_estimation {
+            self.design.observe(yt);
+            self.model.update(self.design.filtered_output());
+        } else {
+            self.model.update(yt);
+            self.design.observe(yt);
+        }
         if let Some(why) = self.model_degenerate() {
             return self.hold(yt, u, why);
         }
@@ -383,7 +411,7 @@ impl Controller for GpcSiso {
         }
         let applied = ut - self.u_prev;
         self.design.record_increments(&[applied]);
-        self.model.push(yt, &[ut]);
+        self.push_model(yt, ut);
         self.u_prev = ut;
         u[0] = ut;
         StepStatus::Ok
