@@ -44,7 +44,7 @@ fn num(v: &serde_json::Value, fig: &str, key: &str) -> f64 {
 #[test]
 fn key_claims_hold_in_a_shortened_run() {
     let (v, dir) = thesis(
-        "fig4-2,best-fig4-2,fig4-19,fig4-9,fig4-10,best-fig4-9,fig4-14,fig4-4,fig4-5,fig4-6,fig4-7,fig4-8,fig4-12,fig4-13,fig4-25,fig5-31",
+        "fig4-2,best-fig4-2,fig4-19,fig4-9,fig4-10,best-fig4-9,fig4-14,fig4-4,fig4-5,fig4-6,fig4-7,fig4-8,fig4-12,fig4-13,fig4-25,fig5-31,best-noise",
     );
 
     // Fig. 4-2: no overshoot (< 2 %), no offset (< 0.1 % of the step) after learning, and
@@ -185,6 +185,24 @@ fn key_claims_hold_in_a_shortened_run() {
             > 1.5 * num(&v, "fig4-8", "fig4-8-noise_step_iae"),
         "{}",
         v["figures"]["fig4-8"]
+    );
+
+    // Issue 6, with the same seeded 0.01 deg angle noise (full-length runs): the T-filter
+    // with the estimator on filtered data cuts the thesis tuning's post-learning step IAE
+    // to 0.64x (1.85 vs 2.89 deg·s; 0.59x..0.70x on noise seeds 1..6), and hydrac's best
+    // (that and lambda_f = 0.998) overshoots less than the thesis tuning (4.1 vs 7.0 %;
+    // lower on every seed 1..6). Its verdict stays "worse": not under 2 %.
+    assert!(
+        num(&v, "best-noise", "noise-t-est_step_iae")
+            < 0.75 * num(&v, "best-noise", "noise-thesis_step_iae"),
+        "{}",
+        v["figures"]["best-noise"]
+    );
+    assert!(
+        num(&v, "best-noise", "best-noise_overshoot_pct")
+            < num(&v, "best-noise", "noise-thesis_overshoot_pct"),
+        "{}",
+        v["figures"]["best-noise"]
     );
 
     // Figs. 4-12 vs 4-22: GPC's ramp error is under 1 % of MVC's.

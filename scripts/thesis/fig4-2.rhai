@@ -44,7 +44,8 @@ arm.set("coulomb2", coulomb_n);
 
 sample_time(0.001);
 duration(param("duration_s", 10.0));
-seed(1);
+// The noise seed (1 for every report run; other seeds check that a result is not one draw's luck).
+seed(param("noise_seed", 1));
 
 let n1 = param("n1", 1);
 let n2 = param("n2", 40);

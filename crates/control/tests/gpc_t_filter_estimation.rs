@@ -108,12 +108,24 @@ fn filtered_estimation_identifies_the_plant_and_h_over_c1() {
         run(&mut c, 0.0, 0.0, 3000);
         let m = c.online_model();
         for i in 1..=2 {
-            assert!((m.a(i) - A_TRUE[i - 1]).abs() < 1e-6, "T {tf:?}: a{i} = {}", m.a(i));
+            assert!(
+                (m.a(i) - A_TRUE[i - 1]).abs() < 1e-6,
+                "T {tf:?}: a{i} = {}",
+                m.a(i)
+            );
         }
         for i in 0..=1 {
-            assert!((m.b(0, i) - B_TRUE[i]).abs() < 1e-6, "T {tf:?}: b{i} = {}", m.b(0, i));
+            assert!(
+                (m.b(0, i) - B_TRUE[i]).abs() < 1e-6,
+                "T {tf:?}: b{i} = {}",
+                m.b(0, i)
+            );
         }
-        assert!((m.h() - H_TRUE / c1).abs() < 1e-6, "T {tf:?}: h = {}", m.h());
+        assert!(
+            (m.h() - H_TRUE / c1).abs() < 1e-6,
+            "T {tf:?}: h = {}",
+            m.h()
+        );
     }
 }
 
@@ -123,7 +135,10 @@ fn siso_equals_one_channel_mimo_with_filtered_estimation() {
     let (u_s, th_s) = run(&mut GpcSiso::new(c.clone()).unwrap(), 0.01, 0.02, 1500);
     let (u_m, th_m) = run(&mut mimo_of(&c), 0.01, 0.02, 1500);
     for (t, (a, b)) in u_s.iter().zip(&u_m).enumerate() {
-        assert!((a - b).abs() <= 1e-9 * (1.0 + a.abs()), "t = {t}: {a} vs {b}");
+        assert!(
+            (a - b).abs() <= 1e-9 * (1.0 + a.abs()),
+            "t = {t}: {a} vs {b}"
+        );
     }
     for (a, b) in th_s.iter().zip(&th_m) {
         assert!((a - b).abs() <= 1e-9 * (1.0 + a.abs()), "theta {a} vs {b}");

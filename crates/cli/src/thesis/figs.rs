@@ -108,8 +108,44 @@ pub fn runs() -> Vec<RunDef> {
             &[("lambda_c_theta1", "2000.0")],
             8.0,
         ),
+        // Beyond the thesis, issue 6: fig4-2 with the same seeded 0.01 deg angle noise under
+        // the thesis tuning, the T-filter on the predictor only, the T-filter with the
+        // estimator on filtered data, and hydrac's best (that and λf = 0.998). Full length
+        // in the quick report too (0.05 s each in release): the effect is on the later steps.
+        r("noise-thesis", "fig4-2.rhai", NOISE, 10.0),
+        r("noise-t-pred", "fig4-2.rhai", NOISE_T_PRED, 10.0),
+        r("noise-t-est", "fig4-2.rhai", NOISE_T_EST, 10.0),
+        r("best-noise", "fig4-2.rhai", BEST_NOISE, 10.0),
+        // fig4-2 itself (no noise), full length also in the quick report: the "better" bar.
+        r("noise-none", "fig4-2.rhai", &[], 10.0),
     ]
 }
+
+/// The sensor noise of the noise entries: 0.01 deg on the joint angles, seed 1.
+const NOISE: &[(&str, &str)] = &[("noise_theta_deg", "0.01")];
+/// The noise entries' T-filter T = 1 − 0.8 q⁻¹ on the predictor only (the estimator on raw data).
+const NOISE_T_PRED: &[(&str, &str)] = &[("noise_theta_deg", "0.01"), ("t_filter", "-0.8")];
+/// T = 1 − 0.8 q⁻¹ with the estimator on the filtered data y/T, u/T.
+const NOISE_T_EST: &[(&str, &str)] = &[
+    ("noise_theta_deg", "0.01"),
+    ("t_filter", "-0.8"),
+    ("t_filter_est", "1"),
+];
+/// hydrac's best under noise: [`NOISE_T_EST`] with λf = 0.998.
+const BEST_NOISE: &[(&str, &str)] = &[
+    ("noise_theta_deg", "0.01"),
+    ("t_filter", "-0.8"),
+    ("t_filter_est", "1"),
+    ("lambda_f", "0.998"),
+];
+
+/// The runs of the noise entry, with their labels, the thesis tuning's first.
+const NOISE_RUNS: [(&str, &str); 4] = [
+    ("noise-thesis", "thesis tuning (4-8b)"),
+    ("noise-t-pred", "T = 1 − 0.8 q⁻¹, predictor only"),
+    ("noise-t-est", "T = 1 − 0.8 q⁻¹, estimator on y/T, u/T"),
+    ("best-noise", "that and λf = 0.998 (hydrac's best)"),
+];
 
 /// The figures of the report, in order.
 pub fn figures() -> Vec<Figure> {
@@ -411,7 +447,118 @@ pub fn figures() -> Vec<Figure> {
                 )
             },
         },
+        Figure {
+            id: "best-noise",
+            title: "Beyond the thesis: fig4-2 with 0.01° angle noise, T-filter and filtered estimation",
+            short: "under sensor noise, hydrac's best vs the thesis tuning",
+            claim: "Not a thesis claim (issue 6): with the same seeded 0.01° joint-angle noise, \
+                    hydrac's best setting for fig4-2 beats the thesis tuning (4-8b). The best \
+                    is Clarke's T-filter T = 1 − 0.8 q⁻¹ with the estimator fed the filtered \
+                    data y/T, u/T (A y/T = B u/T + h/T(1) holds for the plant's own A and B, \
+                    so the regressors lose high-frequency noise without changing the model \
+                    the design needs), and λf = 0.998. Filtering only the predictor, as \
+                    hydrac did before, leaves the estimator's noise as it was. Chosen from a \
+                    sweep of T (−0.5..−0.95), λf (0.99..0.999), N2 (40, 60), λc (500..2000), \
+                    λr, Nu, the (3-22) cap and the estimation gate on noise seeds 1–6 \
+                    (`--set noise_seed=N`); on every seed the best's step IAE was 1.89–2.02 \
+                    deg·s against the thesis tuning's 2.59–3.08, and its worst overshoot \
+                    3.6–4.1 % against 6.4–29 %. No setting swept kept the overshoot under 2 % \
+                    on every seed (λf = 0.998 alone: 2.2–2.5 deg·s, 2.6–3.9 %; noiseless it \
+                    already gives 3.0 %).",
+            setting: "`fig4-2.rhai --set noise_theta_deg=0.01` with nothing else (thesis \
+                      tuning), with `t_filter=-0.8`, with `t_filter=-0.8 t_filter_est=1`, and \
+                      with `t_filter=-0.8 t_filter_est=1 lambda_f=0.998` (best); seed 1.",
+            runs: &["noise-thesis", "noise-t-pred", "noise-t-est", "best-noise", "noise-none"],
+            eval: eval_noise,
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "fig4-2 with 0.01 deg angle noise: thesis tuning vs T-filter + filtered estimation",
+                    &[("noise-thesis", "theta2", "thesis tuning"), ("best-noise", "theta2", "best")],
+                )
+            },
+        },
     ]
+}
+
+/// The noise entry: step IAE and worst overshoot of each noise run; the best against the
+/// thesis tuning with the criterion fixed before the best was measured.
+fn eval_noise(c: &Ctx<'_>) -> Eval {
+    let crit = "with the same seeded 0.01° angle noise, on the post-learning steps \
+                (t > 2 s): hydrac's best (best-noise) has worst overshoot < 2 % and a summed \
+                step IAE below the thesis tuning's (noise-thesis). Better: its step IAE also \
+                below the thesis tuning's without noise (noise-none).";
+    let measure = |id: &str| -> Option<(f64, f64)> {
+        let (_, iae) = rise_and_iae(c, &JOINT_BASE, id)?;
+        let (os, _, _) = step_quality(c, id)?;
+        Some((iae, os))
+    };
+    let mut e = Eval::new(crit);
+    let mut got = Vec::new();
+    for (id, label) in NOISE_RUNS {
+        let Some((iae, os)) = measure(id) else {
+            return Eval::missing(e.criterion, &c.why_missing(id));
+        };
+        e.row(
+            &format!("{id} ({label}): step IAE / worst overshoot"),
+            format!("{} deg·s / {} %", sig(iae), sig(os)),
+        );
+        e.values.insert(format!("{id}_step_iae"), iae);
+        e.values.insert(format!("{id}_overshoot_pct"), os);
+        got.push((iae, os));
+    }
+    let (iae0, os0) = got[0];
+    let (iae, os) = got[3];
+    let noiseless = rise_and_iae(c, &JOINT_BASE, "noise-none").map(|(_, i)| i);
+    if let Some(n) = noiseless {
+        e.row(
+            "noise-none (fig4-2 without noise, thesis tuning): step IAE",
+            format!("{} deg·s", sig(n)),
+        );
+        e.values.insert("noise-none_step_iae".into(), n);
+    }
+    let claim = os < 2.0 && iae < iae0;
+    let stricter = claim && noiseless.is_some_and(|n| iae < n);
+    e.verdict = Verdict::from(claim, stricter);
+    e.headline = format!(
+        "step IAE {} vs {} deg·s, overshoot {} vs {} %",
+        sig(iae),
+        sig(iae0),
+        sig(os),
+        sig(os0)
+    );
+    e.why = if claim {
+        format!(
+            "the best's worst overshoot {} % is under 2 % and its step IAE {} deg·s is below \
+             the thesis tuning's {} deg·s with the same noise.",
+            sig(os),
+            sig(iae),
+            sig(iae0)
+        )
+    } else if iae < iae0 && os < os0 {
+        format!(
+            "better than the thesis tuning on both measures (step IAE {} vs {} deg·s, worst \
+             overshoot {} vs {} %), but the overshoot is not under 2 %: no setting swept kept \
+             it there under noise (with λf = 0.99 the filtered estimator's is {} %; λf = 0.998 \
+             overshoots even without noise, see the claim).",
+            sig(iae),
+            sig(iae0),
+            sig(os),
+            sig(os0),
+            sig(got[2].1)
+        )
+    } else {
+        format!(
+            "the best does not beat the thesis tuning: step IAE {} vs {} deg·s, worst \
+             overshoot {} vs {} %.",
+            sig(iae),
+            sig(iae0),
+            sig(os),
+            sig(os0)
+        )
+    };
+    e
 }
 
 /// A Table 4-3 figure: variants of fig4-2.rhai compared with the standard run.

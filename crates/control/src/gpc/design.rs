@@ -200,7 +200,12 @@ impl ChannelDesign {
     pub fn reset_inputs(&mut self, u0: &[f64]) -> &[f64] {
         let csum: f64 = self.c.iter().sum();
         let n = self.c.len();
-        for (k, (h, now)) in self.uf.chunks_exact_mut(n).zip(&mut self.uf_now).enumerate() {
+        for (k, (h, now)) in self
+            .uf
+            .chunks_exact_mut(n)
+            .zip(&mut self.uf_now)
+            .enumerate()
+        {
             let v = u0.get(k).copied().unwrap_or(0.0) / csum;
             h.fill(v);
             *now = v;
