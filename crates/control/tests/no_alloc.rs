@@ -42,9 +42,26 @@ fn controllers_allocate_nothing_per_step() {
         ..GpcConfig::default()
     })
     .unwrap();
+    let tfilter_est = GpcSiso::new(GpcConfig {
+        t_filter: vec![-0.8],
+        t_filter_estimation: true,
+        ..GpcConfig::default()
+    })
+    .unwrap();
+    let mimo_tfilter_est = hydrac_control::GpcMimo::new(hydrac_control::MimoGpcConfig {
+        channels: vec![hydrac_control::MimoChannelConfig {
+            t_filter: vec![-0.8],
+            t_filter_estimation: true,
+            ..hydrac_control::MimoChannelConfig::default()
+        }],
+        ..hydrac_control::MimoGpcConfig::default()
+    })
+    .unwrap();
     let cases: Vec<(&str, Box<dyn Controller>)> = vec![
         ("gpc_siso_n2_60", Box::new(gpc_siso_n2_60())),
         ("gpc_siso_nu3_tfilter_rls", Box::new(nu3)),
+        ("gpc_siso_tfilter_estimation", Box::new(tfilter_est)),
+        ("gpc_mimo_tfilter_estimation", Box::new(mimo_tfilter_est)),
         ("gpc_mimo_n2_27", Box::new(gpc_mimo(27))),
         ("mvc", Box::new(mvc())),
         (
