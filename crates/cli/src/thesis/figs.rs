@@ -757,25 +757,54 @@ fn eval_variant(c: &Ctx<'_>, checks: &[(&str, Trend)]) -> Eval {
     eval_variant_on(c, &JOINT_BASE, checks)
 }
 
+/// What a trend means, in the criterion's words.
+fn trend_definition(t: &Trend, b: &VariantBase) -> String {
+    match t {
+        Trend::Faster | Trend::Slower => "Faster/Slower = mean 10–90 % rise time of the \
+                                           post-learning steps shorter/longer"
+            .into(),
+        Trend::MoreOvershoot => "MoreOvershoot = worst overshoot ≥ 2 % and above the \
+                                 standard's"
+            .into(),
+        Trend::WorseLearning => format!("WorseLearning = higher IAE over {}", b.learning_span),
+        Trend::MoreSensitive => {
+            "MoreSensitive = higher summed IAE over the post-learning steps".into()
+        }
+        Trend::MoreSensitiveWithNoise(_) => "MoreSensitiveWithNoise(run) = higher summed IAE \
+            over the post-learning steps than the named standard-setting run with the same \
+            seeded sensor noise (a noiseless run has no measurement error to be sensitive to)"
+            .into(),
+        Trend::ConvergesFaster => format!(
+            "ConvergesFaster = the a-estimates reach (4-7) earlier (first stay within 10 % of \
+             it for {REACH_DWELL_S} s, the memory of λf = 0.99)"
+        ),
+        Trend::StrongerAction(_) => format!(
+            "StrongerAction = higher total variation Σ|Δu| of the command over {}",
+            b.learning_span
+        ),
+    }
+}
+
 /// The trend checks of a variant family against its standard run.
 pub(super) fn eval_variant_on(c: &Ctx<'_>, b: &VariantBase, checks: &[(&str, Trend)]) -> Eval {
+    // Only the definitions of the trends this family checks, each once.
+    let mut defs: Vec<String> = Vec::new();
+    for (_, t) in checks {
+        let d = trend_definition(t, b);
+        if !defs.contains(&d) {
+            defs.push(d);
+        }
+    }
     let crit = format!(
-        "against the standard run ({}): Faster/Slower = mean 10–90 % rise time of the \
-         post-learning steps shorter/longer; MoreOvershoot = worst overshoot ≥ 2 % and \
-         above the standard's; WorseLearning = higher IAE over {}; MoreSensitive = \
-         higher summed IAE over the post-learning steps; MoreSensitiveWithNoise(run) = the \
-         same, against the named standard-setting run with the same seeded sensor noise \
-         (a noiseless run has no measurement error to be sensitive to); ConvergesFaster = the a-estimates \
-         reach (4-7) earlier (first stay within 10 % of it for {} s, the memory of λf = \
-         0.99); StrongerAction = higher total variation Σ|Δu| of the command over {}. \
-         Checks: ",
-        b.standard, b.learning_span, REACH_DWELL_S, b.learning_span
-    ) + checks
-        .iter()
-        .map(|(r, t)| format!("{r} {t:?}"))
-        .collect::<Vec<_>>()
-        .join(", ")
-        .as_str();
+        "against the standard run ({}): {}. Checks: {}",
+        b.standard,
+        defs.join("; "),
+        checks
+            .iter()
+            .map(|(r, t)| format!("{r} {t:?}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     let (Some((rise0, iae0)), Some((os0, _, _)), Some(l0)) = (
         rise_and_iae(c, b, b.standard),
         steps_of(c, b.standard, b.signal, b.steps),
