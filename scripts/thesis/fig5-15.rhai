@@ -36,7 +36,7 @@ if dcap > 0.0 { let caps = []; for i in 0..7 { caps.push(dcap); } model.d_cap = 
 // estimate has a pole on or outside |z| = pole_radius_max (report entry best-fig5-23).
 let pole_radius_max = param("pole_radius_max", 0.0);
 let ch = #{n1: n1, n2: n2, lambda_c: lambda_c, lambda_r: lambda_r, t_filter: tf, model: model};
-if pole_radius_max > 0.0 { ch.pole_radius_max = pole_radius_max; }
+if pole_radius_max != 0.0 { ch.pole_radius_max = pole_radius_max; }
 let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [ch]});
 
 // Set-point: 100 N from 0.5 s, held; the environment stiffens four-fold at 4.5 s
