@@ -178,11 +178,11 @@ fn key_claims_hold_in_a_shortened_run() {
         v["figures"]["fig4-8"]
     );
     // ... and, with the same seeded 0.01 deg angle noise in both, its post-learning steps'
-    // error integral is well above the standard's (2.4x in this short run, 2.2x in the full
-    // one): "more sensitive to errors".
+    // error integral is well above the standard's (6.48 vs 2.89 deg·s; both runs are
+    // full length in the quick report too): "more sensitive to errors".
     assert!(
         num(&v, "fig4-8", "fig4-8-lf-0.95-noise_step_iae")
-            > 1.5 * num(&v, "fig4-8", "fig4-8-noise_step_iae"),
+            > 1.5 * num(&v, "fig4-8", "noise-thesis_step_iae"),
         "{}",
         v["figures"]["fig4-8"]
     );

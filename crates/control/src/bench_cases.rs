@@ -100,8 +100,8 @@ enum Feedback {
     Table,
     /// Closed loop around an integrator θ(t) = θ(t−1) + T·(k·u(t−1) + d(t)) with a small
     /// disturbance velocity d(t) = 0.01·table and a ±0.2 square-wave set-point (the MVC
-    /// case: on data that do not depend on u its b0 estimate changes sign, and MVC once
-    /// held then). Two multiply-adds and a branch per step, inside the timed region.
+    /// case: the loop keeps the data dependent on u, so the estimate stays a model of this
+    /// plant). Two multiply-adds and a branch per step, inside the timed region.
     Integrator {
         /// T·k.
         dt_gain: f64,

@@ -154,7 +154,8 @@ pub struct UdRls {
     alpha0: f64,
     inv_alpha0: f64,
     inv_lambda: f64,
-    /// Whether `update` may use the fixed-size kernel for this n (see [`UdRls::update`]).
+    /// Whether `update` may use a fixed-size kernel (false only in the tests that force
+    /// the generic update; see [`UdRls::update`] for the sizes that have one).
     fast: bool,
     f: Vec<f64>,
     g: Vec<f64>,
@@ -255,7 +256,7 @@ impl UdRls {
             alpha0: 0.0,
             inv_alpha0: 0.0,
             inv_lambda: 0.0,
-            fast: has_fixed_kernel(n),
+            fast: true,
             f: vec![0.0; n],
             g: vec![0.0; n],
             k: vec![0.0; n],
@@ -532,18 +533,8 @@ impl UdRls {
     /// re-enables the kernels. Only for the tests that prove both give the same bits.
     #[doc(hidden)]
     pub fn set_generic_update(&mut self, generic: bool) {
-        self.fast = !generic && has_fixed_kernel(self.n);
+        self.fast = !generic;
     }
-}
-
-/// The n for which [`UdRls::update`] runs a fixed-size kernel (`update_fixed::<N>`): every
-/// small size (3–9; the MVC velocity model (4-12) has 5 parameters, (4-4) and (5-2) have
-/// 7, na = nb = 3 has 8) and the 19 of the MIMO channel (5-11). Others use the generic
-/// update.
-const FIXED_KERNELS: [usize; 8] = [3, 4, 5, 6, 7, 8, 9, 19];
-
-fn has_fixed_kernel(n: usize) -> bool {
-    FIXED_KERNELS.contains(&n)
 }
 
 /// `tr P = sum_j d_j * sum_{i<=j} U_ij^2` for column-major U and diagonal D.
@@ -683,6 +674,8 @@ impl Estimator for UdRls {
         if !self.fast {
             return self.update_generic(phi, y);
         }
+        // Every small size (the MVC velocity model (4-12) has 5 parameters, (4-4) and (5-2)
+        // have 7, na = nb = 3 has 8) and the 19 of the MIMO channel (5-11).
         match self.n {
             3 => self.update_fixed::<3>(phi, y),
             4 => self.update_fixed::<4>(phi, y),

@@ -73,19 +73,14 @@ pub fn runs() -> Vec<RunDef> {
             &[("lambda_f", "0.95")],
             4.0,
         ),
-        // Fig. 4-8's "more sensitive to errors", measured with sensor error: the same seeded
-        // angle noise (sigma = 0.01 deg) in the standard run and in the lambda_f = 0.95 one.
-        r(
-            "fig4-8-noise",
-            "fig4-2.rhai",
-            &[("noise_theta_deg", "0.01")],
-            4.0,
-        ),
+        // Fig. 4-8's "more sensitive to errors", measured with sensor error: the lambda_f =
+        // 0.95 setting with the noise of `noise-thesis` (the standard setting, 0.01 deg of
+        // seeded angle noise), at the same length.
         r(
             "fig4-8-lf-0.95-noise",
             "fig4-2.rhai",
             &[("lambda_f", "0.95"), ("noise_theta_deg", "0.01")],
-            4.0,
+            10.0,
         ),
         // Beyond the thesis: hydrac's best joint tuning on link 2, N2 = 60 (the thesis' own
         // link-1 horizon (4-9b)) and λc = 500 (the best of a sweep of 8 settings around it
@@ -385,7 +380,7 @@ pub fn figures() -> Vec<Figure> {
             "λf = 0.95 (Fig. 4-8)",
             "A smaller forgetting factor makes the estimates converge faster and the response \
              more sensitive to errors.",
-            &["fig4-8-lf-0.95", "fig4-2", "fig4-8-lf-0.95-noise", "fig4-8-noise"],
+            &["fig4-8-lf-0.95", "fig4-2", "fig4-8-lf-0.95-noise", "noise-thesis"],
             |c| {
                 eval_variant(
                     c,
@@ -393,7 +388,7 @@ pub fn figures() -> Vec<Figure> {
                         ("fig4-8-lf-0.95", Trend::ConvergesFaster),
                         (
                             "fig4-8-lf-0.95-noise",
-                            Trend::MoreSensitiveWithNoise("fig4-8-noise"),
+                            Trend::MoreSensitiveWithNoise("noise-thesis"),
                         ),
                     ],
                 )

@@ -1179,9 +1179,8 @@ fn eval_env_vs(c: &Ctx<'_>, gpc: &str, mvc: &str) -> Eval {
              GPC's a's move from (−2.94, 2.89, −0.95) to (−0.99, −0.94, 0.90), a model with \
              a pole at 1.10, which GPC's N2 = 60 prediction extrapolates (1.10^60 ≈ 240); it \
              commands +5 mm, the wrong way, and the force swings (lowest row) until the \
-             estimator has settled on a new, valid model. MVC's estimate goes through a \
-             similar jump (a pole at 1.03), but its one-step law looks one sample ahead and \
-             applies λr = 0.01 of it. (An earlier hydrac MVC held its command while b0 had \
+             estimator has settled on a new, valid model. MVC's estimate jumps too, but \
+             its one-step law looks one sample ahead and applies λr = 0.01 of it. (An earlier hydrac MVC held its command while b0 had \
              the wrong sign, which halved its IAE here to 11.6 N·s; the hold is gone, see \
              mvc.rs.) GPC's IAE here is erratic (24 to \
              261 N·s under small changes of the caps, also per parameter group, λr, λf, N2 \

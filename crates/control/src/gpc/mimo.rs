@@ -3,6 +3,7 @@
 //! Which plant signals form the output vector (x, y; fx, fy; fx, y) is configuration.
 
 use super::design::ChannelDesign;
+use super::feed;
 use super::law::{cholesky_solve, normal_equations, ChannelHorizon};
 use super::siso::clamp_command;
 use crate::config::{
@@ -151,25 +152,16 @@ impl GpcMimo {
         self.du_buf.fill(0.0);
         for i in 0..self.p {
             self.designs[i].record_increments(&self.du_buf);
+            let filtered = self.cfg.channels[i].t_filter_estimation;
+            feed::push(
+                &mut self.designs[i],
+                &mut self.models[i],
+                filtered,
+                y[i],
+                &self.u_prev,
+            );
         }
-        let u_prev = std::mem::take(&mut self.u_prev);
-        self.push_models(y, &u_prev);
-        self.u_prev = u_prev;
         StepStatus::Held(why)
-    }
-
-    /// Records y(t), u(t) in every channel's regressor: the raw data, or with
-    /// `t_filter_estimation` the T-filtered y^f(t), u^f(t) (the design has observed y(t)).
-    fn push_models(&mut self, y: &[f64], u: &[f64]) {
-        for i in 0..self.p {
-            if self.cfg.channels[i].t_filter_estimation {
-                let yf = self.designs[i].filtered_output();
-                let uf = self.designs[i].filter_inputs(u);
-                self.models[i].push(yf, uf);
-            } else {
-                self.models[i].push(y[i], u);
-            }
-        }
     }
 }
 
@@ -185,19 +177,18 @@ impl Controller for GpcMimo {
     }
     fn start(&mut self, y0: &[f64], u0: &[f64]) {
         for i in 0..self.p {
-            let yi = y0.get(i).copied().unwrap_or(0.0);
             self.u_prev[i] = u0.get(i).copied().unwrap_or(0.0);
-            self.designs[i].reset(yi);
         }
         for i in 0..self.p {
             let yi = y0.get(i).copied().unwrap_or(0.0);
-            if self.cfg.channels[i].t_filter_estimation {
-                let yf = self.designs[i].filtered_level(yi);
-                let uf = self.designs[i].reset_inputs(&self.u_prev);
-                self.models[i].start(yf, uf);
-            } else {
-                self.models[i].start(yi, &self.u_prev);
-            }
+            let filtered = self.cfg.channels[i].t_filter_estimation;
+            feed::start(
+                &mut self.designs[i],
+                &mut self.models[i],
+                filtered,
+                yi,
+                &self.u_prev,
+            );
         }
     }
 
@@ -214,13 +205,8 @@ impl Controller for GpcMimo {
             return st;
         }
         for i in 0..p {
-            if self.cfg.channels[i].t_filter_estimation {
-                self.designs[i].observe(y[i]);
-                self.models[i].update(self.designs[i].filtered_output());
-            } else {
-                self.models[i].update(y[i]);
-                self.designs[i].observe(y[i]);
-            }
+            let filtered = self.cfg.channels[i].t_filter_estimation;
+            feed::observe(&mut self.designs[i], &mut self.models[i], filtered, y[i]);
         }
         if self
             .models
@@ -269,10 +255,15 @@ impl Controller for GpcMimo {
         }
         for i in 0..p {
             self.designs[i].record_increments(&self.du_buf);
+            let filtered = self.cfg.channels[i].t_filter_estimation;
+            feed::push(
+                &mut self.designs[i],
+                &mut self.models[i],
+                filtered,
+                y[i],
+                &self.u_buf,
+            );
         }
-        let u_now = std::mem::take(&mut self.u_buf);
-        self.push_models(y, &u_now);
-        self.u_buf = u_now;
         self.u_prev.copy_from_slice(&self.u_buf);
         u[..p].copy_from_slice(&self.u_buf);
         StepStatus::Ok

@@ -3,6 +3,7 @@
 //! estimate, and the control increment (3-8) is applied relaxed by λr (3-9).
 
 use super::design::ChannelDesign;
+use super::feed;
 use super::law::{cholesky_solve, normal_equations, ChannelHorizon};
 use super::qp::{self, Limits};
 use crate::config::{
@@ -172,20 +173,15 @@ impl GpcSiso {
         u[0] = self.u_prev;
         self.last_du = 0.0;
         self.design.record_increments(&[0.0]);
-        self.push_model(y, self.u_prev);
+        let filtered = self.cfg.t_filter_estimation;
+        feed::push(
+            &mut self.design,
+            &mut self.model,
+            filtered,
+            y,
+            &[self.u_prev],
+        );
         StepStatus::Held(why)
-    }
-
-    /// Records y(t), u(t) in the regressor: the raw data, or with `t_filter_estimation`
-    /// the T-filtered y^f(t), u^f(t) (the design has observed y(t)).
-    fn push_model(&mut self, y: f64, u: f64) {
-        if self.cfg.t_filter_estimation {
-            let yf = self.design.filtered_output();
-            let uf = self.design.filter_inputs(&[u]);
-            self.model.push(yf, uf);
-        } else {
-            self.model.push(y, &[u]);
-        }
     }
 
     fn model_degenerate(&self) -> Option<&'static str> {
@@ -300,14 +296,8 @@ impl Controller for GpcSiso {
     fn start(&mut self, y0: &[f64], u0: &[f64]) {
         let y0 = y0.first().copied().unwrap_or(0.0);
         let u0 = u0.first().copied().unwrap_or(0.0);
-        self.design.reset(y0);
-        if self.cfg.t_filter_estimation {
-            let yf = self.design.filtered_level(y0);
-            let uf = self.design.reset_inputs(&[u0]);
-            self.model.start(yf, uf);
-        } else {
-            self.model.start(y0, &[u0]);
-        }
+        let filtered = self.cfg.t_filter_estimation;
+        feed::start(&mut self.design, &mut self.model, filtered, y0, &[u0]);
         self.u_prev = u0;
         self.last_du = 0.0;
     }
@@ -320,13 +310,8 @@ impl Controller for GpcSiso {
             self.design.observe(last);
             return self.hold(last, u, "non-finite measurement");
         }
-        if self.cfg.t_filter_estimation {
-            self.design.observe(yt);
-            self.model.update(self.design.filtered_output());
-        } else {
-            self.model.update(yt);
-            self.design.observe(yt);
-        }
+        let filtered = self.cfg.t_filter_estimation;
+        feed::observe(&mut self.design, &mut self.model, filtered, yt);
         if let Some(why) = self.model_degenerate() {
             return self.hold(yt, u, why);
         }
@@ -411,7 +396,7 @@ impl Controller for GpcSiso {
         }
         let applied = ut - self.u_prev;
         self.design.record_increments(&[applied]);
-        self.push_model(yt, ut);
+        feed::push(&mut self.design, &mut self.model, filtered, yt, &[ut]);
         self.u_prev = ut;
         u[0] = ut;
         StepStatus::Ok
