@@ -1021,6 +1021,82 @@ fn worst_vs_4_7(theta: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// (4-8a): the start fig4-2.rhai gives the estimator (a = 0, b0 = 1, b1 = b2 = 0, h = 0).
+const THETA0_4_8A: [f64; 7] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+
+/// Replays a U-D RLS of model (4-4) on y (rad) and u (spool m) through sample `k_end`
+/// inclusive, from (4-8a) with P0 = `p0`·I and forgetting `lambda_f`, the history before
+/// the first sample at rest (y(0), u = 0), as the controllers start: the estimate.
+fn replay_4_4(y: &[f64], u: &[f64], lambda_f: f64, p0: f64, k_end: usize) -> Option<Vec<f64>> {
+    use hydrac_estim::{Estimator, UdRls, UdRlsConfig};
+    let mut est = UdRls::new(UdRlsConfig::new(lambda_f, p0, THETA0_4_8A.to_vec())).ok()?;
+    let y0 = *y.first()?;
+    let past = |s: &[f64], k: usize, lag: usize, rest: f64| {
+        if k >= lag {
+            s[k - lag]
+        } else {
+            rest
+        }
+    };
+    for k in 0..=k_end.min(y.len().min(u.len()).checked_sub(1)?) {
+        let phi = [
+            -past(y, k, 1, y0),
+            -past(y, k, 2, y0),
+            -past(y, k, 3, y0),
+            past(u, k, 1, 0.0),
+            past(u, k, 2, 0.0),
+            past(u, k, 3, 0.0),
+            1.0,
+        ];
+        est.update(&phi, y[k]);
+    }
+    Some(est.theta().to_vec())
+}
+
+/// (4-7)'s own response (rad) to a command sequence (spool m), from rest at `y0_rad`.
+fn linear_twin_4_7(u: &[f64], y0_rad: f64) -> Vec<f64> {
+    let mut dy = vec![0.0; u.len()];
+    for k in 0..u.len() {
+        let mut v = 0.0;
+        for i in 0..3 {
+            if k > i {
+                v += -ARX_4_7[i].1 * dy[k - 1 - i] + ARX_4_7[3 + i].1 * u[k - 1 - i];
+            }
+        }
+        dy[k] = v;
+    }
+    dy.iter().map(|d| y0_rad + d).collect()
+}
+
+/// Where fig4-2's b-estimate error comes from: the run's own estimator replayed on the
+/// log (a check that the replay is the on-line estimator), then on (4-7)'s own response
+/// to the same commands and with larger P0 on both. `None` if the run's estimator is not
+/// the plain one the replay reproduces (gated, capped or T-filtered).
+fn twin_4_2(c: &Ctx<'_>, id: &str, t_s: f64) -> Option<Vec<(&'static str, f64, f64)>> {
+    let r = c.ok(id)?;
+    let par = |k: &str| r.summary["params"][k].as_str()?.parse::<f64>().ok();
+    let plain = ["gate_band_m", "dcap", "t_filter_est"]
+        .iter()
+        .all(|k| par(k).unwrap_or(0.0) == 0.0);
+    if !plain {
+        return None;
+    }
+    let (lambda_f, p0) = (par("lambda_f")?, par("p0")?);
+    let v = c.loop_view(id, "theta2")?;
+    let u = &r.outcome.inputs.iter().find(|(n, _)| n == "u2")?.1;
+    let y: Vec<f64> = v.y.iter().map(|d| d.to_radians()).collect();
+    let k = v.t_s.partition_point(|&t| t < t_s - 1e-9);
+    let twin = linear_twin_4_7(u, *y.first()?);
+    let mut out = Vec::new();
+    for (which, data) in [("arm", &y), ("twin", &twin)] {
+        for p in [p0, 1e4, 1e6] {
+            let th = replay_4_4(data, u, lambda_f, p, k)?;
+            out.push((which, p, worst_vs_4_7(&th)));
+        }
+    }
+    Some(out)
+}
+
 fn eval_4_2_of(c: &Ctx<'_>, id: &str) -> Eval {
     let crit = "overshoot < 2 % and |steady-state error| < 0.1 % of the step on every \
                 post-learning step (t > 2 s); every estimate a1..b2 within 10 % of (4-7) \
@@ -1101,6 +1177,39 @@ fn eval_4_2_of(c: &Ctx<'_>, id: &str) -> Eval {
         );
         e.num("batch_all_condition", "  its condition number", *cond, "");
     }
+    let twin = twin_4_2(c, id, 2.0);
+    let twin_at = |which: &str, p: f64| {
+        twin.as_ref()?
+            .iter()
+            .find(|(w, q, _)| *w == which && *q == p)
+            .map(|t| 100.0 * t.2)
+    };
+    if let Some(t) = &twin {
+        let p0 = t[0].1;
+        for (which, p, worst) in t {
+            let (key, label) = match *which {
+                "arm" if *p == p0 => (
+                    "replay_arm_p0".to_string(),
+                    format!(
+                        "the run's estimator replayed on its log (P0 = {}): worst error at 2 s",
+                        sig(*p)
+                    ),
+                ),
+                "arm" => (
+                    format!("replay_arm_p{}", sig(*p)),
+                    format!("  replayed on the arm's log with P0 = {}", sig(*p)),
+                ),
+                _ => (
+                    format!("replay_twin_p{}", sig(*p)),
+                    format!(
+                        "  on (4-7)'s own response to the run's commands, P0 = {}",
+                        sig(*p)
+                    ),
+                ),
+            };
+            e.num(&key, &label, 100.0 * worst, "%");
+        }
+    }
     if let Some(l) = c.wnum(id, "theta2", "learning", "max_abs_error") {
         e.num(
             "learning_max_err",
@@ -1120,7 +1229,16 @@ fn eval_4_2_of(c: &Ctx<'_>, id: &str) -> Eval {
     );
     e.why = match (steps_ok, at2) {
         (true, true) if at15 => "every bound holds, and the model is already within 10 % at 1.5 s, earlier than the thesis' 1.8 s.".into(),
-        (true, true) => "every bound holds.".into(),
+        (true, true) => match twin_at("twin", twin.as_ref().map_or(f64::NAN, |t| t[0].1)) {
+            Some(tw) if tw > 10.0 => format!(
+                "every bound holds, but not robustly: on (4-7)'s own response to the same \
+                 commands the same estimator is {} % off at 2 s, so on the arm the remaining \
+                 pull of the (4-8a) start and the arm's departure from (4-7) happen to cancel \
+                 (neighbouring tunings: see the claim).",
+                sig(tw)
+            ),
+            _ => "every bound holds.".into(),
+        },
         (false, _) => format!(
             "the step bounds fail (overshoot {} %, offset {} % of the step).",
             sig(os),
@@ -1138,7 +1256,14 @@ fn eval_4_2_of(c: &Ctx<'_>, id: &str) -> Eval {
              initial covariance, forgotten down to a weight of ~2e-12, still moves the \
              on-line estimate by tens of percent (a plain RLS recomputed on the log matches \
              hydrac's U-D RLS, so the estimator is neither gated nor bounded); over the whole \
-             learning phase the same data give {} % (condition {}). Denser or richer \
+             learning phase the same data give {} % (condition {}). Replaying the same \
+             estimator on the log separates two causes: on (4-7)'s own response to the \
+             run's commands it is {} % off at 2 s with the script's P0 (the (4-8a) start, \
+             b0 = 1 against 0.003, is not yet forgotten along the weakly excited split), {} % \
+             with P0 = 1e4 and {} % with 1e6; on the arm's own data the same larger P0 \
+             makes it worse ({} % and {} %). So what remains is the arm's departure from \
+             the linear (4-7) during the transients, which the ill-conditioned split \
+             amplifies, not the estimator. Denser or richer \
              learning set-points (tried: ±1–2° steps every 20–250 ms, ±5° steps up to \
              1.95 s) did no better under GPC's feedback. Tried and worse (`--set`, worst \
              estimate at 2 s): estimation gated off while |u| < band (`gate_band_m`, the \
@@ -1159,6 +1284,11 @@ fn eval_4_2_of(c: &Ctx<'_>, id: &str) -> Eval {
             batch_mem.as_ref().map_or("?".into(), |(_, k)| sig(*k)),
             batch_all.as_ref().map_or("?".into(), |(t, _)| sig(100.0 * worst_vs_4_7(t))),
             batch_all.as_ref().map_or("?".into(), |(_, k)| sig(*k)),
+            twin_at("twin", twin.as_ref().map_or(f64::NAN, |t| t[0].1)).map_or("?".into(), sig),
+            twin_at("twin", 1e4).map_or("?".into(), sig),
+            twin_at("twin", 1e6).map_or("?".into(), sig),
+            twin_at("arm", 1e4).map_or("?".into(), sig),
+            twin_at("arm", 1e6).map_or("?".into(), sig),
         ),
     };
     e
