@@ -425,3 +425,51 @@ fn force_claims_hold_in_a_shortened_run() {
         assert_eq!(r["end"]["status"], "completed", "run {id}: {}", r["end"]);
     }
 }
+
+#[test]
+fn rig_claims_hold_in_a_shortened_run() {
+    let (v, _dir) = thesis("fig6-6,fig6-18,fig6-27,fig6-36,fig6-40,fig6-44");
+    let fig = |f: &str| v["figures"][f].clone();
+
+    // Fig. 6-6: the estimation gate holds every estimate exactly still on a sample whose
+    // previous command lay inside the ±0.4 V dead-band, and without the gate they move
+    // (4e-4 measured), so the check can see a broken gate.
+    assert_eq!(num(&v, "fig6-6", "gated_drift"), 0.0, "{}", fig("fig6-6"));
+    assert!(
+        num(&v, "fig6-6", "nogate_drift") > 1e-5,
+        "{}",
+        fig("fig6-6")
+    );
+
+    // Fig. 6-18: MVC's position steps stop at least 1 mm short (5.3 mm measured), at least
+    // ten times the offset of the same run without the dead-band (42x measured): the
+    // dead-band causes it.
+    assert!(
+        num(&v, "fig6-18", "mvc_sse_mm") >= 1.0,
+        "{}",
+        fig("fig6-18")
+    );
+    assert!(num(&v, "fig6-18", "db_ratio") >= 10.0, "{}", fig("fig6-18"));
+
+    // Fig. 6-40: MVC's force offset reaches at least 5 N (7.6 N measured; the thesis
+    // about 11.5 N), at least 5 times that without the dead-band (11x measured), and at
+    // least ten times GPC's worst offset on the same steps (0.50 N measured, Fig. 6-27).
+    let mvc = num(&v, "fig6-40", "mvc_sse_n");
+    assert!(mvc >= 5.0, "{}", fig("fig6-40"));
+    assert!(num(&v, "fig6-40", "db_ratio") >= 5.0, "{}", fig("fig6-40"));
+    let gpc = num(&v, "fig6-27", "sse_n");
+    assert!(10.0 * gpc < mvc, "GPC {gpc} N, MVC {mvc} N");
+    // GPC holds the 40 N preload within 0.1 N on the 3404 N/m springs.
+    assert!(
+        num(&v, "fig6-27", "preload_max_err_n") < 0.1,
+        "{}",
+        fig("fig6-27")
+    );
+
+    // Fig. 6-44: on the 6940 N/m spring MVC overshoots by more than 10 % (23.8 % measured).
+    assert!(
+        num(&v, "fig6-44", "mvc_overshoot_pct") > 10.0,
+        "{}",
+        fig("fig6-44")
+    );
+}

@@ -43,6 +43,12 @@ pub struct ModelConfig {
     pub p0_diag: f64,
     /// U-D regularization caps c_i of (3-22), one per parameter; `None` = no cap.
     pub d_cap: Option<Vec<f64>>,
+    /// Chapter 6 (section 6.1.3): the sum of the U-D RLS's D elements is kept in
+    /// `[lo, hi]` after each update; `None` = unbounded. U-D RLS only.
+    pub d_sum_bounds: Option<[f64; 2]>,
+    /// Chapter 6: the sum of the strictly-upper elements of U is kept in `[lo, hi]`;
+    /// `None` = unbounded. U-D RLS only.
+    pub u_sum_bounds: Option<[f64; 2]>,
     /// `false` = fixed-gain mode: the model stays at `theta0`, estimation never runs.
     pub adapt: bool,
 }
@@ -59,6 +65,8 @@ impl Default for ModelConfig {
             lambda_f: 0.99,
             p0_diag: 1000.0,
             d_cap: None,
+            d_sum_bounds: None,
+            u_sum_bounds: None,
             adapt: true,
         }
     }

@@ -142,6 +142,15 @@ impl OnlineModel {
                 ));
             }
         }
+        if cfg.estimator == EstimatorKind::Rls
+            && (cfg.d_sum_bounds.is_some() || cfg.u_sum_bounds.is_some())
+        {
+            return Err(invalid(
+                &format!("{prefix}estimator"),
+                "rls",
+                "ud_rls: the bounds on the sums of D and U need the U-D factors",
+            ));
+        }
         let map = |e: hydrac_estim::EstimError| {
             invalid(&format!("{prefix}estimator"), e, "valid estimator settings")
         };
@@ -149,6 +158,8 @@ impl OnlineModel {
             EstimatorKind::UdRls => {
                 let mut c = UdRlsConfig::new(cfg.lambda_f, cfg.p0_diag, theta0);
                 c.d_cap = cfg.d_cap.clone();
+                c.d_sum_bounds = cfg.d_sum_bounds.map(|[lo, hi]| (lo, hi));
+                c.u_sum_bounds = cfg.u_sum_bounds.map(|[lo, hi]| (lo, hi));
                 ModelEstimator::Ud(UdRls::new(c).map_err(map)?)
             }
             EstimatorKind::Rls => ModelEstimator::Rls(

@@ -7,6 +7,7 @@
 
 mod figs;
 mod force;
+mod rig;
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -20,6 +21,7 @@ use crate::runplot::{plot_panels, Line, Panel};
 pub fn runs() -> Vec<RunDef> {
     let mut v = figs::runs();
     v.extend(force::force_runs());
+    v.extend(rig::rig_runs());
     v
 }
 
@@ -27,6 +29,7 @@ pub fn runs() -> Vec<RunDef> {
 pub fn figures() -> Vec<Figure> {
     let mut v = figs::figures();
     v.extend(force::force_figures());
+    v.extend(rig::rig_figures());
     v
 }
 

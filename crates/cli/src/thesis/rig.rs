@@ -1,0 +1,548 @@
+//! The chapter-6 test-rig figures (single cylinder, valve dead-band ±0.4 V, T = 10 ms):
+//! GPC and MVC position steps (Figs. 6-6, 6-18) and GPC and MVC force steps on springs of
+//! 3404 and 6940 N/m (Figs. 6-27, 6-36, 6-40, 6-44): their runs, the thesis' claims in our
+//! words, the criteria and the measurements. Loops log metres (`x`) and newtons (`f`);
+//! commands are volts.
+
+use super::{plot_compare, sig, Ctx, Eval, Figure, RunDef, Verdict};
+
+/// The position steps the claims are checked on (after the learning step).
+const X_STEPS: [&str; 4] = ["step 3 s", "step 6 s", "step 9 s", "step 12 s"];
+/// The force steps (after the 40 N preload); "step 11 s" is the 10 N step.
+const F_STEPS: [&str; 4] = ["step 5 s", "step 8 s", "step 11 s", "step 14 s"];
+/// The valve's dead-band half-width, V: the estimation gate's band.
+const DEAD_BAND_V: f64 = 0.4;
+/// Position steady-state bound, m: 0.1 mm (an assumed encoder resolution; the thesis
+/// gives none).
+const X_SSE_BOUND_M: f64 = 1e-4;
+/// Force steady-state bound, N: 1 % of the smallest (10 N) step.
+const F_SSE_BOUND_N: f64 = 0.1;
+
+/// The rig runs of the report.
+pub fn rig_runs() -> Vec<RunDef> {
+    let r = |id, script, sets, quick_s| RunDef {
+        id,
+        script,
+        sets,
+        quick_s,
+    };
+    vec![
+        r("fig6-6", "fig6-6.rhai", &[], 15.0),
+        r("fig6-6-fixed", "fig6-6.rhai", &[("adapt", "false")], 15.0),
+        r("fig6-6-nobounds", "fig6-6.rhai", &[("bounds", "false")], 15.0),
+        r("fig6-6-nogate", "fig6-6.rhai", &[("gate_band_v", "0")], 15.0),
+        r("fig6-18", "fig6-18.rhai", &[], 15.0),
+        r("fig6-18-nodb", "fig6-18.rhai", &[("dead_band_v", "0")], 15.0),
+        r("fig6-27", "fig6-27.rhai", &[], 17.0),
+        r("fig6-36", "fig6-27.rhai", &[("k_env", "6940")], 17.0),
+        r("fig6-27-nobounds", "fig6-27.rhai", &[("bounds", "false")], 17.0),
+        r("fig6-40", "fig6-40.rhai", &[], 17.0),
+        r("fig6-40-nodb", "fig6-40.rhai", &[("dead_band_v", "0")], 17.0),
+        r("fig6-44", "fig6-40.rhai", &[("k_env", "6940")], 17.0),
+    ]
+}
+
+/// The rig figures of the report, in order.
+pub fn rig_figures() -> Vec<Figure> {
+    vec![
+        Figure {
+            id: "fig6-6",
+            title: "Test rig: SISO GPC piston steps through the valve dead-band (Figs. 6-6 .. 6-8)",
+            short: "GPC piston steps: no overshoot, no offset despite the dead-band",
+            claim: "On the single-cylinder rig, GPC with (6-13), an off-line starting model, \
+                    the estimator switched off inside the ±0.4 V dead-band and the D and U \
+                    sums bounded, steps the piston fast, without overshoot and without \
+                    steady-state error after an initial overshoot while the model is \
+                    corrected: its integral action carries the command across the dead-band.",
+            setting: "`fig6-6.rhai`: 0.15 m, a learning step to 0.20 m at 0.5 s, then −100, +80, \
+                      −50 and +5 mm steps at 3, 6, 9 and 12 s; our off-line start \
+                      (`ident-rig.rhai`; a's within 4 % of (6-12), b's about half); P0 = (100/7) I. \
+                      For the reason: the same run with the model fixed at the start \
+                      (`fig6-6-fixed`, `--set adapt=false`), without the D/U bounds \
+                      (`fig6-6-nobounds`) and without the gate (`fig6-6-nogate`).",
+            runs: &["fig6-6", "fig6-6-fixed", "fig6-6-nobounds", "fig6-6-nogate"],
+            eval: eval_gpc_position,
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Fig. 6-6: rig, GPC piston steps",
+                    &[
+                        ("fig6-6", "x", "GPC (6-13)"),
+                        ("fig6-6-fixed", "x", "model fixed at the start"),
+                        ("fig6-6-nobounds", "x", "no D/U bounds"),
+                    ],
+                )
+            },
+        },
+        Figure {
+            id: "fig6-18",
+            title: "Test rig: SISO MVC piston steps, offset from the dead-band (Figs. 6-18 .. 6-20)",
+            short: "MVC piston steps end with a steady-state error (dead-band)",
+            claim: "MVC with (6-15) on the velocity model (6-11) steps the piston a little \
+                    faster than GPC, but stops short of the set-point: in steady state its \
+                    command is not zero, yet too small to open the valve past its dead-band.",
+            setting: "`fig6-18.rhai`: fig6-6's set-points, our off-line velocity-model start, \
+                      D sum in [10, 18], U sum in [9, 100], the gate in the dead-band; \
+                      `fig6-18-nodb` is the same run with the dead-band removed \
+                      (`--set dead_band_v=0`).",
+            runs: &["fig6-18", "fig6-18-nodb", "fig6-6"],
+            eval: eval_mvc_position,
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Fig. 6-18: rig, MVC vs GPC piston steps",
+                    &[
+                        ("fig6-18", "x", "MVC (6-15)"),
+                        ("fig6-18-nodb", "x", "MVC, no dead-band"),
+                        ("fig6-6", "x", "GPC (6-13)"),
+                    ],
+                )
+            },
+        },
+        Figure {
+            id: "fig6-27",
+            title: "Test rig: SISO GPC force steps on 3404 N/m springs (Figs. 6-27 .. 6-30)",
+            short: "GPC force steps: no overshoot, no offset",
+            claim: "GPC with (6-25) and an off-line start (6-24) holds the 40 N preload for \
+                    5 s and then follows force steps of several sizes quickly, without \
+                    overshoot and without steady-state error.",
+            setting: "`fig6-27.rhai`: one-sided springs of 3404 N/m pre-loaded to 40 N, then \
+                      60, 30, 40 (a 10 N step) and 80 N at 5, 8, 11 and 14 s; our off-line \
+                      start (same b0 as (6-24), other poles); P0 = (1/7) I; \
+                      `fig6-27-nobounds` drops the D/U bounds.",
+            runs: &["fig6-27", "fig6-27-nobounds"],
+            eval: |c| eval_gpc_force(c, "fig6-27", Some("fig6-27-nobounds")),
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Fig. 6-27: rig, GPC force steps, 3404 N/m",
+                    &[
+                        ("fig6-27", "f", "GPC (6-25)"),
+                        ("fig6-27-nobounds", "f", "no D/U bounds"),
+                    ],
+                )
+            },
+        },
+        Figure {
+            id: "fig6-36",
+            title: "Test rig: SISO GPC force steps on the 6940 N/m spring (Figs. 6-36, 6-37)",
+            short: "GPC force steps stay good on the stiffer spring",
+            claim: "With one spring removed (6940 N/m) and the same start and tuning, the GPC \
+                    force response is still good.",
+            setting: "`fig6-27.rhai --set k_env=6940` (preload and set-points as Fig. 6-27).",
+            runs: &["fig6-36"],
+            eval: |c| eval_gpc_force(c, "fig6-36", None),
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Fig. 6-36: rig, GPC force steps, 6940 N/m",
+                    &[("fig6-36", "f", "GPC (6-25), 6940 N/m")],
+                )
+            },
+        },
+        Figure {
+            id: "fig6-40",
+            title: "Test rig: SISO MVC force steps, offset and a missed 10 N step (Figs. 6-40 .. 6-43)",
+            short: "MVC force offset up to 11.5 N; a 10 N step not followed",
+            claim: "MVC (λr = 0.03, λf = 0.99) with the GPC's start and bounds leaves a \
+                    steady-state force error because of the dead-band, up to about 11.5 N, \
+                    so a set-point change of 10 N can fail to move the piston at all.",
+            setting: "`fig6-40.rhai`: fig6-27's set-up and set-points under MVC (5-8); \
+                      `fig6-40-nodb` without the dead-band.",
+            runs: &["fig6-40", "fig6-40-nodb", "fig6-27"],
+            eval: eval_mvc_force,
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Fig. 6-40: rig, MVC vs GPC force steps, 3404 N/m",
+                    &[
+                        ("fig6-40", "f", "MVC"),
+                        ("fig6-40-nodb", "f", "MVC, no dead-band"),
+                        ("fig6-27", "f", "GPC"),
+                    ],
+                )
+            },
+        },
+        Figure {
+            id: "fig6-44",
+            title: "Test rig: SISO MVC force steps on the 6940 N/m spring (Figs. 6-44, 6-45)",
+            short: "MVC on the stiffer spring: large overshoots",
+            claim: "On the 6940 N/m spring, with the same start and tuning, the MVC force \
+                    response overshoots strongly on some set-point changes.",
+            setting: "`fig6-40.rhai --set k_env=6940`.",
+            runs: &["fig6-44", "fig6-36"],
+            eval: eval_mvc_stiff,
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Fig. 6-44: rig, MVC vs GPC force steps, 6940 N/m",
+                    &[("fig6-44", "f", "MVC"), ("fig6-36", "f", "GPC")],
+                )
+            },
+        },
+    ]
+}
+
+/// Per step window of a run: (name, step size, overshoot %, steady-state error), only for
+/// windows the run covers fully.
+fn step_rows(c: &Ctx<'_>, id: &str, signal: &str, windows: &[&str]) -> Vec<(String, f64, f64, f64)> {
+    let (Some(v), Some(t)) = (c.loop_view(id, signal), c.t(id)) else {
+        return Vec::new();
+    };
+    let t_end = t.last().copied().unwrap_or(0.0);
+    windows
+        .iter()
+        .filter_map(|w| {
+            let m = c.window(id, signal, w)?;
+            let (t0, t1) = (m["t0_s"].as_f64()?, m["t1_s"].as_f64()?);
+            if t_end < t1 - 0.011 {
+                return None;
+            }
+            let d = super::step_size(&v, t0, t1)?;
+            let os = m["overshoot_pct"].as_f64().unwrap_or(0.0);
+            let sse = m["steady_state_error"].as_f64()?;
+            Some((w.to_string(), d, os, sse))
+        })
+        .collect()
+}
+
+/// (worst overshoot %, worst |sse|, number of steps).
+fn worst(rows: &[(String, f64, f64, f64)]) -> Option<(f64, f64, usize)> {
+    if rows.is_empty() {
+        return None;
+    }
+    let os = rows.iter().map(|r| r.2).fold(0.0, f64::max);
+    let sse = rows.iter().map(|r| r.3.abs()).fold(0.0, f64::max);
+    Some((os, sse, rows.len()))
+}
+
+/// Largest change of any estimate over a sample whose previous command lay inside the
+/// gate band (0 when the gate works): the estimator must not move while the valve sits
+/// in its dead-band.
+fn gated_drift(c: &Ctx<'_>, id: &str, model: &str) -> Option<f64> {
+    let out = &c.ok(id)?.outcome;
+    let u = &out.inputs.iter().find(|(n, _)| n == "u")?.1;
+    let (_, _, series) = out.theta_series.iter().find(|(n, _, _)| n == model)?;
+    let mut worst = 0.0f64;
+    for k in 1..u.len() {
+        if u[k - 1].abs() < DEAD_BAND_V {
+            for s in series {
+                if let (Some(a), Some(b)) = (s.get(k - 1), s.get(k)) {
+                    worst = worst.max((b - a).abs());
+                }
+            }
+        }
+    }
+    Some(worst)
+}
+
+fn add_rows(e: &mut Eval, rows: &[(String, f64, f64, f64)], unit: &str, scale: f64) {
+    for (w, d, os, sse) in rows {
+        e.row(
+            &format!("{w}: step / overshoot / steady-state error"),
+            format!(
+                "{} {unit} / {} % / {} {unit}",
+                sig(d * scale),
+                sig(*os),
+                sig(sse * scale)
+            ),
+        );
+    }
+}
+
+fn eval_gpc_position(c: &Ctx<'_>) -> Eval {
+    let crit = "on the four steps from 3 s: overshoot < 2 % and |steady-state error| < 0.1 mm \
+                (an encoder resolution we assume; the thesis gives none); the estimates never \
+                move on a sample whose previous command lay inside the ±0.4 V gate. Better: \
+                |steady-state error| < 0.1 % of every step as well.";
+    let rows = step_rows(c, "fig6-6", "x", &X_STEPS);
+    let (Some((os, sse, n)), Some(drift)) = (worst(&rows), gated_drift(c, "fig6-6", "x")) else {
+        return Eval::missing(crit, &c.why_missing("fig6-6"));
+    };
+    let mut e = Eval::new(crit);
+    e.num("overshoot_pct", &format!("worst overshoot over {n} steps"), os, "%");
+    e.num("sse_mm", "worst |steady-state error|", 1e3 * sse, "mm");
+    add_rows(&mut e, &rows, "mm", 1e3);
+    e.num(
+        "gated_drift",
+        "largest estimate change on a gated sample",
+        drift,
+        "",
+    );
+    if let Some(d) = gated_drift(c, "fig6-6-nogate", "x") {
+        e.num(
+            "nogate_drift",
+            "the same without the gate (fig6-6-nogate)",
+            d,
+            "",
+        );
+    }
+    let other = |id: &str, key: &str, label: &str, e: &mut Eval| {
+        let rows = step_rows(c, id, "x", &X_STEPS);
+        worst(&rows).inspect(|&(o, s, _)| {
+            e.num(&format!("{key}_overshoot_pct"), &format!("{label}: worst overshoot"), o, "%");
+            e.num(&format!("{key}_sse_mm"), &format!("{label}: worst |sse|"), 1e3 * s, "mm");
+        })
+    };
+    let fixed = other("fig6-6-fixed", "fixed", "model fixed at the start", &mut e);
+    let nob = other("fig6-6-nobounds", "nobounds", "no D/U bounds", &mut e);
+    if let Some(th) = c.theta_at("fig6-6", "x", 14.99) {
+        let b: Vec<String> = th
+            .iter()
+            .filter(|(l, _)| l.starts_with('b'))
+            .map(|(l, v)| format!("{l} = {}", sig(*v)))
+            .collect();
+        e.row("b estimates at the end", b.join(", "));
+    }
+    let pct_ok = rows.iter().all(|r| r.3.abs() < 1e-3 * r.1.abs());
+    let claim = os < 2.0 && sse < X_SSE_BOUND_M && drift == 0.0;
+    e.verdict = Verdict::from(claim, pct_ok);
+    e.headline = format!(
+        "worst overshoot {} %, worst offset {} mm",
+        sig(os),
+        sig(1e3 * sse)
+    );
+    e.why = if claim {
+        "every step from 3 s is clean within 0.1 mm and the gate holds the estimates still in \
+         the dead-band."
+            .into()
+    } else {
+        let f = fixed.map_or("not measured".to_string(), |(o, s, _)| {
+            format!("{} % / {} mm", sig(o), sig(1e3 * s))
+        });
+        let nb = nob.map_or("not measured".to_string(), |(o, s, _)| {
+            format!("{} % / {} mm", sig(o), sig(1e3 * s))
+        });
+        format!(
+            "with the thesis' settings the steps end up to {} mm off with up to {} % \
+             overshoot. Measured causes: (1) the on-line b's drift while the piston is near \
+             rest (b0 ends negative, row above), so after a step the command creeps through \
+             the dead-band or starts the wrong way; without the D/U bounds the worst \
+             overshoot / offset is {nb}, with the model fixed at its off-line start {f}. \
+             (2) Even with the fixed model the piston hunts by about a millimetre: inside the \
+             dead-band the linear model predicts motion the closed valve does not make (and \
+             the gate keeps it from learning otherwise), so GPC's increments cross the \
+             dead-band slowly and each crossing overshoots, and the piston creeps on the \
+             compliance of the long lines ((A_I² + A_O²)/C ≈ 13 kN/m against 20 N of \
+             Coulomb friction, about 1.6 mm of play).",
+            sig(1e3 * sse),
+            sig(os)
+        )
+    };
+    e
+}
+
+fn eval_mvc_position(c: &Ctx<'_>) -> Eval {
+    let crit = "on the four steps from 3 s, MVC's worst |steady-state error| is at least \
+                1 mm (ten times the GPC bound of Fig. 6-6) and at least 10 times the worst \
+                of the same run without the dead-band (so the dead-band causes it). Better: \
+                on every one of those steps MVC stops short by more than 0.1 mm.";
+    let rows = step_rows(c, "fig6-18", "x", &X_STEPS);
+    let rows0 = step_rows(c, "fig6-18-nodb", "x", &X_STEPS);
+    let (Some((os, sse, n)), Some((_, sse0, _))) = (worst(&rows), worst(&rows0)) else {
+        return Eval::missing(crit, &c.why_missing("fig6-18"));
+    };
+    let mut e = Eval::new(crit);
+    e.num("mvc_sse_mm", &format!("MVC worst |sse| over {n} steps"), 1e3 * sse, "mm");
+    e.num("mvc_overshoot_pct", "MVC worst overshoot", os, "%");
+    e.num("nodb_sse_mm", "MVC without the dead-band: worst |sse|", 1e3 * sse0, "mm");
+    add_rows(&mut e, &rows, "mm", 1e3);
+    if let Some((_, g, _)) = worst(&step_rows(c, "fig6-6", "x", &X_STEPS)) {
+        e.num("gpc_sse_mm", "GPC (fig6-6): worst |sse|", 1e3 * g, "mm");
+    }
+    if let Some(mx) = c.wnum("fig6-18", "x", "step 6 s", "max_abs_error") {
+        e.num("mvc_max_err_6s_mm", "MVC: max |error| of the step at 6 s", 1e3 * mx, "mm");
+    }
+    let ratio = sse / sse0.max(1e-12);
+    e.num("db_ratio", "worst |sse| with / without the dead-band", ratio, "");
+    let every = rows.iter().all(|r| r.3.abs() > X_SSE_BOUND_M);
+    let claim = sse >= 1e-3 && ratio >= 10.0;
+    e.verdict = Verdict::from(claim, every);
+    e.headline = format!(
+        "worst offset {} mm ({} mm without the dead-band)",
+        sig(1e3 * sse),
+        sig(1e3 * sse0)
+    );
+    let b0_before_6s = c
+        .theta_at("fig6-18", "x", 5.9)
+        .and_then(|th| th.iter().find(|(l, _)| l == "b0").map(|(_, v)| *v));
+    if let Some(b0) = b0_before_6s {
+        e.num("mvc_b0_5_9s", "MVC: b0 estimate at 5.9 s", b0, "m/s per V");
+    }
+    e.why = if claim {
+        let b0_note = match b0_before_6s {
+            Some(b0) if b0 < 0.0 => format!(
+                " Before the step at 6 s the b0 estimate is negative ({} at 5.9 s), so MVC \
+                 first drives the piston the wrong way (the max-error row).",
+                sig(b0)
+            ),
+            _ => String::new(),
+        };
+        format!(
+            "MVC stops up to {} mm short, {}× its offset without the dead-band: its steady \
+             command sits inside ±0.4 V.{b0_note}",
+            sig(1e3 * sse),
+            sig(ratio)
+        )
+    } else {
+        format!(
+            "MVC's worst offset is {} mm, {}× that without the dead-band.",
+            sig(1e3 * sse),
+            sig(ratio)
+        )
+    };
+    e
+}
+
+fn eval_gpc_force(c: &Ctx<'_>, id: &str, nobounds: Option<&str>) -> Eval {
+    let crit = "on the four steps from 5 s (60, 30, 40, 80 N): overshoot < 2 % and \
+                |steady-state error| < 0.1 N (1 % of the 10 N step); the 40 N preload held \
+                within 0.1 N. Better: |steady-state error| < 0.1 % of every step.";
+    let rows = step_rows(c, id, "f", &F_STEPS);
+    let (Some((os, sse, n)), Some(pre)) = (worst(&rows), c.wnum(id, "f", "preload", "max_abs_error"))
+    else {
+        return Eval::missing(crit, &c.why_missing(id));
+    };
+    let mut e = Eval::new(crit);
+    e.num("overshoot_pct", &format!("worst overshoot over {n} steps"), os, "%");
+    e.num("sse_n", "worst |steady-state error|", sse, "N");
+    e.num("preload_max_err_n", "preload: max |error| over [0, 4.6) s", pre, "N");
+    add_rows(&mut e, &rows, "N", 1.0);
+    for w in F_STEPS {
+        if let Some(s) = c.wnum(id, "f", w, "settling_time_s") {
+            e.row(&format!("{w}: 2 % settling time"), format!("{} s", sig(s)));
+        }
+    }
+    if let Some(nb) = nobounds {
+        if let Some((o, s, _)) = worst(&step_rows(c, nb, "f", &F_STEPS)) {
+            e.num("nobounds_overshoot_pct", "no D/U bounds: worst overshoot", o, "%");
+            e.num("nobounds_sse_n", "no D/U bounds: worst |sse|", s, "N");
+        }
+    }
+    let pct_ok = rows.iter().all(|r| r.3.abs() < 1e-3 * r.1.abs());
+    let claim = os < 2.0 && sse < F_SSE_BOUND_N && pre < F_SSE_BOUND_N;
+    e.verdict = Verdict::from(claim, pct_ok);
+    e.headline = format!("worst overshoot {} %, worst offset {} N", sig(os), sig(sse));
+    let worst_w = rows
+        .iter()
+        .max_by(|a, b| a.3.abs().total_cmp(&b.3.abs()))
+        .map(|r| r.0.clone())
+        .unwrap_or_default();
+    e.why = if claim {
+        "every force step from 5 s is clean within 0.1 N.".into()
+    } else {
+        format!(
+            "the worst step ({worst_w}) ends {} N off and the worst overshoot is {} %: the \
+             GPC command creeps across the dead-band (the model, which the gate keeps from \
+             learning there, predicts force changes the closed valve does not make), so the \
+             force approaches its set-point slowly and the 3 s between steps do not suffice \
+             (settling rows).",
+            sig(sse),
+            sig(os)
+        )
+    };
+    e
+}
+
+fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
+    let crit = "on the four steps from 5 s, MVC's worst |steady-state error| is at least 5 N \
+                (the thesis: up to about 11.5 N) and at least 5 times that of the same run \
+                without the dead-band; and the 10 N step at 11 s is missed: the settled force \
+                changes by less than 5 N. Better: the worst offset reaches 10 N.";
+    let rows = step_rows(c, "fig6-40", "f", &F_STEPS);
+    let rows0 = step_rows(c, "fig6-40-nodb", "f", &F_STEPS);
+    let (Some((os, sse, n)), Some((_, sse0, _))) = (worst(&rows), worst(&rows0)) else {
+        return Eval::missing(crit, &c.why_missing("fig6-40"));
+    };
+    let (Some(s8), Some(s11)) = (
+        c.wnum("fig6-40", "f", "step 8 s", "steady_state_error"),
+        c.wnum("fig6-40", "f", "step 11 s", "steady_state_error"),
+    ) else {
+        return Eval::missing(crit, "no steady state of the steps at 8 and 11 s");
+    };
+    // Settled force = set-point − error; the set-point goes 30 → 40 N at 11 s.
+    let moved = (40.0 - s11) - (30.0 - s8);
+    let mut e = Eval::new(crit);
+    e.num("mvc_sse_n", &format!("MVC worst |sse| over {n} steps"), sse, "N");
+    e.num("mvc_overshoot_pct", "MVC worst overshoot", os, "%");
+    e.num("nodb_sse_n", "MVC without the dead-band: worst |sse|", sse0, "N");
+    e.num("moved_10n_step_n", "settled force change on the 10 N step", moved, "N");
+    add_rows(&mut e, &rows, "N", 1.0);
+    if let Some((_, g, _)) = worst(&step_rows(c, "fig6-27", "f", &F_STEPS)) {
+        e.num("gpc_sse_n", "GPC (fig6-27): worst |sse|", g, "N");
+    }
+    let ratio = sse / sse0.max(1e-12);
+    e.num("db_ratio", "worst |sse| with / without the dead-band", ratio, "");
+    let offset_ok = sse >= 5.0 && ratio >= 5.0;
+    let missed = moved.abs() < 5.0;
+    e.verdict = Verdict::from(offset_ok && missed, sse >= 10.0);
+    e.headline = format!(
+        "worst offset {} N ({} N without the dead-band); the 10 N step moves the force {} N",
+        sig(sse),
+        sig(sse0),
+        sig(moved)
+    );
+    e.why = match (offset_ok, missed) {
+        (true, true) => format!(
+            "MVC's steady command sits in the dead-band: offsets up to {} N, and the 10 N \
+             step does not get the valve open.",
+            sig(sse)
+        ),
+        (true, false) => format!(
+            "the dead-band offset is reproduced (up to {} N, {}× the offset without it), but \
+             the 10 N step is followed (the force settles {} N higher): the step at 8 s left \
+             an error of {} N, so just after 11 s the error is {} N. MVC's steady command is \
+             about λr/(2 b0) ≈ 0.04 V per newton of error (b0 ≈ 0.37 N/V), so an error of \
+             roughly 10 N opens the valve: whether a 10 N step is missed depends on the \
+             offset the previous step left; the thesis' figure shows one case.",
+            sig(sse),
+            sig(ratio),
+            sig(moved),
+            sig(s8),
+            sig(10.0 + s8)
+        ),
+        _ => format!(
+            "MVC's worst offset is {} N, {}× that without the dead-band.",
+            sig(sse),
+            sig(ratio)
+        ),
+    };
+    e
+}
+
+fn eval_mvc_stiff(c: &Ctx<'_>) -> Eval {
+    let crit = "on the four steps from 5 s on the 6940 N/m spring, MVC's worst overshoot \
+                exceeds 10 % (\"large\"); GPC on the same spring (fig6-36) for comparison. \
+                Better: MVC's worst overshoot is also at least twice GPC's.";
+    let rows = step_rows(c, "fig6-44", "f", &F_STEPS);
+    let Some((os, sse, n)) = worst(&rows) else {
+        return Eval::missing(crit, &c.why_missing("fig6-44"));
+    };
+    let mut e = Eval::new(crit);
+    e.num("mvc_overshoot_pct", &format!("MVC worst overshoot over {n} steps"), os, "%");
+    e.num("mvc_sse_n", "MVC worst |sse|", sse, "N");
+    add_rows(&mut e, &rows, "N", 1.0);
+    let g = worst(&step_rows(c, "fig6-36", "f", &F_STEPS)).map(|r| r.0);
+    if let Some(g) = g {
+        e.num("gpc_overshoot_pct", "GPC (fig6-36): worst overshoot", g, "%");
+    }
+    let claim = os > 10.0;
+    e.verdict = Verdict::from(claim, g.is_some_and(|g| os >= 2.0 * g));
+    e.headline = format!("MVC worst overshoot {} %", sig(os));
+    e.why = if claim {
+        format!(
+            "MVC overshoots up to {} % on the stiffer spring (its one-step law acts on the \
+             full error each sample and the gain of the plant doubled).",
+            sig(os)
+        )
+    } else {
+        format!("MVC's worst overshoot is only {} %.", sig(os))
+    };
+    e
+}
