@@ -3,7 +3,8 @@
 //! decides the verdict, and the function that measures it from the runs.
 //!
 //! Units: the loops log degrees (joint angles), metres (tip position) and newtons (contact
-//! force); commands are spool displacements in metres. Criteria are stated in those units.
+//! force); commands are spool displacements in metres, except on the chapter-6 test rig
+//! (`rig.rs`: metres and newtons, commands in volts). Criteria are stated in those units.
 
 mod figs;
 mod force;

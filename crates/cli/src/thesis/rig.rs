@@ -29,15 +29,40 @@ pub fn rig_runs() -> Vec<RunDef> {
     vec![
         r("fig6-6", "fig6-6.rhai", &[], 15.0),
         r("fig6-6-fixed", "fig6-6.rhai", &[("adapt", "false")], 15.0),
-        r("fig6-6-nobounds", "fig6-6.rhai", &[("bounds", "false")], 15.0),
-        r("fig6-6-nogate", "fig6-6.rhai", &[("gate_band_v", "0")], 15.0),
+        r(
+            "fig6-6-nobounds",
+            "fig6-6.rhai",
+            &[("bounds", "false")],
+            15.0,
+        ),
+        r(
+            "fig6-6-nogate",
+            "fig6-6.rhai",
+            &[("gate_band_v", "0")],
+            15.0,
+        ),
         r("fig6-18", "fig6-18.rhai", &[], 15.0),
-        r("fig6-18-nodb", "fig6-18.rhai", &[("dead_band_v", "0")], 15.0),
+        r(
+            "fig6-18-nodb",
+            "fig6-18.rhai",
+            &[("dead_band_v", "0")],
+            15.0,
+        ),
         r("fig6-27", "fig6-27.rhai", &[], 17.0),
         r("fig6-36", "fig6-27.rhai", &[("k_env", "6940")], 17.0),
-        r("fig6-27-nobounds", "fig6-27.rhai", &[("bounds", "false")], 17.0),
+        r(
+            "fig6-27-nobounds",
+            "fig6-27.rhai",
+            &[("bounds", "false")],
+            17.0,
+        ),
         r("fig6-40", "fig6-40.rhai", &[], 17.0),
-        r("fig6-40-nodb", "fig6-40.rhai", &[("dead_band_v", "0")], 17.0),
+        r(
+            "fig6-40-nodb",
+            "fig6-40.rhai",
+            &[("dead_band_v", "0")],
+            17.0,
+        ),
         r("fig6-44", "fig6-40.rhai", &[("k_env", "6940")], 17.0),
     ]
 }
@@ -191,7 +216,12 @@ pub fn rig_figures() -> Vec<Figure> {
 
 /// Per step window of a run: (name, step size, overshoot %, steady-state error), only for
 /// windows the run covers fully.
-fn step_rows(c: &Ctx<'_>, id: &str, signal: &str, windows: &[&str]) -> Vec<(String, f64, f64, f64)> {
+fn step_rows(
+    c: &Ctx<'_>,
+    id: &str,
+    signal: &str,
+    windows: &[&str],
+) -> Vec<(String, f64, f64, f64)> {
     let (Some(v), Some(t)) = (c.loop_view(id, signal), c.t(id)) else {
         return Vec::new();
     };
@@ -266,7 +296,12 @@ fn eval_gpc_position(c: &Ctx<'_>) -> Eval {
         return Eval::missing(crit, &c.why_missing("fig6-6"));
     };
     let mut e = Eval::new(crit);
-    e.num("overshoot_pct", &format!("worst overshoot over {n} steps"), os, "%");
+    e.num(
+        "overshoot_pct",
+        &format!("worst overshoot over {n} steps"),
+        os,
+        "%",
+    );
     e.num("sse_mm", "worst |steady-state error|", 1e3 * sse, "mm");
     add_rows(&mut e, &rows, "mm", 1e3);
     e.num(
@@ -286,8 +321,18 @@ fn eval_gpc_position(c: &Ctx<'_>) -> Eval {
     let other = |id: &str, key: &str, label: &str, e: &mut Eval| {
         let rows = step_rows(c, id, "x", &X_STEPS);
         worst(&rows).inspect(|&(o, s, _)| {
-            e.num(&format!("{key}_overshoot_pct"), &format!("{label}: worst overshoot"), o, "%");
-            e.num(&format!("{key}_sse_mm"), &format!("{label}: worst |sse|"), 1e3 * s, "mm");
+            e.num(
+                &format!("{key}_overshoot_pct"),
+                &format!("{label}: worst overshoot"),
+                o,
+                "%",
+            );
+            e.num(
+                &format!("{key}_sse_mm"),
+                &format!("{label}: worst |sse|"),
+                1e3 * s,
+                "mm",
+            );
         })
     };
     let fixed = other("fig6-6-fixed", "fixed", "model fixed at the start", &mut e);
@@ -349,18 +394,38 @@ fn eval_mvc_position(c: &Ctx<'_>) -> Eval {
         return Eval::missing(crit, &c.why_missing("fig6-18"));
     };
     let mut e = Eval::new(crit);
-    e.num("mvc_sse_mm", &format!("MVC worst |sse| over {n} steps"), 1e3 * sse, "mm");
+    e.num(
+        "mvc_sse_mm",
+        &format!("MVC worst |sse| over {n} steps"),
+        1e3 * sse,
+        "mm",
+    );
     e.num("mvc_overshoot_pct", "MVC worst overshoot", os, "%");
-    e.num("nodb_sse_mm", "MVC without the dead-band: worst |sse|", 1e3 * sse0, "mm");
+    e.num(
+        "nodb_sse_mm",
+        "MVC without the dead-band: worst |sse|",
+        1e3 * sse0,
+        "mm",
+    );
     add_rows(&mut e, &rows, "mm", 1e3);
     if let Some((_, g, _)) = worst(&step_rows(c, "fig6-6", "x", &X_STEPS)) {
         e.num("gpc_sse_mm", "GPC (fig6-6): worst |sse|", 1e3 * g, "mm");
     }
     if let Some(mx) = c.wnum("fig6-18", "x", "step 6 s", "max_abs_error") {
-        e.num("mvc_max_err_6s_mm", "MVC: max |error| of the step at 6 s", 1e3 * mx, "mm");
+        e.num(
+            "mvc_max_err_6s_mm",
+            "MVC: max |error| of the step at 6 s",
+            1e3 * mx,
+            "mm",
+        );
     }
     let ratio = sse / sse0.max(1e-12);
-    e.num("db_ratio", "worst |sse| with / without the dead-band", ratio, "");
+    e.num(
+        "db_ratio",
+        "worst |sse| with / without the dead-band",
+        ratio,
+        "",
+    );
     let every = rows.iter().all(|r| r.3.abs() > X_SSE_BOUND_M);
     let claim = sse >= 1e-3 && ratio >= 10.0;
     e.verdict = Verdict::from(claim, every);
@@ -405,14 +470,25 @@ fn eval_gpc_force(c: &Ctx<'_>, id: &str, nobounds: Option<&str>) -> Eval {
                 |steady-state error| < 0.1 N (1 % of the 10 N step); the 40 N preload held \
                 within 0.1 N. Better: |steady-state error| < 0.1 % of every step.";
     let rows = step_rows(c, id, "f", &F_STEPS);
-    let (Some((os, sse, n)), Some(pre)) = (worst(&rows), c.wnum(id, "f", "preload", "max_abs_error"))
+    let (Some((os, sse, n)), Some(pre)) =
+        (worst(&rows), c.wnum(id, "f", "preload", "max_abs_error"))
     else {
         return Eval::missing(crit, &c.why_missing(id));
     };
     let mut e = Eval::new(crit);
-    e.num("overshoot_pct", &format!("worst overshoot over {n} steps"), os, "%");
+    e.num(
+        "overshoot_pct",
+        &format!("worst overshoot over {n} steps"),
+        os,
+        "%",
+    );
     e.num("sse_n", "worst |steady-state error|", sse, "N");
-    e.num("preload_max_err_n", "preload: max |error| over [0, 4.6) s", pre, "N");
+    e.num(
+        "preload_max_err_n",
+        "preload: max |error| over [0, 4.6) s",
+        pre,
+        "N",
+    );
     add_rows(&mut e, &rows, "N", 1.0);
     for w in F_STEPS {
         if let Some(s) = c.wnum(id, "f", w, "settling_time_s") {
@@ -421,7 +497,12 @@ fn eval_gpc_force(c: &Ctx<'_>, id: &str, nobounds: Option<&str>) -> Eval {
     }
     if let Some(nb) = nobounds {
         if let Some((o, s, _)) = worst(&step_rows(c, nb, "f", &F_STEPS)) {
-            e.num("nobounds_overshoot_pct", "no D/U bounds: worst overshoot", o, "%");
+            e.num(
+                "nobounds_overshoot_pct",
+                "no D/U bounds: worst overshoot",
+                o,
+                "%",
+            );
             e.num("nobounds_sse_n", "no D/U bounds: worst |sse|", s, "N");
         }
     }
@@ -434,6 +515,15 @@ fn eval_gpc_force(c: &Ctx<'_>, id: &str, nobounds: Option<&str>) -> Eval {
         .max_by(|a, b| a.3.abs().total_cmp(&b.3.abs()))
         .map(|r| r.0.clone())
         .unwrap_or_default();
+    let pre_note = if pre >= F_SSE_BOUND_N {
+        format!(
+            " The preload is not held either: the force is off by up to {} N during the \
+             preload, while the start model (identified on 3404 N/m) is corrected.",
+            sig(pre)
+        )
+    } else {
+        String::new()
+    };
     e.why = if claim {
         "every force step from 5 s is clean within 0.1 N.".into()
     } else {
@@ -442,7 +532,7 @@ fn eval_gpc_force(c: &Ctx<'_>, id: &str, nobounds: Option<&str>) -> Eval {
              GPC command creeps across the dead-band (the model, which the gate keeps from \
              learning there, predicts force changes the closed valve does not make), so the \
              force approaches its set-point slowly and the 3 s between steps do not suffice \
-             (settling rows).",
+             (settling rows).{pre_note}",
             sig(sse),
             sig(os)
         )
@@ -469,16 +559,36 @@ fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
     // Settled force = set-point − error; the set-point goes 30 → 40 N at 11 s.
     let moved = (40.0 - s11) - (30.0 - s8);
     let mut e = Eval::new(crit);
-    e.num("mvc_sse_n", &format!("MVC worst |sse| over {n} steps"), sse, "N");
+    e.num(
+        "mvc_sse_n",
+        &format!("MVC worst |sse| over {n} steps"),
+        sse,
+        "N",
+    );
     e.num("mvc_overshoot_pct", "MVC worst overshoot", os, "%");
-    e.num("nodb_sse_n", "MVC without the dead-band: worst |sse|", sse0, "N");
-    e.num("moved_10n_step_n", "settled force change on the 10 N step", moved, "N");
+    e.num(
+        "nodb_sse_n",
+        "MVC without the dead-band: worst |sse|",
+        sse0,
+        "N",
+    );
+    e.num(
+        "moved_10n_step_n",
+        "settled force change on the 10 N step",
+        moved,
+        "N",
+    );
     add_rows(&mut e, &rows, "N", 1.0);
     if let Some((_, g, _)) = worst(&step_rows(c, "fig6-27", "f", &F_STEPS)) {
         e.num("gpc_sse_n", "GPC (fig6-27): worst |sse|", g, "N");
     }
     let ratio = sse / sse0.max(1e-12);
-    e.num("db_ratio", "worst |sse| with / without the dead-band", ratio, "");
+    e.num(
+        "db_ratio",
+        "worst |sse| with / without the dead-band",
+        ratio,
+        "",
+    );
     let offset_ok = sse >= 5.0 && ratio >= 5.0;
     let missed = moved.abs() < 5.0;
     e.verdict = Verdict::from(offset_ok && missed, sse >= 10.0);
@@ -525,12 +635,22 @@ fn eval_mvc_stiff(c: &Ctx<'_>) -> Eval {
         return Eval::missing(crit, &c.why_missing("fig6-44"));
     };
     let mut e = Eval::new(crit);
-    e.num("mvc_overshoot_pct", &format!("MVC worst overshoot over {n} steps"), os, "%");
+    e.num(
+        "mvc_overshoot_pct",
+        &format!("MVC worst overshoot over {n} steps"),
+        os,
+        "%",
+    );
     e.num("mvc_sse_n", "MVC worst |sse|", sse, "N");
     add_rows(&mut e, &rows, "N", 1.0);
     let g = worst(&step_rows(c, "fig6-36", "f", &F_STEPS)).map(|r| r.0);
     if let Some(g) = g {
-        e.num("gpc_overshoot_pct", "GPC (fig6-36): worst overshoot", g, "%");
+        e.num(
+            "gpc_overshoot_pct",
+            "GPC (fig6-36): worst overshoot",
+            g,
+            "%",
+        );
     }
     let claim = os > 10.0;
     e.verdict = Verdict::from(claim, g.is_some_and(|g| os >= 2.0 * g));
