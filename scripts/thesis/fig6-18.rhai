@@ -13,8 +13,8 @@
 //   (`ident-rig.rhai`, `hydrac identify --na 2 --nb 1 --y-derivative`):
 //   a = (-1.5068, 0.6234), b = (6.739e-3, 1.0890e-2), h = -9.6e-5 (nrmse 6 %), against
 //   (6-14)'s a = (-1.167, 0.264), b = (5.19e-3, 7.03e-3), h = 2.37e-3: the b's are 30 to
-//   55 % larger, the a's describe a slower velocity mode. `--set start=thesis` starts
-//   from (6-14).
+//   55 % larger; the poles differ (ours a complex pair of radius 0.79, (6-14)'s real 0.86
+//   and 0.31). `--set start=thesis` starts from (6-14).
 // - P0 = (18 / 5) I: the D sum starts at its upper bound.
 // - Estimation gate: the text describes it for GPC only; we use it for MVC too (the same
 //   dead-band, the same drift it prevents); `--set gate_band_v=0` turns it off.

@@ -13,12 +13,12 @@
 // - The starting model: the off-line experiment on our station (`ident-rig.rhai --set
 //   signal=f`, `hydrac identify --na 3 --nb 2`, 3404 N/m): a = (-2.3129, 1.8282, -0.5298),
 //   b = (0.36553, 0.69863, 0.24734), h = -0.55096 (nrmse 1.2 %). (6-24) has
-//   a = (-1.350, -0.0207, 0.369), b = (0.380, -0.635, 1.874), h = -0.0517: the same b0 and
-//   nearly the same sum of b's (1.31 against 1.62 N per V and sample), but different poles
-//   (ours: a complex pair of radius 0.73 and a pole at 1; (6-24): 0.81, -0.46 and 1). Our
-//   station's linearized model (`hydrac linearize --plant rig_spring --input u --output f
-//   --env k=3404 --dt 0.01`) has a = (-2.2317, 1.6810, -0.4493). `--set start=thesis`
-//   starts from (6-24).
+//   a = (-1.350, -0.0207, 0.369), b = (0.380, -0.635, 1.874), h = -0.0517: b0 within 4 % and
+//   a similar sum of b's (1.31 against 1.62 N per V and sample), but different poles
+//   (ours: 1.059 and a complex pair of radius 0.71; (6-24): 1.006, 0.80 and -0.46). Our
+//   station's linearized model without the dead-band (`hydrac linearize --plant
+//   rig_spring --input u --output f --env k=3404 --dt 0.01`) has a = (-2.2317, 1.6810,
+//   -0.4493): poles 1 and a pair of radius 0.67. `--set start=thesis` starts from (6-24).
 // - P0 = (1 / 7) I: the D sum starts at its upper bound.
 // - Estimation gate in the dead-band (0.4 V), as for position (the text describes the
 //   gate in section 6.1.3 and the force section keeps its devices); `--set gate_band_v=0`

@@ -14,9 +14,9 @@
 //   is the same experiment on our simulated station (`ident-rig.rhai`, batch least
 //   squares with `hydrac identify`, position model): a = (-2.3251, 1.7916, -0.4613),
 //   b = (5.564e-5, 1.4752e-4, 1.539e-5), h = 7.96e-4 (nrmse 0.65 %). Its a's are within
-//   4 % of (6-12)'s a = (-2.3, 1.82, -0.48); its b's are about half of (6-12)'s
-//   (1.1e-4, 2.5e-4, 1.8e-4): the dead-band takes 0.4 V off every command, which the
-//   linear fit books as a smaller gain (the linearized station without its dead-band,
+//   4 % of (6-12)'s a = (-2.3, 1.82, -0.48) coefficient by coefficient; its b's sum to
+//   41 % of (6-12)'s (1.1e-4, 2.5e-4, 1.8e-4): the dead-band takes 0.4 V off every
+//   command, which the linear fit books as a smaller gain (the linearized station without its dead-band,
 //   `hydrac linearize --plant rig --input u --output x --dt 0.01`, has b = (1.16e-4,
 //   3.80e-4, 0.78e-4), close to (6-12)). `--set start=thesis` starts from (6-12) itself.
 // - Initial covariance P0 = (100 / 7) I: the D sum starts at its upper bound (the thesis

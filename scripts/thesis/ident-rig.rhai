@@ -20,10 +20,13 @@
 // (6-12), (6-14) and (6-24) are in the headers of fig6-6.rhai, fig6-18.rhai and
 // fig6-27.rhai.
 //
-// Choices (ours): position: set-point 0.15 +- 0.03 m, kp = 30 V/m (so |u| is about
-// 0.9 V at a switch), switching every 100 ms; force: springs of 3404 N/m pre-loaded to
-// 40 N (as the thesis' force runs start), set-point 40 +- 20 N, kp = 0.05 V/N (1 V at a
-// switch), switching every 100 ms. 20 s of data at T = 10 ms.
+// Choices (ours): position: set-point 0.15 +- 0.03 m, kp = 30 V/m, switching every
+// 100 ms (measured: |u| beyond the 0.4 V dead-band on 93 % of the samples, at most
+// 1.44 V, x within [0.132, 0.168] m); force: springs of 3404 N/m pre-loaded to 40 N (as
+// the thesis' force runs start), set-point 40 +- 20 N, kp = 0.05 V/N, switching every
+// 100 ms (|u| beyond the dead-band on 64 % of the samples, at the 1.8 V limit on 23 %;
+// the logged command is the applied one; f within [6.7, 77.4] N, always in contact).
+// 20 s of data at T = 10 ms.
 
 let signal = param("signal", "x");
 let stiff = param("k_env", 3404.0);

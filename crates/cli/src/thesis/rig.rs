@@ -81,7 +81,7 @@ pub fn rig_figures() -> Vec<Figure> {
                     corrected: its integral action carries the command across the dead-band.",
             setting: "`fig6-6.rhai`: 0.15 m, a learning step to 0.20 m at 0.5 s, then −100, +80, \
                       −50 and +5 mm steps at 3, 6, 9 and 12 s; our off-line start \
-                      (`ident-rig.rhai`; a's within 4 % of (6-12), b's about half); P0 = (100/7) I. \
+                      (`ident-rig.rhai`; a's within 4 % of (6-12), the b's sum to 41 % of its); P0 = (100/7) I. \
                       For the reason: the same run with the model fixed at the start \
                       (`fig6-6-fixed`, `--set adapt=false`), without the D/U bounds \
                       (`fig6-6-nobounds`) and without the gate (`fig6-6-nogate`).",
@@ -135,7 +135,7 @@ pub fn rig_figures() -> Vec<Figure> {
                     overshoot and without steady-state error.",
             setting: "`fig6-27.rhai`: one-sided springs of 3404 N/m pre-loaded to 40 N, then \
                       60, 30, 40 (a 10 N step) and 80 N at 5, 8, 11 and 14 s; our off-line \
-                      start (same b0 as (6-24), other poles); P0 = (1/7) I; \
+                      start (b0 within 4 % of (6-24), other poles: 1.059 and a pair of radius 0.71); P0 = (1/7) I; \
                       `fig6-27-nobounds` drops the D/U bounds.",
             runs: &["fig6-27", "fig6-27-nobounds"],
             eval: |c| eval_gpc_force(c, "fig6-27", Some("fig6-27-nobounds")),
@@ -214,14 +214,20 @@ pub fn rig_figures() -> Vec<Figure> {
     ]
 }
 
-/// Per step window of a run: (name, step size, overshoot %, steady-state error), only for
-/// windows the run covers fully.
-fn step_rows(
-    c: &Ctx<'_>,
-    id: &str,
-    signal: &str,
-    windows: &[&str],
-) -> Vec<(String, f64, f64, f64)> {
+/// One step window's metrics.
+struct StepRow {
+    /// Window name.
+    window: String,
+    /// Set-point change, log units.
+    step: f64,
+    /// Overshoot of the step, % of it.
+    overshoot_pct: f64,
+    /// Steady-state error (set-point − measured), log units.
+    sse: f64,
+}
+
+/// The step windows of a run, only those the run covers fully.
+fn step_rows(c: &Ctx<'_>, id: &str, signal: &str, windows: &[&str]) -> Vec<StepRow> {
     let (Some(v), Some(t)) = (c.loop_view(id, signal), c.t(id)) else {
         return Vec::new();
     };
@@ -235,20 +241,24 @@ fn step_rows(
                 return None;
             }
             let d = super::step_size(&v, t0, t1)?;
-            let os = m["overshoot_pct"].as_f64().unwrap_or(0.0);
-            let sse = m["steady_state_error"].as_f64()?;
-            Some((w.to_string(), d, os, sse))
+            Some(StepRow {
+                window: w.to_string(),
+                step: d,
+                // No overshoot value with a step in the window is a failed measurement.
+                overshoot_pct: m["overshoot_pct"].as_f64().unwrap_or(f64::INFINITY),
+                sse: m["steady_state_error"].as_f64()?,
+            })
         })
         .collect()
 }
 
 /// (worst overshoot %, worst |sse|, number of steps).
-fn worst(rows: &[(String, f64, f64, f64)]) -> Option<(f64, f64, usize)> {
+fn worst(rows: &[StepRow]) -> Option<(f64, f64, usize)> {
     if rows.is_empty() {
         return None;
     }
-    let os = rows.iter().map(|r| r.2).fold(0.0, f64::max);
-    let sse = rows.iter().map(|r| r.3.abs()).fold(0.0, f64::max);
+    let os = rows.iter().map(|r| r.overshoot_pct).fold(0.0, f64::max);
+    let sse = rows.iter().map(|r| r.sse.abs()).fold(0.0, f64::max);
     Some((os, sse, rows.len()))
 }
 
@@ -272,15 +282,15 @@ fn gated_drift(c: &Ctx<'_>, id: &str, model: &str) -> Option<f64> {
     Some(worst)
 }
 
-fn add_rows(e: &mut Eval, rows: &[(String, f64, f64, f64)], unit: &str, scale: f64) {
-    for (w, d, os, sse) in rows {
+fn add_rows(e: &mut Eval, rows: &[StepRow], unit: &str, scale: f64) {
+    for r in rows {
         e.row(
-            &format!("{w}: step / overshoot / steady-state error"),
+            &format!("{}: step / overshoot / steady-state error", r.window),
             format!(
                 "{} {unit} / {} % / {} {unit}",
-                sig(d * scale),
-                sig(*os),
-                sig(sse * scale)
+                sig(r.step * scale),
+                sig(r.overshoot_pct),
+                sig(r.sse * scale)
             ),
         );
     }
@@ -345,7 +355,7 @@ fn eval_gpc_position(c: &Ctx<'_>) -> Eval {
             .collect();
         e.row("b estimates at the end", b.join(", "));
     }
-    let pct_ok = rows.iter().all(|r| r.3.abs() < 1e-3 * r.1.abs());
+    let pct_ok = rows.iter().all(|r| r.sse.abs() < 1e-3 * r.step.abs());
     let claim = os < 2.0 && sse < X_SSE_BOUND_M && drift == 0.0;
     e.verdict = Verdict::from(claim, pct_ok);
     e.headline = format!(
@@ -426,7 +436,7 @@ fn eval_mvc_position(c: &Ctx<'_>) -> Eval {
         ratio,
         "",
     );
-    let every = rows.iter().all(|r| r.3.abs() > X_SSE_BOUND_M);
+    let every = rows.iter().all(|r| r.sse.abs() > X_SSE_BOUND_M);
     let claim = sse >= 1e-3 && ratio >= 10.0;
     e.verdict = Verdict::from(claim, every);
     e.headline = format!(
@@ -506,14 +516,14 @@ fn eval_gpc_force(c: &Ctx<'_>, id: &str, nobounds: Option<&str>) -> Eval {
             e.num("nobounds_sse_n", "no D/U bounds: worst |sse|", s, "N");
         }
     }
-    let pct_ok = rows.iter().all(|r| r.3.abs() < 1e-3 * r.1.abs());
+    let pct_ok = rows.iter().all(|r| r.sse.abs() < 1e-3 * r.step.abs());
     let claim = os < 2.0 && sse < F_SSE_BOUND_N && pre < F_SSE_BOUND_N;
     e.verdict = Verdict::from(claim, pct_ok);
     e.headline = format!("worst overshoot {} %, worst offset {} N", sig(os), sig(sse));
     let worst_w = rows
         .iter()
-        .max_by(|a, b| a.3.abs().total_cmp(&b.3.abs()))
-        .map(|r| r.0.clone())
+        .max_by(|a, b| a.sse.abs().total_cmp(&b.sse.abs()))
+        .map(|r| r.window.clone())
         .unwrap_or_default();
     let pre_note = if pre >= F_SSE_BOUND_N {
         format!(
