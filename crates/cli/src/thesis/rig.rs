@@ -397,7 +397,8 @@ fn eval_mvc_position(c: &Ctx<'_>) -> Eval {
     let crit = "on the four steps from 3 s, MVC's worst |steady-state error| is at least \
                 1 mm (ten times the GPC bound of Fig. 6-6) and at least 10 times the worst \
                 of the same run without the dead-band (so the dead-band causes it). Better: \
-                on every one of those steps MVC stops short by more than 0.1 mm.";
+                on every one of those steps MVC stops short by more than 0.1 mm. The speed \
+                remark is reported (IAE over the steps), not judged.";
     let rows = step_rows(c, "fig6-18", "x", &X_STEPS);
     let rows0 = step_rows(c, "fig6-18-nodb", "x", &X_STEPS);
     let (Some((os, sse, n)), Some((_, sse0, _))) = (worst(&rows), worst(&rows0)) else {
@@ -420,6 +421,21 @@ fn eval_mvc_position(c: &Ctx<'_>) -> Eval {
     add_rows(&mut e, &rows, "mm", 1e3);
     if let Some((_, g, _)) = worst(&step_rows(c, "fig6-6", "x", &X_STEPS)) {
         e.num("gpc_sse_mm", "GPC (fig6-6): worst |sse|", 1e3 * g, "mm");
+    }
+    let iae = |id: &str| -> Option<f64> { X_STEPS.iter().map(|w| c.wnum(id, "x", w, "iae")).sum() };
+    if let (Some(m), Some(g)) = (iae("fig6-18"), iae("fig6-6")) {
+        e.num(
+            "mvc_steps_iae",
+            "MVC: IAE summed over the steps",
+            1e3 * m,
+            "mm·s",
+        );
+        e.num(
+            "gpc_steps_iae",
+            "GPC (fig6-6): IAE summed over the steps",
+            1e3 * g,
+            "mm·s",
+        );
     }
     if let Some(mx) = c.wnum("fig6-18", "x", "step 6 s", "max_abs_error") {
         e.num(
