@@ -3,10 +3,12 @@
 //! decides the verdict, and the function that measures it from the runs.
 //!
 //! Units: the loops log degrees (joint angles), metres (tip position) and newtons (contact
-//! force); commands are spool displacements in metres. Criteria are stated in those units.
+//! force); commands are spool displacements in metres, except on the chapter-6 test rig
+//! (`rig.rs`: metres and newtons, commands in volts). Criteria are stated in those units.
 
 mod figs;
 mod force;
+mod rig;
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -20,6 +22,7 @@ use crate::runplot::{plot_panels, Line, Panel};
 pub fn runs() -> Vec<RunDef> {
     let mut v = figs::runs();
     v.extend(force::force_runs());
+    v.extend(rig::rig_runs());
     v
 }
 
@@ -27,6 +30,7 @@ pub fn runs() -> Vec<RunDef> {
 pub fn figures() -> Vec<Figure> {
     let mut v = figs::figures();
     v.extend(force::force_figures());
+    v.extend(rig::rig_figures());
     v
 }
 
