@@ -45,6 +45,10 @@ pub struct ModelConfig {
     pub d_cap: Option<Vec<f64>>,
     /// `false` = fixed-gain mode: the model stays at `theta0`, estimation never runs.
     pub adapt: bool,
+    /// Beyond the thesis: outlier rejection of the U-D estimator, in output units: a
+    /// sample whose prediction error exceeds it is not used (`None`, the default: every
+    /// sample is used). See [`hydrac_estim::UdRlsConfig::error_reject`].
+    pub error_reject: Option<f64>,
 }
 
 impl Default for ModelConfig {
@@ -60,6 +64,7 @@ impl Default for ModelConfig {
             p0_diag: 1000.0,
             d_cap: None,
             adapt: true,
+            error_reject: None,
         }
     }
 }

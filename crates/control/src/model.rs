@@ -149,7 +149,15 @@ impl OnlineModel {
             EstimatorKind::UdRls => {
                 let mut c = UdRlsConfig::new(cfg.lambda_f, cfg.p0_diag, theta0);
                 c.d_cap = cfg.d_cap.clone();
+                c.error_reject = cfg.error_reject;
                 ModelEstimator::Ud(UdRls::new(c).map_err(map)?)
+            }
+            EstimatorKind::Rls if cfg.error_reject.is_some() => {
+                return Err(invalid(
+                    &format!("{prefix}estimator"),
+                    "rls",
+                    "ud_rls (error_reject is a U-D estimator option)",
+                ));
             }
             EstimatorKind::Rls => ModelEstimator::Rls(
                 Rls::new(RlsConfig {

@@ -75,6 +75,12 @@ pub struct UdRlsConfig {
     pub u_sum_bounds: Option<(f64, f64)>,
     /// Windup guard beyond the thesis.
     pub windup: WindupGuard,
+    /// Beyond the thesis: outlier rejection. `Some(r)`: a sample whose prediction error
+    /// exceeds `r` in magnitude is not used at all (theta, U and D stay as they are, as
+    /// when gated; `update` returns the raw error), the zero influence of a redescending
+    /// ψ-function for gross errors (F. R. Hampel et al., *Robust Statistics: The Approach
+    /// Based on Influence Functions*, 1986). `None` (the default): every sample is used.
+    pub error_reject: Option<f64>,
 }
 
 impl UdRlsConfig {
@@ -89,6 +95,7 @@ impl UdRlsConfig {
             d_sum_bounds: None,
             u_sum_bounds: None,
             windup: WindupGuard::Off,
+            error_reject: None,
         }
     }
 
@@ -136,7 +143,9 @@ impl UdRlsConfig {
 ///
 /// Steps 2–6 change P, so with any of them active the estimate is no longer the exact
 /// least-squares solution; they trade optimality for boundedness, as the thesis does.
-/// Gating ([`Estimator::set_enabled`]) skips all of it: theta, U and D stay unchanged.
+/// Gating ([`Estimator::set_enabled`]) skips all of it: theta, U and D stay unchanged;
+/// so does a sample rejected by [`UdRlsConfig::error_reject`] (its prediction error, which
+/// `update` still returns, exceeds the threshold).
 #[derive(Debug, Clone)]
 pub struct UdRls {
     n: usize,
@@ -164,6 +173,8 @@ pub struct UdRls {
     /// Scratch: 1/alpha_j of (3-21d) for j = 0..=n (alpha_0 = lambda R).
     inv_alpha: Vec<f64>,
     last_lambda: f64,
+    /// [`UdRlsConfig::error_reject`] (+inf when off: no finite error exceeds it).
+    error_reject: f64,
 }
 
 fn check_bounds(field: &'static str, b: Option<(f64, f64)>, positive: bool) -> Result<()> {
@@ -235,6 +246,15 @@ impl UdRls {
             }
             check_lambda(lambda_min)?;
         }
+        if let Some(c) = cfg.error_reject {
+            if !(c.is_finite() && c > 0.0) {
+                return Err(EstimError::InvalidConfig {
+                    field: "error_reject".into(),
+                    value: c,
+                    expected: "a finite positive rejection threshold",
+                });
+            }
+        }
         if let WindupGuard::ConstantTrace { max_trace } = cfg.windup {
             if !(max_trace.is_finite() && max_trace > 0.0) {
                 return Err(EstimError::InvalidConfig {
@@ -263,6 +283,7 @@ impl UdRls {
             row_sum: vec![0.0; n],
             inv_alpha: vec![0.0; n + 1],
             last_lambda: cfg.lambda,
+            error_reject: cfg.error_reject.unwrap_or(f64::INFINITY),
         };
         s.set_lambda(cfg.lambda);
         for i in 0..n {
@@ -344,7 +365,7 @@ impl UdRls {
         if !err.is_finite() {
             return f64::NAN;
         }
-        if !self.enabled {
+        if !self.enabled || err.abs() > self.error_reject {
             return err;
         }
         // (3-21a, b): f = U^T phi, g = v = D f.
@@ -451,7 +472,7 @@ impl UdRls {
         if !err.is_finite() {
             return f64::NAN;
         }
-        if !self.enabled {
+        if !self.enabled || err.abs() > self.error_reject {
             return err;
         }
         let u = &mut self.u[..N * N];
