@@ -277,8 +277,9 @@ fn unknown_figure_is_an_error_listing_the_figures() {
 
 #[test]
 fn force_claims_hold_in_a_shortened_run() {
-    let (v, _dir) =
-        thesis("fig5-2,fig5-11,fig5-13,fig5-15,fig5-17,fig5-18,fig5-25,fig5-28,fig5-8,fig5-9");
+    let (v, _dir) = thesis(
+        "fig5-2,fig5-11,fig5-13,fig5-15,fig5-17,fig5-18,fig5-25,fig5-28,fig5-8,fig5-9,best-fig5-23",
+    );
     let fig = |f: &str| v["figures"][f].clone();
 
     // Fig. 5-2 (8 s: the steps at 3 s and at 5.5 s, the 200 -> 50 N step that used to lose
@@ -329,6 +330,25 @@ fn force_claims_hold_in_a_shortened_run() {
         "{}",
         fig("fig5-15")
     );
+
+    // best-fig5-23: with samples of |prediction error| > 50 N skipped by its estimator,
+    // GPC's IAE after the stiffening is below the thesis' MVC's (13.6 vs 23.9 N·s
+    // measured), the median GPC / MVC ratio over the five changes is below 1 (0.57), and
+    // thresholds of 5 and 250 N skip the same three samples (the same IAE to 1e-9).
+    let b = |k: &str| num(&v, "best-fig5-23", k);
+    assert!(
+        b("gpc_iae_stiffer") < 0.7 * b("mvc_iae_stiffer"),
+        "{}",
+        fig("best-fig5-23")
+    );
+    assert!(b("median_ratio") < 1.0, "{}", fig("best-fig5-23"));
+    for k in ["iae_best_fig5_15_rej5", "iae_best_fig5_15_rej250"] {
+        assert!(
+            (b(k) - b("gpc_iae_stiffer")).abs() < 1e-9 * b("gpc_iae_stiffer"),
+            "{}",
+            fig("best-fig5-23")
+        );
+    }
 
     // Fig. 5-11: GPC follows the 25 N/s force ramp with a mean error below 0.1 N (0.1 % of
     // its rise).

@@ -63,10 +63,74 @@ pub fn force_runs() -> Vec<RunDef> {
         r("fig5-17", "fig5-17.rhai", &[], 8.0),
         r("fig5-18", "fig5-18.rhai", &[], 8.0),
         r("fig5-23", "fig5-23.rhai", &[], 11.0),
+        // best-fig5-23: GPC's estimator rejecting samples with |e| > 50 N, at the thesis'
+        // change and in a neighbourhood of it, against the thesis' MVC at the same points.
         r(
             "best-fig5-15",
             "fig5-15.rhai",
+            &[("error_reject_n", "50")],
+            11.0,
+        ),
+        r(
+            "best-fig5-15-rej5",
+            "fig5-15.rhai",
+            &[("error_reject_n", "5")],
+            11.0,
+        ),
+        r(
+            "best-fig5-15-rej250",
+            "fig5-15.rhai",
+            &[("error_reject_n", "250")],
+            11.0,
+        ),
+        r(
+            "best-fig5-15-pole",
+            "fig5-15.rhai",
             &[("pole_radius_max", "1.02")],
+            11.0,
+        ),
+        r(
+            "fig5-23-rej50",
+            "fig5-23.rhai",
+            &[("error_reject_n", "50")],
+            11.0,
+        ),
+        r(
+            "best-fig5-15-f50",
+            "fig5-15.rhai",
+            &[("error_reject_n", "50"), ("force_n", "50")],
+            11.0,
+        ),
+        r("fig5-23-f50", "fig5-23.rhai", &[("force_n", "50")], 11.0),
+        r(
+            "best-fig5-15-f200",
+            "fig5-15.rhai",
+            &[("error_reject_n", "50"), ("force_n", "200")],
+            11.0,
+        ),
+        r("fig5-23-f200", "fig5-23.rhai", &[("force_n", "200")], 11.0),
+        r(
+            "best-fig5-15-k10k",
+            "fig5-15.rhai",
+            &[("error_reject_n", "50"), ("k_new_npm", "10000")],
+            11.0,
+        ),
+        r(
+            "fig5-23-k10k",
+            "fig5-23.rhai",
+            &[("k_new_npm", "10000")],
+            11.0,
+        ),
+        r(
+            "best-fig5-15-k40k",
+            "fig5-15.rhai",
+            &[("error_reject_n", "50"), ("k_new_npm", "40000")],
+            11.0,
+        ),
+        r(
+            "fig5-23-k40k",
+            "fig5-23.rhai",
+            &[("k_new_npm", "40000")],
             11.0,
         ),
     ]
@@ -188,7 +252,7 @@ pub fn force_figures() -> Vec<Figure> {
                     MVC does not adapt as well as GPC.",
             setting: "`fig5-15.rhai` (GPC) and `fig5-23.rhai` (MVC (5-8), (5-9)).",
             runs: &["fig5-15", "fig5-23"],
-            eval: |c| eval_env_vs(c, "fig5-15", "fig5-23"),
+            eval: eval_fig5_23,
             plot: |c, p, _| {
                 plot_compare(
                     c,
@@ -200,45 +264,43 @@ pub fn force_figures() -> Vec<Figure> {
         },
         Figure {
             id: "best-fig5-23",
-            title: "Beyond the thesis: GPC refusing models with a pole outside |z| = 1.02, vs MVC",
-            short: "as fig5-23, GPC with the pole-radius check",
-            claim: "Not a thesis claim: Fig. 5-23's criterion with GPC's design keeping its last \
-                    admissible model while the estimate has a pole on or outside |z| = 1.02 \
-                    (the estimator runs on; `pole_radius_max` of a mimo_gpc channel).",
-            setting: "`fig5-15.rhai --set pole_radius_max=1.02` (GPC) vs `fig5-23.rhai` (MVC).",
-            runs: &["best-fig5-15", "fig5-15", "fig5-23"],
-            eval: |c| {
-                let mut e = eval_env_vs(c, "best-fig5-15", "fig5-23");
-                if e.verdict == Verdict::Worse {
-                    if let (Some(g0), Some(g), Some(m)) = (
-                        c.wnum("fig5-15", "fx", "stiffer", "iae"),
-                        c.wnum("best-fig5-15", "fx", "stiffer", "iae"),
-                        c.wnum("fig5-23", "fx", "stiffer", "iae"),
-                    ) {
-                        e.why = format!(
-                            "the check keeps GPC off the transient estimates with a pole \
-                             outside the circle (fig5-23's trace: a pole at 1.10, which the \
-                             N2 = 60 prediction extrapolates): GPC's IAE over [4.5, 8.5) s \
-                             falls from {} to {} N·s, but stays above MVC's {} N·s. Measured \
-                             by hand (`--set pole_radius_max=R`): R from 1.015 to 1.05 gives \
-                             29.1 to 29.5 N·s, R = 1.01 gives 105 N·s; with a T-filter \
-                             (−0.5), λr = 0.04, N2 = 40 or caps 1e5 on top of R = 1.02, \
-                             30.2 to 35.5 N·s.",
-                            sig(g0),
-                            sig(g),
-                            sig(m)
-                        );
-                    }
-                }
-                e
-            },
+            title: "Beyond the thesis: GPC whose estimator rejects gross prediction errors, vs MVC",
+            short: "as fig5-23, GPC's estimator skipping samples with |e| > 50 N",
+            claim: "Not a thesis claim: Fig. 5-23's comparison with GPC's U-D estimator \
+                    skipping every sample whose one-step prediction error exceeds 50 N \
+                    (`error_reject` of the model; the thesis' estimator otherwise, (5-6) \
+                    unchanged), at the thesis' change and in a neighbourhood of it, against \
+                    the thesis' MVC (5-9) at the same points.",
+            setting: "`fig5-15.rhai --set error_reject_n=50` (GPC) vs `fig5-23.rhai` (MVC); \
+                      neighbours: held force 50 and 200 N (`force_n`), k_ex 5000 → 10000 and \
+                      → 40000 N/m (`k_new_npm`); shown besides: thresholds 5 and 250 N, the \
+                      pole-radius check (`pole_radius_max=1.02`) and MVC with the same \
+                      rejection.",
+            runs: &[
+                "best-fig5-15",
+                "fig5-23",
+                "best-fig5-15-f50",
+                "fig5-23-f50",
+                "best-fig5-15-f200",
+                "fig5-23-f200",
+                "best-fig5-15-k10k",
+                "fig5-23-k10k",
+                "best-fig5-15-k40k",
+                "fig5-23-k40k",
+                "best-fig5-15-rej5",
+                "best-fig5-15-rej250",
+                "best-fig5-15-pole",
+                "fig5-23-rej50",
+                "fig5-15",
+            ],
+            eval: eval_best_env_vs,
             plot: |c, p, _| {
                 plot_compare(
                     c,
                     p,
-                    "Fig. 5-23 beyond the thesis: GPC with the pole-radius check vs MVC",
+                    "Fig. 5-23 beyond the thesis: GPC rejecting |e| > 50 N vs MVC",
                     &[
-                        ("best-fig5-15", "fx", "GPC, |z| < 1.02"),
+                        ("best-fig5-15", "fx", "GPC, |e| > 50 N rejected"),
                         ("fig5-15", "fx", "GPC"),
                         ("fig5-23", "fx", "MVC"),
                     ],
@@ -1081,7 +1143,8 @@ fn steps_iae(c: &Ctx<'_>, a: &str, b: &str) -> Option<(f64, f64)> {
     (!pairs.is_empty()).then(|| pairs.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1)))
 }
 
-/// GPC vs MVC over fig5-15.rhai's change windows.
+/// GPC vs MVC over fig5-15.rhai's change windows: the rows, the verdict (GPC's IAE over
+/// [4.5, 8.5) s the lower) and a short reason; the figures add their own detail.
 fn eval_env_vs(c: &Ctx<'_>, gpc: &str, mvc: &str) -> Eval {
     let crit = format!(
         "GPC's ({gpc}) IAE lower than MVC's ({mvc}) over [4.5, 8.5) s, after the stiffening. \
@@ -1090,14 +1153,19 @@ fn eval_env_vs(c: &Ctx<'_>, gpc: &str, mvc: &str) -> Eval {
     );
     let mut e = Eval::new(crit.clone());
     let mut all = true;
-    for (w, label) in [("stiffer", "[4.5, 8.5) s"), ("less damped", "[8.5, 11) s")] {
+    for (w, label) in [
+        ("stiffer", "[4.5, 8.5) s"),
+        ("jump", "[4.5, 4.6) s"),
+        ("re-learning", "[4.6, 5.5) s"),
+        ("less damped", "[8.5, 11) s"),
+    ] {
         let (Some(g), Some(m)) = (c.wnum(gpc, "fx", w, "iae"), c.wnum(mvc, "fx", w, "iae")) else {
             return Eval::missing(
                 crit,
                 &format!("{}; {}", c.why_missing(gpc), c.why_missing(mvc)),
             );
         };
-        let key = w.replace(' ', "_");
+        let key = w.replace([' ', '-'], "_");
         e.num(
             &format!("gpc_iae_{key}"),
             &format!("GPC IAE over {label}"),
@@ -1158,41 +1226,170 @@ fn eval_env_vs(c: &Ctx<'_>, gpc: &str, mvc: &str) -> Eval {
         sig(gs),
         sig(ms)
     );
-    e.why = if all {
-        format!(
-            "GPC's error integral is the smaller after the stiffening (it settles within 5 N \
-             after {} s, MVC after {} s).",
-            fmt_s(settle[0]),
-            fmt_s(settle[1])
-        )
+    e.why = format!(
+        "GPC's IAE after the stiffening is {} that of MVC (GPC {}, MVC {} N·s); the force \
+         settles within 5 N after {} s under GPC, after {} s under MVC.",
+        if all { "below" } else { "not below" },
+        sig(gs),
+        sig(ms),
+        fmt_s(settle[0]),
+        fmt_s(settle[1])
+    );
+    e
+}
+
+/// Fig. 5-23: the thesis' GPC (fig5-15) vs the thesis' MVC (fig5-23), with the measured
+/// mechanism when GPC is not the better one.
+fn eval_fig5_23(c: &Ctx<'_>) -> Eval {
+    let mut e = eval_env_vs(c, "fig5-15", "fig5-23");
+    if e.verdict != Verdict::Worse {
+        return e;
+    }
+    let v = |k: &str| e.values.get(k).copied().map_or("-".into(), sig);
+    e.why = format!(
+        "{} The comparison is decided in the first 100 ms: GPC's IAE is {} N·s over \
+         [4.5, 4.6) s and {} N·s over [4.6, 5.5) s, MVC's {} and {} N·s; after 5.5 s both \
+         are within a fraction of a newton. Traced sample by sample: the stiffening turns \
+         the held 100 N into 400 N within one sample at an unchanged spool, and the next \
+         three one-step prediction errors (GPC: +300, −626, −287 N; MVC: +300, −588, \
+         −31 N) are samples no (5-2) model explains, as the regressor straddles the change; \
+         all errors before the change, learning included, stay below 3 N, and past \
+         those three samples GPC's pre-change model predicts the stiffer plant to within \
+         3 N (a rerun with `--set error_reject_n=3` skips those three and no other). These samples meet a covariance wound up to \
+         the (3-22) caps during the 4 s hold: within one sample GPC's a's move from \
+         (−2.94, 2.89, −0.95) to (−0.99, −0.94, 0.90), a model with a pole at 1.10, which \
+         its N2 = 60 prediction extrapolates (1.10^60 ≈ 240); it commands +5 mm, the \
+         wrong way, then keeps the command negative for 30 ms while the force falls \
+         through the set-point to the lowest value in the rows. MVC's b0 estimate changes sign \
+         for about 20 ms as well (the force rises to 514 N), but its one-step law \
+         recovers faster. Where three samples throw the estimate decides the outcome, \
+         which is why GPC's IAE here is erratic under small changes of its settings (24 \
+         to 261 N·s under the caps, λr, λf, N2 or a T-filter), not chaos in time: with \
+         the stiffening moved in 1 ms steps over 4.490 to 4.510 s (`--set \
+         t_stiffen_s=T`, 21 instants) MVC gives 23.90 N·s at every instant and GPC 41.76 \
+         N·s (11 instants) or 75.45 N·s (10), so the ordering never flips with the timing \
+         (the loop rests at 1e-10 N before the change). It does flip with the held force \
+         (`--set force_n=F`, GPC / MVC: 50 N 23.65 / 13.07, 120 N 47.27 / 33.77, 150 N \
+         570 / 537, 200 N 535 / 860 N·s) and with the chapter-6 dead-band gate used \
+         against the hold's windup (`--set gate_band_m=B` on both laws: 1 µm 27.22 / \
+         22.95, 10 µm 17.17 / 25.61, 0.1 mm 19.90 / 13.53 N·s), so neither is a fix that \
+         decides the claim; the thesis says the stiffness changed suddenly, so the \
+         abrupt change is kept. best-fig5-23 removes the three samples' influence.",
+        e.why,
+        v("gpc_iae_jump"),
+        v("gpc_iae_re_learning"),
+        v("mvc_iae_jump"),
+        v("mvc_iae_re_learning"),
+    );
+    e
+}
+
+/// best-fig5-23: GPC with the rejecting estimator vs the thesis' MVC, at the thesis'
+/// change and its four neighbours (held force 50, 200 N; k_ex → 10000, 40000 N/m).
+fn eval_best_env_vs(c: &Ctx<'_>) -> Eval {
+    let mut e = eval_env_vs(c, "best-fig5-15", "fig5-23");
+    e.criterion = "the median over five changes of GPC's (best-fig5-15) IAE over \
+                   [t_change, 8.5) s divided by MVC's (fig5-23, the thesis' tuning) below 1: \
+                   the thesis' change (100 N held, k_ex 5000 → 20000 N/m at 4.5 s) and its \
+                   neighbours 50 N and 200 N held, k_ex → 10000 and → 40000 N/m, the same \
+                   points for both laws. Better: the ratio below 1 at every one of them."
+        .into();
+    let points = [
+        ("100 N, k → 20000 N/m", "best-fig5-15", "fig5-23"),
+        ("50 N held", "best-fig5-15-f50", "fig5-23-f50"),
+        ("200 N held", "best-fig5-15-f200", "fig5-23-f200"),
+        ("k → 10000 N/m", "best-fig5-15-k10k", "fig5-23-k10k"),
+        ("k → 40000 N/m", "best-fig5-15-k40k", "fig5-23-k40k"),
+    ];
+    let mut ratios = Vec::with_capacity(points.len());
+    let mut against = Vec::new();
+    for (label, g, m) in points {
+        let (Some(gi), Some(mi)) = (
+            c.wnum(g, "fx", "stiffer", "iae"),
+            c.wnum(m, "fx", "stiffer", "iae"),
+        ) else {
+            return Eval::missing(
+                e.criterion.clone(),
+                &format!("{}; {}", c.why_missing(g), c.why_missing(m)),
+            );
+        };
+        let key = g.trim_start_matches("best-fig5-15").trim_start_matches('-');
+        let key = if key.is_empty() { "nominal" } else { key };
+        e.num(
+            &format!("ratio_{key}"),
+            &format!("{label}: IAE GPC / MVC ({} / {} N·s)", sig(gi), sig(mi)),
+            gi / mi,
+            "",
+        );
+        if gi >= mi {
+            against.push(label);
+        }
+        ratios.push(gi / mi);
+    }
+    ratios.sort_by(f64::total_cmp);
+    let median = ratios[ratios.len() / 2];
+    e.num("median_ratio", "median IAE ratio GPC / MVC", median, "");
+    let extra = [
+        ("best-fig5-15-rej5", "GPC, threshold 5 N"),
+        ("best-fig5-15-rej250", "GPC, threshold 250 N"),
+        (
+            "best-fig5-15-pole",
+            "GPC without rejection, pole check |z| < 1.02",
+        ),
+        ("fig5-15", "GPC, the thesis' estimator"),
+        ("fig5-23-rej50", "MVC with the same rejection (50 N)"),
+    ];
+    for (id, label) in extra {
+        if let Some(x) = c.wnum(id, "fx", "stiffer", "iae") {
+            let key = id.replace('-', "_");
+            e.num(
+                &format!("iae_{key}"),
+                &format!("{label}: IAE over [4.5, 8.5) s"),
+                x,
+                "N·s",
+            );
+        }
+    }
+    e.verdict = Verdict::from(median < 1.0, against.is_empty());
+    e.headline = format!(
+        "IAE after the stiffening: GPC {} N·s, MVC {} N·s; median ratio over 5 changes {}",
+        sig(e.values["gpc_iae_stiffer"]),
+        sig(e.values["mvc_iae_stiffer"]),
+        sig(median)
+    );
+    let val = |k: &str| e.values.get(k).copied().map_or("-".into(), sig);
+    let against_txt = if against.is_empty() {
+        "GPC's IAE is the lower at all five changes".to_string()
     } else {
         format!(
-            "MVC's IAE after the stiffening is not above GPC's (GPC {}, MVC {} N·s), and the \
-             force settles within 5 N later under GPC (GPC {}, MVC {} s): both recover within \
-             the thesis' second, \
-             but GPC is not the better one here. Traced sample by sample: the stiffening \
-             turns the held 100 N into 400 N within one sample at an unchanged spool. To the \
-             (5-2) model, close to an integrator, that history reads as a force rising 300 N \
-             per sample, so both laws command the −5 mm limit at once. The next two \
-             prediction errors (about −580 and +285 N), which no (5-2) model explains, meet \
-             a covariance wound up to the (3-22) caps during the 4 s hold: within one sample \
-             GPC's a's move from (−2.94, 2.89, −0.95) to (−0.99, −0.94, 0.90), a model with \
-             a pole at 1.10, which GPC's N2 = 60 prediction extrapolates (1.10^60 ≈ 240); it \
-             commands +5 mm, the wrong way, and the force swings (lowest row) until the \
-             estimator has settled on a new, valid model. MVC's estimate jumps too, but \
-             its one-step law looks one sample ahead and applies λr = 0.01 of it. (An earlier hydrac MVC held its command while b0 had \
-             the wrong sign, which halved its IAE here to 11.6 N·s; the hold is gone, see \
-             mvc.rs.) GPC's IAE here is erratic (24 to \
-             261 N·s under small changes of the caps, also per parameter group, λr, λf, N2 \
-             or a T-filter; 12 to 29 N·s even when its estimator is told to skip the first \
-             3 to 50 ms after the change, which no real controller knows), while its \
-             recovery a second later is not (below 0.03 N in all of them).",
-            sig(gs),
-            sig(ms),
-            fmt_s(settle[0]),
-            fmt_s(settle[1])
+            "GPC's IAE is the lower at {} of five changes, not at {}",
+            5 - against.len(),
+            against.join(", ")
         )
     };
+    e.why = format!(
+        "{} (median ratio {}). The three samples that straddle the change (prediction \
+         errors of 286 to 626 N, against below 3 N everywhere before it) are skipped, so \
+         GPC keeps its pre-change model, whose one-step errors on the stiffer plant stay \
+         below 3 N, and adapts on from there (the force still swings down to the lowest \
+         value in the rows, the four-fold gain error acting through the law); the \
+         thesis' estimator makes {} N·s of the same run. The threshold hardly matters: 5 N and 250 N give {} and \
+         {} N·s (any threshold between the largest error before the change, below 3 N, \
+         and the smallest of the three, 286 N, skips exactly those three samples). The pole-radius check of the earlier best entry gives {} N·s. \
+         The rejection does not help MVC ({} N·s with it: kept on its pre-change model, \
+         the one-step law oscillates between about 10 and 190 N until 8.5 s), so the gain is \
+         GPC's tolerance of the four-fold gain error over its N2 = 60 horizon, with the \
+         estimator kept off samples no model explains. The device's limit: a threshold \
+         below the plant's normal one-step errors would skip every sample and stop \
+         adaptation.",
+        against_txt,
+        sig(median),
+        val("iae_fig5_15"),
+        val("iae_best_fig5_15_rej5"),
+        val("iae_best_fig5_15_rej250"),
+        val("iae_best_fig5_15_pole"),
+        val("iae_fig5_23_rej50"),
+    );
     e
 }
 
