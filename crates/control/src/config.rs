@@ -51,6 +51,10 @@ pub struct ModelConfig {
     pub u_sum_bounds: Option<[f64; 2]>,
     /// `false` = fixed-gain mode: the model stays at `theta0`, estimation never runs.
     pub adapt: bool,
+    /// Beyond the thesis: outlier rejection of the U-D estimator, in output units: a
+    /// sample whose prediction error exceeds it is not used (`None`, the default: every
+    /// sample is used). See [`hydrac_estim::UdRlsConfig::error_reject`].
+    pub error_reject: Option<f64>,
 }
 
 impl Default for ModelConfig {
@@ -68,6 +72,7 @@ impl Default for ModelConfig {
             d_sum_bounds: None,
             u_sum_bounds: None,
             adapt: true,
+            error_reject: None,
         }
     }
 }

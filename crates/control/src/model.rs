@@ -160,7 +160,15 @@ impl OnlineModel {
                 c.d_cap = cfg.d_cap.clone();
                 c.d_sum_bounds = cfg.d_sum_bounds.map(|[lo, hi]| (lo, hi));
                 c.u_sum_bounds = cfg.u_sum_bounds.map(|[lo, hi]| (lo, hi));
+                c.error_reject = cfg.error_reject;
                 ModelEstimator::Ud(UdRls::new(c).map_err(map)?)
+            }
+            EstimatorKind::Rls if cfg.error_reject.is_some() => {
+                return Err(invalid(
+                    &format!("{prefix}estimator"),
+                    "rls",
+                    "ud_rls (error_reject is a U-D estimator option)",
+                ));
             }
             EstimatorKind::Rls => ModelEstimator::Rls(
                 Rls::new(RlsConfig {
