@@ -275,7 +275,10 @@ pub fn force_figures() -> Vec<Figure> {
                       neighbours: held force 50 and 200 N (`force_n`), k_ex 5000 → 10000 and \
                       → 40000 N/m (`k_new_npm`); shown besides: thresholds 5 and 250 N, the \
                       pole-radius check (`pole_radius_max=1.02`) and MVC with the same \
-                      rejection.",
+                      rejection. The neighbours were chosen after a hand sweep of the held \
+                      force (50 to 200 N) and the new stiffness (10000 to 40000 N/m), not \
+                      before it: the sweep's extremes are the ones kept, including the one \
+                      where MVC is lower.",
             runs: &[
                 "best-fig5-15",
                 "fig5-23",
