@@ -43,6 +43,8 @@ pub enum Command {
     Run(cmd::run::Args),
     /// Plot topics of an MCAP log (from any source) to PNG or SVG.
     Plot(cmd::plot::Args),
+    /// The real rig's serial DAQ: `rig serve` emulates it on a pseudo-terminal.
+    Rig(cmd::rig::Args),
     /// Reproduce the thesis figure by figure: run scripts/thesis/, check each claim, write REPORT.md.
     Thesis(cmd::thesis::Args),
 }
@@ -58,6 +60,7 @@ pub fn cli_main() -> std::process::ExitCode {
         Command::Run(a) => cmd::run::run(a),
         Command::Plot(a) => cmd::plot::run(a),
         Command::Thesis(a) => cmd::thesis::run(a),
+        Command::Rig(a) => cmd::rig::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -87,6 +87,16 @@ pub enum PlantError {
         /// The simulation time at which it was detected, in seconds.
         time_s: f64,
     },
+    /// A plant behind hardware (the serial DAQ of `hydrac-io`) failed: a timeout, a
+    /// corrupt or refused frame, a reading out of its range, missed deadlines, or a
+    /// request a physical plant cannot honour (a parameter change).
+    #[error("{backend}: {message}")]
+    Backend {
+        /// Which backend, e.g. "DAQ".
+        backend: &'static str,
+        /// What happened and what would be right.
+        message: String,
+    },
     /// The number of inputs or outputs does not match the plant.
     #[error("expected {expected} {what}, got {got}")]
     Dimension {

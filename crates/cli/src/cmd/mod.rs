@@ -6,5 +6,6 @@ pub mod identify;
 pub mod linearize;
 pub mod plot;
 pub mod replay;
+pub mod rig;
 pub mod run;
 pub mod thesis;

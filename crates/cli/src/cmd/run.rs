@@ -1,6 +1,8 @@
 //! `hydrac run SCRIPT`: loads a Rhai scenario, runs it, and writes `DIR/run.mcap`,
 //! `DIR/summary.json` and PNG plots; prints a one-screen summary (and, with `--profile`,
-//! the per-sample time breakdown).
+//! the per-sample time breakdown). With `--daq PORT --map FILE` a `rig*` scenario runs on
+//! the real rig through its serial DAQ (`hydrac_io::daq`), in real time, with the same
+//! loops and log topics; `summary.json` then has a `daq` entry (samples, missed deadlines).
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -45,6 +47,14 @@ pub struct Args {
     /// Format and write the log on the control thread instead of a writer thread.
     #[arg(long)]
     pub log_inline: bool,
+    /// Run on the real rig through its serial DAQ at this port (e.g. /dev/ttyUSB0, or the
+    /// device `hydrac rig serve` prints) instead of the simulation; the script must choose a
+    /// `rig*` plant. Needs --map.
+    #[arg(long, value_name = "PORT", requires = "map")]
+    pub daq: Option<String>,
+    /// The DAQ's register map (TOML, see scripts/daq/rig-map.toml). Needs --daq.
+    #[arg(long, value_name = "FILE", requires = "daq")]
+    pub map: Option<PathBuf>,
 }
 
 /// `--log-compression` values.
@@ -366,6 +376,64 @@ fn print_profile(out: &Outcome) {
     );
 }
 
+/// Replaces the scenario's simulated rig by the real one behind the DAQ at `port`: the
+/// script must choose a `rig*` preset and must not change plant parameters in events (a
+/// physical rig cannot honour them). Parameters the script set before the run were set on
+/// the simulation only: they are listed as a warning. Returns what the summary records.
+fn attach_daq(
+    sc: &mut crate::scenario::Scenario,
+    port: &str,
+    map_path: &Path,
+    quiet: bool,
+) -> anyhow::Result<(String, PathBuf, std::sync::Arc<hydrac_io::daq::DaqStats>)> {
+    use hydrac_io::daq::{DaqPlant, RegisterMap, SerialLink};
+    if !sc.plant_name.starts_with("rig")
+        || sc.plant.signal_names() != hydrac_plant::rig::RIG_SIGNAL_NAMES
+    {
+        anyhow::bail!(
+            "--daq runs the chapter-6 rig; the scenario {} chooses plant(\"{}\"), which exists only in simulation (choose rig, rig_load, rig_spring or rig_spring_stiff)",
+            sc.file,
+            sc.plant_name
+        );
+    }
+    for ev in &sc.events {
+        for a in &ev.actions {
+            if let crate::scenario::Action::PlantParam { name, .. } = a {
+                anyhow::bail!(
+                    "--daq: the event `{}` changes the plant parameter `{name}`, which the physical rig cannot do; remove it to run on the DAQ",
+                    ev.label
+                );
+            }
+        }
+    }
+    let map = RegisterMap::load(map_path)?;
+    if !quiet {
+        if let Ok(fresh) = hydrac_plant::preset(&sc.plant_name) {
+            let changed: Vec<String> = sc
+                .plant
+                .param_names()
+                .iter()
+                .filter_map(|n| {
+                    let (a, b) = (sc.plant.param(n).ok()?, fresh.param(n).ok()?);
+                    (a != b).then(|| format!("{n} = {a}"))
+                })
+                .collect();
+            if !changed.is_empty() {
+                eprintln!(
+                    "warning: the script sets {} on the simulated rig; on the DAQ the physical rig is as it is",
+                    changed.join(", ")
+                );
+            }
+        }
+    }
+    let link = SerialLink::open(port, map.baud)?;
+    let plant =
+        DaqPlant::connect(map, link, sc.dt_s).map_err(|e| anyhow::anyhow!("--daq {port}: {e}"))?;
+    let stats = plant.stats();
+    sc.plant = Box::new(plant);
+    Ok((port.to_string(), map_path.to_path_buf(), stats))
+}
+
 /// Runs `hydrac run`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let overrides = parse_sets(&args.set)?;
@@ -386,6 +454,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .unwrap_or_else(|| PathBuf::from("runs").join(&stem));
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
 
+    let mut sc = sc;
+    let daq = match (&args.daq, &args.map) {
+        (Some(port), Some(map)) => Some(attach_daq(&mut sc, port, map, args.quiet)?),
+        _ => None,
+    };
     let info = RunInfo::of(&file, &sc);
 
     let cfg = RunConfig {
@@ -433,7 +506,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         b.finish_and_clear();
     }
 
-    let sum = summary(&info, &out);
+    let mut sum = summary(&info, &out);
+    if let Some((port, map, stats)) = &daq {
+        let st = stats.as_ref();
+        let daq_json = json!({
+            "port": port,
+            "map": map.display().to_string(),
+            "samples": st.samples.load(Ordering::Relaxed),
+            "missed_deadlines": st.missed_deadlines.load(Ordering::Relaxed),
+            "max_late_us": st.max_late_us.load(Ordering::Relaxed),
+            "nulls_written": st.nulls_written.load(Ordering::Relaxed),
+        });
+        if !args.quiet {
+            println!(
+                "DAQ {port}: {} samples, {} missed deadlines (worst {} us late), {} null commands written",
+                daq_json["samples"], daq_json["missed_deadlines"], daq_json["max_late_us"], daq_json["nulls_written"]
+            );
+        }
+        if let Some(o) = sum.as_object_mut() {
+            o.insert("daq".into(), daq_json);
+        }
+    }
     std::fs::write(
         dir.join("summary.json"),
         serde_json::to_string_pretty(&sum)? + "\n",

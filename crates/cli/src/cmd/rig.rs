@@ -1,0 +1,103 @@
+//! `hydrac rig serve --map FILE [--link PATH] [--preset rig]`: emulates the chapter-6
+//! test station's DAQ on a pseudo-terminal. A simulated `rig*` preset sits behind the
+//! register map as a Modbus RTU slave and is advanced in real time, one map `period_s` at a
+//! time with the last commanded valve voltage held (the DAQ's own conversion rate, whatever
+//! the master's sample time). `hydrac run SCRIPT --daq PATH --map FILE` then runs a rig
+//! scenario over the real serial path without hardware. Ctrl-C stops the emulator.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use hydrac_io::daq::serve::{serve_pty, Emulator, ServeEvent};
+use hydrac_io::daq::RegisterMap;
+
+/// Arguments of `hydrac rig`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: RigCommand,
+}
+
+/// The subcommands of `hydrac rig`.
+#[derive(Debug, clap::Subcommand)]
+pub enum RigCommand {
+    /// Emulate the rig's DAQ (a simulated rig behind the register map) on a pseudo-terminal.
+    Serve(ServeArgs),
+}
+
+/// Arguments of `hydrac rig serve`.
+#[derive(Debug, clap::Args)]
+pub struct ServeArgs {
+    /// The register map (TOML), e.g. scripts/daq/rig-map.toml.
+    #[arg(long)]
+    pub map: PathBuf,
+    /// Also make a symlink at PATH to the pseudo-terminal's device (replaced if present,
+    /// removed on exit).
+    #[arg(long)]
+    pub link: Option<PathBuf>,
+    /// The simulated rig: rig, rig_load, rig_spring or rig_spring_stiff.
+    #[arg(long, default_value = "rig")]
+    pub preset: String,
+}
+
+/// Runs `hydrac rig`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    match args.command {
+        RigCommand::Serve(a) => serve(a),
+    }
+}
+
+fn serve(a: ServeArgs) -> anyhow::Result<()> {
+    let map = RegisterMap::load(&a.map)?;
+    if !a.preset.starts_with("rig") {
+        anyhow::bail!(
+            "--preset {}: the DAQ emulator serves the chapter-6 rig; use one of {}",
+            a.preset,
+            hydrac_plant::PRESET_NAMES
+                .iter()
+                .filter(|p| p.starts_with("rig"))
+                .copied()
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let plant = hydrac_plant::preset(&a.preset)?;
+    let emu = Emulator::new(plant, map.clone())?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    let _ = ctrlc::set_handler(move || {
+        if s.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+    let link = a.link.clone();
+    let mut on_event = |e: ServeEvent| match e {
+        ServeEvent::Ready { path } => {
+            // The first line of stdout is the device, for scripts: `read dev < <(...)`.
+            println!("{}", path.display());
+            eprintln!(
+                "hydrac rig serve: the `{}` rig behind {} (slave {}, period {} s){}; Ctrl-C stops",
+                a.preset,
+                a.map.display(),
+                map.slave_id,
+                map.period_s,
+                link.as_ref()
+                    .map(|l| format!(", linked at {}", l.display()))
+                    .unwrap_or_default()
+            );
+        }
+        ServeEvent::FirstRequest => eprintln!("hydrac rig serve: first request answered"),
+    };
+    let stats = serve_pty(emu, a.link.as_deref(), &stop, &mut on_event)?;
+    eprintln!(
+        "hydrac rig serve: stopped after {} periods ({:.3} s simulated), {} requests answered, {} exceptions, {} bytes dropped",
+        stats.ticks,
+        stats.ticks as f64 * map.period_s,
+        stats.answered,
+        stats.exceptions,
+        stats.dropped_bytes
+    );
+    Ok(())
+}

@@ -1,0 +1,574 @@
+//! The DAQ emulator behind `hydrac rig serve`: a simulated chapter-6 rig (a `rig*` preset
+//! of `hydrac-plant`) served as a Modbus RTU slave through the register map, on a
+//! pseudo-terminal, so the real serial path of [`super::DaqPlant`] runs without hardware.
+//!
+//! [`Emulator`] is the sans-IO part: it answers request frames from its registers and
+//! advances the plant one map period per [`Emulator::tick`]. [`serve_pty`] runs it in
+//! real time: the plant is integrated over each `period_s` of the map with the last
+//! commanded valve voltage held, and the input registers are refreshed after every period,
+//! the way a DAQ converts at its own fixed rate whatever the master's sample time. Ticks
+//! that fall behind the wall clock are caught up at once (the simulation of one period
+//! takes microseconds), so simulated time follows real time; bytes of an incomplete frame
+//! followed by 5 ms of silence are dropped (RTU framing by silence).
+
+use std::fs::File;
+use std::io::{Read as _, Write as _};
+use std::os::fd::AsFd as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use hydrac_plant::rig::RIG_SIGNAL_NAMES;
+use hydrac_plant::Plant;
+
+use super::map::RegisterMap;
+use super::modbus::{
+    encode_exception, encode_read_response, encode_write_response, parse_request, Parsed, Request,
+    EX_ILLEGAL_ADDRESS, EX_ILLEGAL_FUNCTION, EX_ILLEGAL_VALUE, MAX_READ_REGISTERS, READ_HOLDING,
+    READ_INPUT,
+};
+use super::DaqError;
+
+/// Index in the rig's signals of each sensor of [`super::map::SENSOR_FIELDS`].
+const SENSOR_SIGNALS: [usize; 5] = [0, 2, 3, 4, 5];
+
+/// Counters of an emulator.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct EmulatorStats {
+    /// Periods simulated.
+    pub ticks: u64,
+    /// Requests answered normally.
+    pub answered: u64,
+    /// Requests answered with an exception.
+    pub exceptions: u64,
+    /// Bytes dropped (corrupt frames, incomplete frames, other slaves' frames).
+    pub dropped_bytes: u64,
+}
+
+/// A simulated rig behind the register map (module doc).
+pub struct Emulator {
+    plant: Box<dyn Plant>,
+    map: RegisterMap,
+    y: Vec<f64>,
+    sensors: [u16; 5],
+    valve_raw: u16,
+    u: [f64; 1],
+    out: Vec<u8>,
+    values: Vec<u16>,
+    stats: EmulatorStats,
+}
+
+impl Emulator {
+    /// Wraps `plant`, which must have the rig's signals and input.
+    pub fn new(plant: Box<dyn Plant>, map: RegisterMap) -> Result<Self, DaqError> {
+        if plant.signal_names() != RIG_SIGNAL_NAMES || plant.input_names() != ["u"] {
+            return Err(DaqError::NotARig {
+                signals: plant.signal_names().join(" "),
+            });
+        }
+        let n = plant.signal_names().len();
+        let valve_raw = map.valve.null_bits();
+        let mut e = Emulator {
+            plant,
+            map,
+            y: vec![0.0; n],
+            sensors: [0; 5],
+            valve_raw,
+            u: [0.0],
+            out: Vec::with_capacity(super::modbus::MAX_FRAME),
+            values: Vec::with_capacity(MAX_READ_REGISTERS as usize),
+            stats: EmulatorStats::default(),
+        };
+        e.refresh();
+        Ok(e)
+    }
+
+    /// The counters so far.
+    pub fn stats(&self) -> EmulatorStats {
+        self.stats
+    }
+
+    /// The valve command the emulator holds, V.
+    pub fn command_v(&self) -> f64 {
+        self.u[0]
+    }
+
+    /// Simulated time, s.
+    pub fn time_s(&self) -> f64 {
+        self.plant.time_s()
+    }
+
+    /// The plant's signals at the last refresh (log units).
+    pub fn signals(&self) -> &[f64] {
+        &self.y
+    }
+
+    fn refresh(&mut self) {
+        self.plant.measure(&mut self.y);
+        for (i, s) in self.map.sensors().into_iter().enumerate() {
+            self.sensors[i] = s.raw_of(self.y[SENSOR_SIGNALS[i]]);
+        }
+    }
+
+    /// Advances the plant one period of the map with the held command, and refreshes the
+    /// input registers.
+    pub fn tick(&mut self) -> Result<(), DaqError> {
+        self.plant
+            .advance(&self.u, self.map.period_s)
+            .map_err(|e| DaqError::Plant(e.to_string()))?;
+        self.stats.ticks += 1;
+        self.refresh();
+        Ok(())
+    }
+
+    /// Serves the frame at the start of `buf`: returns the bytes consumed (0: wait for
+    /// more) and the answer, if any (a corrupt frame or another slave's gets none).
+    pub fn handle(&mut self, buf: &[u8]) -> (usize, Option<&[u8]>) {
+        self.out.clear();
+        let me = self.map.slave_id;
+        match parse_request(buf) {
+            Parsed::Incomplete => (0, None),
+            Parsed::Corrupt { len } => {
+                self.stats.dropped_bytes += len as u64;
+                (len, None)
+            }
+            Parsed::Unsupported {
+                slave,
+                function,
+                len,
+            } => {
+                if slave != me {
+                    self.stats.dropped_bytes += len as u64;
+                    return (len, None);
+                }
+                encode_exception(me, function, EX_ILLEGAL_FUNCTION, &mut self.out);
+                self.stats.exceptions += 1;
+                (len, Some(&self.out))
+            }
+            Parsed::Request { slave, req, len } => {
+                if slave != me {
+                    self.stats.dropped_bytes += len as u64;
+                    return (len, None);
+                }
+                match self.serve(&req) {
+                    Ok(()) => self.stats.answered += 1,
+                    Err(code) => {
+                        self.out.clear();
+                        encode_exception(me, req.function(), code, &mut self.out);
+                        self.stats.exceptions += 1;
+                    }
+                }
+                (len, Some(&self.out))
+            }
+        }
+    }
+
+    /// Builds the normal answer of `req` in `out`, or returns an exception code.
+    fn serve(&mut self, req: &Request) -> Result<(), u8> {
+        let me = self.map.slave_id;
+        match *req {
+            Request::ReadInput { start, count } => {
+                if count == 0 || count > MAX_READ_REGISTERS {
+                    return Err(EX_ILLEGAL_VALUE);
+                }
+                self.values.clear();
+                for a in start as u32..start as u32 + count as u32 {
+                    let i = self
+                        .map
+                        .sensors()
+                        .iter()
+                        .position(|s| s.register as u32 == a)
+                        .ok_or(EX_ILLEGAL_ADDRESS)?;
+                    self.values.push(self.sensors[i]);
+                }
+                encode_read_response(me, READ_INPUT, &self.values, &mut self.out);
+            }
+            Request::ReadHolding { start, count } => {
+                if count == 0 || count > MAX_READ_REGISTERS {
+                    return Err(EX_ILLEGAL_VALUE);
+                }
+                if start != self.map.valve.register || count != 1 {
+                    return Err(EX_ILLEGAL_ADDRESS);
+                }
+                encode_read_response(me, READ_HOLDING, &[self.valve_raw], &mut self.out);
+            }
+            Request::WriteSingle { address, value } => {
+                if address != self.map.valve.register {
+                    return Err(EX_ILLEGAL_ADDRESS);
+                }
+                self.valve_raw = value;
+                let (lo, hi) = self.plant.input_limits();
+                self.u[0] = self.map.valve.volts_of(value).clamp(lo, hi);
+                encode_write_response(me, address, value, &mut self.out);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What [`serve_pty`] reports while it runs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ServeEvent {
+    /// The pseudo-terminal is up: a master opens `path` (or the link).
+    Ready {
+        /// The slave device, e.g. `/dev/pts/3`.
+        path: PathBuf,
+    },
+    /// The first request was answered.
+    FirstRequest,
+}
+
+fn pty_err(what: &str) -> impl Fn(nix::Error) -> DaqError + '_ {
+    move |e| DaqError::Pty(format!("{what}: {e}"))
+}
+
+/// Removes the symlink at `link` when dropped.
+struct LinkGuard(Option<PathBuf>);
+
+impl Drop for LinkGuard {
+    fn drop(&mut self) {
+        if let Some(p) = &self.0 {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
+/// Serves `emu` on a new pseudo-terminal in real time until `stop` is set (module doc).
+/// With `link`, a symlink there points at the slave device (replaced if it exists, removed
+/// at the end).
+pub fn serve_pty(
+    mut emu: Emulator,
+    link: Option<&Path>,
+    stop: &AtomicBool,
+    events: &mut dyn FnMut(ServeEvent),
+) -> Result<EmulatorStats, DaqError> {
+    use nix::sys::termios::{cfmakeraw, tcgetattr, tcsetattr, SetArg};
+    let pty = nix::pty::openpty(None, None).map_err(pty_err("openpty"))?;
+    let mut t = tcgetattr(&pty.slave).map_err(pty_err("tcgetattr"))?;
+    cfmakeraw(&mut t);
+    tcsetattr(&pty.slave, SetArg::TCSANOW, &t).map_err(pty_err("tcsetattr"))?;
+    let path = nix::unistd::ttyname(&pty.slave).map_err(pty_err("ttyname"))?;
+    let _guard = match link {
+        Some(l) => {
+            if l.symlink_metadata().is_ok() {
+                std::fs::remove_file(l)
+                    .map_err(|e| DaqError::Pty(format!("cannot replace {}: {e}", l.display())))?;
+            }
+            std::os::unix::fs::symlink(&path, l).map_err(|e| {
+                DaqError::Pty(format!("cannot create the link {}: {e}", l.display()))
+            })?;
+            LinkGuard(Some(l.to_path_buf()))
+        }
+        None => LinkGuard(None),
+    };
+    // The emulator keeps the slave side open too: without it the master side reports a
+    // hang-up whenever no client has the device open, and poll() would spin.
+    let _slave = pty.slave;
+    let mut master = File::from(pty.master);
+    events(ServeEvent::Ready { path });
+
+    let period = Duration::from_secs_f64(emu.map.period_s);
+    let silence = Duration::from_millis(5);
+    let mut start = Instant::now();
+    let mut n: u64 = 0;
+    let mut buf: Vec<u8> = Vec::with_capacity(4096);
+    let mut rx = [0u8; 1024];
+    let mut last_rx = Instant::now();
+    let mut first = true;
+    let max_catch_up = (1.0 / emu.map.period_s).ceil() as u64;
+    while !stop.load(Ordering::Relaxed) {
+        // Periods due by now.
+        let due = (start.elapsed().as_secs_f64() / emu.map.period_s).floor() as u64;
+        if due > n + max_catch_up {
+            // More than a second behind (the process was stopped): restart the clock
+            // rather than race through the backlog.
+            start = Instant::now() - period.mul_f64(n as f64);
+        } else {
+            while n < due {
+                emu.tick()?;
+                n += 1;
+            }
+        }
+        let next = start + period.mul_f64((n + 1) as f64);
+        let wait = next.saturating_duration_since(Instant::now());
+        let wait_ms = (wait.as_micros().div_ceil(1000)).min(100) as u16;
+        let mut fds = [nix::poll::PollFd::new(
+            master.as_fd(),
+            nix::poll::PollFlags::POLLIN,
+        )];
+        match nix::poll::poll(&mut fds, nix::poll::PollTimeout::from(wait_ms)) {
+            Ok(_) => {}
+            Err(nix::errno::Errno::EINTR) => continue,
+            Err(e) => return Err(pty_err("poll")(e)),
+        }
+        let readable = fds[0]
+            .revents()
+            .is_some_and(|r| r.contains(nix::poll::PollFlags::POLLIN));
+        if !readable {
+            if !buf.is_empty() && last_rx.elapsed() > silence {
+                emu.stats.dropped_bytes += buf.len() as u64;
+                buf.clear();
+            }
+            continue;
+        }
+        let got = match master.read(&mut rx) {
+            Ok(k) => k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            // EIO: no process has the slave open (cannot happen while we hold it).
+            Err(e) => return Err(DaqError::Pty(format!("read: {e}"))),
+        };
+        if !buf.is_empty() && last_rx.elapsed() > silence {
+            emu.stats.dropped_bytes += buf.len() as u64;
+            buf.clear();
+        }
+        last_rx = Instant::now();
+        buf.extend_from_slice(&rx[..got]);
+        // Answer from registers that are up to date.
+        let due = (start.elapsed().as_secs_f64() / emu.map.period_s).floor() as u64;
+        while n < due.min(n + max_catch_up) {
+            emu.tick()?;
+            n += 1;
+        }
+        loop {
+            let (used, answer) = emu.handle(&buf);
+            if used == 0 {
+                break;
+            }
+            if let Some(a) = answer {
+                master
+                    .write_all(a)
+                    .map_err(|e| DaqError::Pty(format!("write: {e}")))?;
+                if first {
+                    first = false;
+                    events(ServeEvent::FirstRequest);
+                }
+            }
+            buf.drain(..used);
+        }
+    }
+    Ok(emu.stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::link::Link;
+    use super::super::modbus::{self, Request};
+    use super::super::DaqPlant;
+    use super::*;
+    use std::sync::{Arc, Mutex};
+
+    const EXAMPLE: &str = include_str!("../../../../scripts/daq/rig-map.toml");
+
+    fn map() -> RegisterMap {
+        RegisterMap::parse("rig-map.toml", EXAMPLE).unwrap()
+    }
+
+    fn emulator() -> Emulator {
+        Emulator::new(hydrac_plant::preset("rig").unwrap(), map()).unwrap()
+    }
+
+    /// What a test link does to the bytes of each answer.
+    #[derive(Clone, Copy, PartialEq)]
+    enum Mischief {
+        None,
+        /// Flip a bit of the n-th answer.
+        CorruptAnswer(u64),
+        /// Stay silent from the n-th request on.
+        SilentFrom(u64),
+    }
+
+    /// An in-memory link to an [`Emulator`]; each request is answered at once and the
+    /// emulator advances `ticks_per_request` periods per write (the master's real-time
+    /// waits are real, the plant's time is whatever the test wants).
+    struct EmuLink {
+        emu: Arc<Mutex<Emulator>>,
+        pending: Vec<u8>,
+        requests: u64,
+        mischief: Mischief,
+        writes: Arc<Mutex<Vec<u16>>>,
+    }
+
+    impl Link for EmuLink {
+        fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+            self.requests += 1;
+            if let Mischief::SilentFrom(n) = self.mischief {
+                if self.requests >= n {
+                    return Ok(());
+                }
+            }
+            if let modbus::Parsed::Request {
+                req: Request::WriteSingle { value, .. },
+                ..
+            } = modbus::parse_request(bytes)
+            {
+                self.writes.lock().unwrap().push(value);
+            }
+            let mut emu = self.emu.lock().unwrap();
+            emu.tick().unwrap();
+            let (_, a) = emu.handle(bytes);
+            if let Some(a) = a {
+                self.pending.extend_from_slice(a);
+            }
+            if self.mischief == Mischief::CorruptAnswer(self.requests) {
+                let k = self.pending.len() - 3;
+                self.pending[k] ^= 0x10;
+            }
+            Ok(())
+        }
+        fn recv(&mut self, buf: &mut [u8], timeout: Duration) -> std::io::Result<usize> {
+            if self.pending.is_empty() {
+                std::thread::sleep(timeout);
+                return Ok(0);
+            }
+            let n = buf.len().min(self.pending.len());
+            buf[..n].copy_from_slice(&self.pending[..n]);
+            self.pending.drain(..n);
+            Ok(n)
+        }
+        fn discard_input(&mut self) -> std::io::Result<()> {
+            self.pending.clear();
+            Ok(())
+        }
+    }
+
+    fn plant_on(mischief: Mischief) -> (DaqPlant<EmuLink>, Arc<Mutex<Vec<u16>>>) {
+        plant_with(mischief, map())
+    }
+
+    fn plant_with(
+        mischief: Mischief,
+        mut m: RegisterMap,
+    ) -> (DaqPlant<EmuLink>, Arc<Mutex<Vec<u16>>>) {
+        let writes = Arc::new(Mutex::new(Vec::new()));
+        let link = EmuLink {
+            emu: Arc::new(Mutex::new(emulator())),
+            pending: Vec::new(),
+            requests: 0,
+            mischief,
+            writes: writes.clone(),
+        };
+        m.timeout_ms = 20;
+        (DaqPlant::connect(m, link, 0.002).unwrap(), writes)
+    }
+
+    #[test]
+    fn emulator_answers_from_its_registers_and_refuses_unmapped_ones() {
+        let mut e = emulator();
+        let m = map();
+        let mut out = [0u16; 5];
+        let req = Request::ReadInput { start: 0, count: 5 };
+        let (used, a) = e.handle(&req.encode(1));
+        assert_eq!(used, 8);
+        modbus::parse_response(&req, 1, a.unwrap(), &mut out).unwrap();
+        // The rig preset starts at x = 0.15 m with the supply at 7 MPa.
+        assert!((m.position.si_of(out[0]) - 0.15).abs() <= m.position.scale);
+        assert!((m.p_s.si_of(out[2]) - 7.0e6).abs() <= m.p_s.scale);
+        // Register 5 is no sensor: exception 02.
+        let req = Request::ReadInput { start: 3, count: 3 };
+        let (_, a) = e.handle(&req.encode(1));
+        assert!(matches!(
+            modbus::parse_response(&req, 1, a.unwrap(), &mut out),
+            Err(modbus::FrameError::Exception { code: 2, .. })
+        ));
+        // Another slave's request gets no answer.
+        let (used, a) = e.handle(&req.encode(9));
+        assert_eq!((used, a.is_none()), (8, true));
+        // A write sets the command (saturated to the rig's ±1.8 V).
+        let req = Request::WriteSingle {
+            address: 0,
+            value: m.valve.raw_of(1.0),
+        };
+        let (_, a) = e.handle(&req.encode(1));
+        assert!(a.is_some());
+        assert!((e.command_v() - 1.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn daq_plant_closes_a_loop_on_the_emulator() {
+        let (mut p, writes) = plant_on(Mischief::None);
+        let mut y = [0.0; 6];
+        p.measure(&mut y);
+        let x0 = y[0];
+        // 1 V extends the piston (DC gain ~0.33 m/s per volt beyond the dead-band).
+        for _ in 0..20 {
+            p.advance(&[1.0], 0.002).unwrap();
+        }
+        p.measure(&mut y);
+        assert!(y[0] > x0 + 1e-3, "x {x0} -> {}", y[0]);
+        assert!(y[1] > 0.0, "v = {}", y[1]);
+        assert_eq!(p.stats().samples.load(Ordering::Relaxed), 20);
+        // A physical rig refuses parameter changes, naming the parameter.
+        let e = p.set_param("load_kg", 10.0).unwrap_err().to_string();
+        assert!(e.contains("load_kg") && e.contains("physical"), "{e}");
+        let null = map().valve.null_bits();
+        drop(p);
+        let w = writes.lock().unwrap();
+        assert_eq!(w.first(), Some(&null), "connect writes the null first");
+        assert_eq!(w.last(), Some(&null), "drop writes the null last");
+    }
+
+    #[test]
+    fn a_silent_daq_is_a_timeout_fault_and_the_null_is_tried() {
+        let (mut p, writes) = plant_on(Mischief::SilentFrom(6));
+        let mut err = None;
+        for _ in 0..10 {
+            if let Err(e) = p.advance(&[0.5], 0.002) {
+                err = Some(e.to_string());
+                break;
+            }
+        }
+        let e = err.expect("no fault");
+        assert!(e.contains("within the 20 ms timeout"), "{e}");
+        assert!(e.contains("nothing arrived"), "{e}");
+        assert_eq!(p.stats().samples.load(Ordering::Relaxed), 1);
+        drop(p);
+        // The link swallowed the null (silent), but it was sent: nothing after the fault
+        // was a non-null command.
+        assert_eq!(writes.lock().unwrap().len(), 3); // null at connect, two 0.5 V commands
+    }
+
+    #[test]
+    fn a_corrupt_answer_is_a_crc_fault_and_the_valve_is_nulled() {
+        // Requests 1-2 are the null and the read at connect, 3-4 the first sample, 5-6
+        // the second: its read's answer is corrupted.
+        let (mut p, writes) = plant_on(Mischief::CorruptAnswer(6));
+        p.advance(&[0.5], 0.002).unwrap();
+        let e = p.advance(&[0.5], 0.002).unwrap_err().to_string();
+        assert!(e.contains("bad CRC"), "{e}");
+        assert!(e.contains("read of the sensors"), "{e}");
+        let null = map().valve.null_bits();
+        assert_eq!(writes.lock().unwrap().last(), Some(&null));
+        assert_eq!(p.stats().nulls_written.load(Ordering::Relaxed), 1);
+    }
+
+    #[test]
+    fn an_out_of_range_reading_is_a_fault() {
+        // The piston starts at 0.15 m; a map whose position range ends at 0.151 m sees
+        // the extending piston leave it (as a broken transducer wire would).
+        let mut m = map();
+        m.position.max = 0.151;
+        let (mut p, _) = plant_with(Mischief::None, m);
+        let mut err = None;
+        for _ in 0..200 {
+            if let Err(e) = p.advance(&[1.8], 0.002) {
+                err = Some(e.to_string());
+                break;
+            }
+        }
+        let e = err.expect("no fault");
+        assert!(e.contains("position reading") && e.contains("0.151"), "{e}");
+    }
+
+    #[test]
+    fn a_sample_time_below_the_daq_period_is_refused() {
+        let link = EmuLink {
+            emu: Arc::new(Mutex::new(emulator())),
+            pending: Vec::new(),
+            requests: 0,
+            mischief: Mischief::None,
+            writes: Arc::new(Mutex::new(Vec::new())),
+        };
+        let e = DaqPlant::connect(map(), link, 0.0005).err().unwrap();
+        assert!(e.to_string().contains("period_s = 0.001"), "{e}");
+    }
+}

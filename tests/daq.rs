@@ -1,0 +1,409 @@
+//! End-to-end tests of the serial DAQ path: `hydrac rig serve` emulates the rig's DAQ on a
+//! pseudo-terminal and `hydrac run --daq` closes the loop through it, over the real
+//! serial code (serialport, Modbus RTU, the register map). Also the refusals that need no
+//! port: bad maps, non-rig scenarios, plant changes in events.
+//!
+//! Runs are real time (2 s of scenario takes 2 s). The maps used here have generous
+//! timeouts and deadline limits so that a loaded CI machine passes; timing quality is a
+//! benchmark matter, not a test.
+
+use std::io::{BufRead as _, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+
+use hydrac::runlog::read_json_messages;
+
+fn hydrac() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hydrac"))
+}
+
+fn repo(p: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p)
+}
+
+const SCRIPT: &str = "scripts/daq/rig-gpc-step.rhai";
+
+/// The example map with a 1 s timeout and a 1000-sample deadline budget (CI is loaded).
+fn lenient_map(dir: &Path) -> PathBuf {
+    let src = std::fs::read_to_string(repo("scripts/daq/rig-map.toml")).unwrap();
+    let src = src
+        .replace("timeout_ms = 50", "timeout_ms = 1000")
+        .replace("max_missed_deadlines = 10", "max_missed_deadlines = 1000");
+    assert!(src.contains("timeout_ms = 1000") && src.contains("max_missed_deadlines = 1000"));
+    let p = dir.join("map.toml");
+    std::fs::write(&p, src).unwrap();
+    p
+}
+
+/// A running `hydrac rig serve`; killed when dropped.
+struct Server {
+    child: Child,
+    device: String,
+    stderr: mpsc::Receiver<String>,
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn serve(map: &Path, link: &Path) -> Server {
+    let mut child = hydrac()
+        .args(["rig", "serve", "--map"])
+        .arg(map)
+        .arg("--link")
+        .arg(link)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (tx, rx) = mpsc::channel();
+    let out = child.stdout.take().unwrap();
+    std::thread::spawn(move || {
+        let mut l = String::new();
+        let _ = BufReader::new(out).read_line(&mut l);
+        let _ = tx.send(l.trim().to_string());
+    });
+    let (etx, stderr) = mpsc::channel();
+    let err = child.stderr.take().unwrap();
+    std::thread::spawn(move || {
+        for l in BufReader::new(err).lines().map_while(Result::ok) {
+            if etx.send(l).is_err() {
+                break;
+            }
+        }
+    });
+    let device = rx
+        .recv_timeout(Duration::from_secs(60))
+        .expect("hydrac rig serve printed no device");
+    let mut s = Server {
+        child,
+        device,
+        stderr,
+    };
+    assert!(s.device.starts_with("/dev/"), "device: {:?}", s.device);
+    assert_eq!(
+        std::fs::read_link(link).unwrap(),
+        PathBuf::from(&s.device),
+        "the link points at the device"
+    );
+    assert!(s.child.try_wait().unwrap().is_none(), "the server exited");
+    s
+}
+
+fn wait_for_line(s: &Server, needle: &str) {
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < Duration::from_secs(120) {
+        if let Ok(l) = s.stderr.recv_timeout(Duration::from_millis(100)) {
+            if l.contains(needle) {
+                return;
+            }
+        }
+    }
+    panic!("the server never said `{needle}`");
+}
+
+fn summary(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+/// The measured x of every /loop/x message, with the set-point of the last one.
+fn x_series(log: &Path) -> (Vec<f64>, f64) {
+    let msgs = read_json_messages(log).unwrap();
+    let xs: Vec<&serde_json::Value> = msgs
+        .iter()
+        .filter(|m| m.topic == "/loop/x")
+        .map(|m| &m.data)
+        .collect();
+    let sp = xs.last().unwrap()["setpoint"].as_f64().unwrap();
+    (
+        xs.iter().map(|d| d["measured"].as_f64().unwrap()).collect(),
+        sp,
+    )
+}
+
+#[test]
+fn rig_gpc_step_runs_over_the_emulated_daq() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = lenient_map(dir.path());
+    let link = dir.path().join("daq");
+    let server = serve(&map, &link);
+
+    let out = dir.path().join("out");
+    let o = hydrac()
+        .arg("run")
+        .arg(repo(SCRIPT))
+        .arg("--daq")
+        .arg(&link)
+        .arg("--map")
+        .arg(&map)
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--no-plots"])
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "hydrac run --daq failed:\n{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let log = out.join("run.mcap");
+    let msgs = read_json_messages(&log).unwrap();
+    let count = |t: &str| msgs.iter().filter(|m| m.topic == t).count();
+    // 2 s at T = 10 ms, every sample logged, the same topics as a simulated run.
+    for t in ["/loop/x", "/actuator", "/plant", "/estimator/x", "/timing"] {
+        assert_eq!(count(t), 200, "{t}");
+    }
+    let plant = &msgs.iter().find(|m| m.topic == "/plant").unwrap().data;
+    for s in ["x", "v", "f", "p_s", "p_i", "p_o"] {
+        assert!(plant[s].is_f64(), "/plant.{s}: {plant}");
+    }
+    // The emulator's supply pressure, through a 250 Pa/count register.
+    assert!(
+        (plant["p_s"].as_f64().unwrap() - 7.0e6).abs() <= 125.0,
+        "{plant}"
+    );
+
+    // The position moved from 0.15 m to the 0.17 m set-point: at the end it is within
+    // 2 mm of it (measured on an idle machine: 0.43 mm; the simulated run: 0.35 mm).
+    let (x, sp) = x_series(&log);
+    assert!((sp - 0.17).abs() < 1e-12, "set-point {sp}");
+    assert!((x[0] - 0.15).abs() < 1e-4, "x(0) = {}", x[0]);
+    let end = *x.last().unwrap();
+    assert!((end - sp).abs() < 2e-3, "x(2 s) = {end}, set-point {sp}");
+    // It went past the set-point on the way, as the simulated run does (peak 0.1869 m).
+    // No sample-by-sample comparison with the simulation: under load, late ticks let the
+    // emulated rig run on (measured: 0.84 mm apart at worst on an idle machine, 11 mm with
+    // the tests of this file running side by side).
+    let peak = x.iter().copied().fold(f64::MIN, f64::max);
+    assert!(peak > sp, "peak {peak}");
+
+    let sum = summary(&out);
+    assert_eq!(sum["end"]["status"], "completed");
+    assert_eq!(sum["daq"]["samples"], 200);
+    assert!(sum["daq"]["port"].as_str().unwrap().ends_with("daq"));
+    drop(server);
+}
+
+#[test]
+fn killing_the_emulator_mid_run_is_a_timeout_fault_with_the_valve_nulled() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = lenient_map(dir.path());
+    let link = dir.path().join("daq");
+    let mut server = serve(&map, &link);
+
+    let out = dir.path().join("out");
+    let run = hydrac()
+        .arg("run")
+        .arg(repo(SCRIPT))
+        .args(["--set", "duration_s=60"])
+        .arg("--daq")
+        .arg(&link)
+        .arg("--map")
+        .arg(&map)
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--no-plots"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The run connects (writes the null, reads once) before its loop starts.
+    wait_for_line(&server, "first request answered");
+    std::thread::sleep(Duration::from_millis(800));
+    server.child.kill().unwrap();
+    server.child.wait().unwrap();
+    let o = run.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("no answer from the DAQ") && err.contains("within the 1000 ms timeout"),
+        "{err}"
+    );
+    assert!(err.contains("complete up to the fault"), "{err}");
+
+    let sum = summary(&out);
+    assert_eq!(sum["end"]["status"], "fault");
+    let msg = sum["end"]["message"].as_str().unwrap();
+    assert!(
+        msg.starts_with("plant: DAQ: no answer from the DAQ"),
+        "{msg}"
+    );
+    assert!(msg.contains("timeout"), "{msg}");
+    assert!(sum["end"]["t_s"].as_f64().unwrap() < 59.0);
+
+    // The log is readable and its last command is the null.
+    let msgs = read_json_messages(&out.join("run.mcap")).unwrap();
+    let last = msgs
+        .iter()
+        .rev()
+        .find(|m| m.topic == "/actuator")
+        .expect("an /actuator message");
+    assert_eq!(last.data["u"], serde_json::json!([0.0]));
+    let n = msgs.iter().filter(|m| m.topic == "/loop/x").count();
+    assert!(n >= 2, "{n} samples before the fault");
+}
+
+#[test]
+fn a_frozen_emulator_is_a_timeout_fault_with_nothing_arrived() {
+    // A DAQ that stops answering with its line intact (SIGSTOP) is a genuine timeout.
+    let dir = tempfile::tempdir().unwrap();
+    let map = lenient_map(dir.path());
+    let link = dir.path().join("daq");
+    let server = serve(&map, &link);
+    let out = dir.path().join("out");
+    let run = hydrac()
+        .arg("run")
+        .arg(repo(SCRIPT))
+        .args(["--set", "duration_s=60"])
+        .arg("--daq")
+        .arg(&link)
+        .arg("--map")
+        .arg(&map)
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--no-plots"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for_line(&server, "first request answered");
+    std::thread::sleep(Duration::from_millis(500));
+    let pid = server.child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-STOP", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let o = run.wait_with_output().unwrap();
+    let _ = Command::new("kill").args(["-CONT", &pid]).status();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("no answer from the DAQ")
+            && err.contains("within the 1000 ms timeout (nothing arrived)"),
+        "{err}"
+    );
+    let msgs = read_json_messages(&out.join("run.mcap")).unwrap();
+    let last = msgs.iter().rev().find(|m| m.topic == "/actuator").unwrap();
+    assert_eq!(last.data["u"], serde_json::json!([0.0]));
+    drop(server);
+}
+
+#[test]
+fn a_bad_map_is_refused_naming_the_file_line_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = std::fs::read_to_string(repo("scripts/daq/rig-map.toml")).unwrap();
+    let bad = src.replace("null_raw = 32768", "null_raw = 70000");
+    let line = bad.lines().position(|l| l.starts_with("null_raw")).unwrap() + 1;
+    let p = dir.path().join("bad.toml");
+    std::fs::write(&p, &bad).unwrap();
+    let want = format!("bad.toml:{line}: field `valve.null_raw`: 70000 is outside the u16 range");
+    // Both commands read the map before they touch a port.
+    let o = hydrac()
+        .arg("run")
+        .arg(repo(SCRIPT))
+        .args(["--daq", "/nonexistent/port", "--map"])
+        .arg(&p)
+        .args(["--out"])
+        .arg(dir.path().join("out"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains(&want), "{err}");
+    let o = hydrac()
+        .args(["rig", "serve", "--map"])
+        .arg(&p)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains(&want), "{err}");
+    // --daq without --map is a usage error.
+    let o = hydrac()
+        .arg("run")
+        .arg(repo(SCRIPT))
+        .args(["--daq", "/dev/null"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--map"));
+}
+
+#[test]
+fn the_daq_refuses_simulation_only_scenarios_before_touching_the_port() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = repo("scripts/daq/rig-map.toml");
+    let cases = [
+        (
+            "let a = plant(\"arm\");\nduration(0.1);\nloop_siso(\"theta2\", gpc(#{}), -60.0, #{input: \"u2\"});\n",
+            "exists only in simulation",
+        ),
+        (
+            "let r = plant(\"rig\");\nsample_time(0.01);\nduration(0.5);\nloop_siso(\"x\", gpc(#{}), 0.15);\nat(0.2, set_plant(\"load_kg\", 80.0));\n",
+            "changes the plant parameter `load_kg`",
+        ),
+    ];
+    for (src, needle) in cases {
+        let s = dir.path().join("s.rhai");
+        std::fs::write(&s, src).unwrap();
+        let o = hydrac()
+            .arg("run")
+            .arg(&s)
+            .args(["--daq", "/nonexistent/port", "--map"])
+            .arg(&map)
+            .arg("--out")
+            .arg(dir.path().join("out"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success());
+        assert!(err.contains(needle), "{err}");
+    }
+    // The rig script passes those checks; then the missing port is refused by name.
+    let o = hydrac()
+        .arg("run")
+        .arg(repo(SCRIPT))
+        .args(["--daq", "/nonexistent/port", "--map"])
+        .arg(&map)
+        .arg("--out")
+        .arg(dir.path().join("out2"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("cannot open the DAQ port /nonexistent/port"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_rig_script_reaches_its_set_point_in_simulation() {
+    // The same script without --daq: the reference the DAQ run is compared with.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = hydrac()
+        .arg("run")
+        .arg(repo(SCRIPT))
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--no-plots"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (x, sp) = x_series(&out.join("run.mcap"));
+    assert_eq!(x.len(), 200);
+    // The step overshoots while the model adapts (to 0.1869 m), then the integrating
+    // action through the dead-band brings it back: 0.35 mm from the set-point at 2 s.
+    let peak = x.iter().copied().fold(f64::MIN, f64::max);
+    assert!((0.18..0.19).contains(&peak), "peak {peak}");
+    let end = *x.last().unwrap();
+    assert!((end - sp).abs() < 1e-3, "x(2 s) = {end}, set-point {sp}");
+}
