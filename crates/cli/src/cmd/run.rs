@@ -420,7 +420,7 @@ fn attach_daq(
                 .collect();
             if !changed.is_empty() {
                 eprintln!(
-                    "warning: the script sets {} on the simulated rig; on the DAQ the physical rig is as it is",
+                    "warning: the script sets {} on the simulated rig; the DAQ ignores it and drives the physical rig as it is",
                     changed.join(", ")
                 );
             }
