@@ -64,7 +64,7 @@ impl Default for ModelConfig {
     }
 }
 
-/// Limits for constrained GPC. Every field is optional; `None` means unbounded.
+/// Limits for constrained GPC. Every limit is optional; `None` means unbounded.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct GpcConstraints {
@@ -78,6 +78,23 @@ pub struct GpcConstraints {
     pub y_min: Option<f64>,
     /// Upper limit of the predicted output over N1..N2.
     pub y_max: Option<f64>,
+    /// Beyond the thesis: the predicted output must not pass the set-point. Each predicted
+    /// sample t+j (N1 ≤ j ≤ N2) is bounded by the set-point w(t+j) on the side the
+    /// set-point was last approached from: ŷ(t+j) ≤ w(t+j) + margin if the most recent
+    /// change of the set-point at or before t+j was upward, ŷ(t+j) ≥ w(t+j) − margin if it
+    /// was downward, no bound before the first change. The rows predict with the
+    /// increment actually applied (λr·Δu), and a row that no command within the
+    /// saturation can meet is left out (the past has already decided it). `false` = off.
+    pub y_no_overshoot: bool,
+    /// Tolerance of the no-overshoot bound, in the loop's output units (≥ 0): room for
+    /// sensor noise, so that a noisy sample at rest is not a violation.
+    pub y_no_overshoot_margin: f64,
+    /// The last predicted sample t+j the no-overshoot bound covers (N1 ≤ j ≤ this);
+    /// `None` = N2. A shorter constraint horizon than the cost's: with Nu = 1 the
+    /// prediction holds the command constant, so on an integrating joint every held
+    /// command's prediction passes the set-point eventually, and a bound out to a long N2
+    /// only slows the approach (see docs/thesis-report.md, best-fig4-10).
+    pub y_no_overshoot_n2: Option<usize>,
 }
 
 /// SISO adaptive GPC (3.1.1). Default = the thesis' link-2 position tuning (4-8):

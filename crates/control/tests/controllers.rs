@@ -166,6 +166,7 @@ fn constrained_equals_unconstrained_when_limits_inactive() {
         du_max: Some(10.0),
         y_min: Some(-100.0),
         y_max: Some(100.0),
+        ..GpcConstraints::default()
     };
     for nu in [1, 3] {
         let mut a = fixed_47(None, nu);
@@ -197,6 +198,7 @@ fn constrained_nu1_equals_clipped_scalar_optimum() {
         du_max: Some(0.0015),
         y_min: None,
         y_max: None,
+        ..GpcConstraints::default()
     };
     let mut con = fixed_47(Some(lim), 1);
     let mut pl = ArxPlant::new(&A47, &[B47.to_vec()], 0.0, 0.0, 0);
@@ -231,6 +233,85 @@ fn constrained_nu1_equals_clipped_scalar_optimum() {
     assert_eq!(con.qp_solves(), active);
 }
 
+/// Worst passing of the set-point, over the samples after the first set-point change: on
+/// the far side of the last change, in output units (0 = never passed).
+fn worst_pass(ys: &[f64], ws: &[f64]) -> f64 {
+    let mut dir = 0.0;
+    let mut worst: f64 = 0.0;
+    for t in 1..ys.len() {
+        if ws[t] > ws[t - 1] {
+            dir = 1.0;
+        } else if ws[t] < ws[t - 1] {
+            dir = -1.0;
+        }
+        worst = worst.max(dir * (ys[t] - ws[t]));
+    }
+    worst
+}
+
+#[test]
+fn no_overshoot_bound_keeps_the_exact_model_loop_on_its_side_of_the_set_point() {
+    // Plant = model (4-7), fixed: ŷ(t+1) is then exact, so the bound on the command sent
+    // must hold on the plant itself. λc = 10 overshoots unconstrained (so the test can
+    // fail); with the bound it may not pass the set-point at all (Nu = 1, closed form, to
+    // 1e-12 of the 0.5 step) or by more than clarabel's tolerance (Nu = 3, QP path), and
+    // it still reaches the set-point within the half period (to 0.1 % of the step).
+    for (nu, tol) in [(1usize, 1e-12), (3, 1e-8)] {
+        let run = |c: Option<GpcConstraints>| {
+            let mut g = GpcSiso::new(GpcConfig {
+                nu,
+                lambda_c: 10.0,
+                constraints: c,
+                model: ModelConfig {
+                    theta0: Some(vec![A47[0], A47[1], A47[2], B47[0], B47[1], B47[2], 0.0]),
+                    adapt: false,
+                    ..ModelConfig::default()
+                },
+                ..GpcConfig::default()
+            })
+            .unwrap();
+            let mut pl = ArxPlant::new(&A47, &[B47.to_vec()], 0.0, 0.0, 0);
+            g.start(&[0.0], &[0.0]);
+            let mut u = [0.0];
+            let (mut ys, mut ws) = (Vec::new(), Vec::new());
+            for t in 0..1500 {
+                let w = square_wave(t, 40, 0.5);
+                ys.push(pl.y());
+                ws.push(square_wave(t, 1, 0.5)[0]);
+                g.step(&[pl.y()], &w, &mut u);
+                pl.advance(&u);
+            }
+            // The window gives w(t+1); the set-point in force at t is the previous one.
+            ws.rotate_right(1);
+            ws[0] = ws[1];
+            // At the end of the last full half period, before the preview of the next
+            // change (N2 = 40 samples ahead) moves the output.
+            let settled = (ys[1459] - ws[1459]).abs();
+            (worst_pass(&ys, &ws), settled, g.qp_solves())
+        };
+        let (free, _, _) = run(None);
+        assert!(
+            free > 0.01,
+            "Nu = {nu}: unconstrained passes by only {free}"
+        );
+        // A constraint horizon of 15 samples: out to N2 = 40 the bound holds every command
+        // back on this integrating model (the prediction holds u constant), so the output
+        // would not reach the set-point within the half period.
+        let bound = GpcConstraints {
+            y_no_overshoot: true,
+            y_no_overshoot_n2: Some(15),
+            ..GpcConstraints::default()
+        };
+        let (pass, settled, solves) = run(Some(bound));
+        assert!(pass <= tol, "Nu = {nu}: passed the set-point by {pass}");
+        assert!(settled < 1e-3, "Nu = {nu}: offset {settled}");
+        assert!(
+            solves > 20,
+            "Nu = {nu}: the bound acted only {solves} times"
+        );
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
     #[test]
@@ -247,6 +328,7 @@ proptest! {
             du_max: Some(dumax),
             y_min: ymax_margin.map(|m| -m * amp),
             y_max: ymax_margin.map(|m| m * amp),
+            ..GpcConstraints::default()
         };
         let mut c = fixed_47(Some(lim), nu);
         let mut pl = ArxPlant::new(&A47, &[B47.to_vec()], 0.0, 0.0, 0);

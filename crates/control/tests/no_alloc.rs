@@ -57,7 +57,19 @@ fn controllers_allocate_nothing_per_step() {
         ..hydrac_control::MimoGpcConfig::default()
     })
     .unwrap();
+    // The no-overshoot bound with Nu = 1 (the closed-form constrained path).
+    let no_overshoot = GpcSiso::new(GpcConfig {
+        constraints: Some(hydrac_control::GpcConstraints {
+            y_no_overshoot: true,
+            y_no_overshoot_n2: Some(15),
+            ..hydrac_control::GpcConstraints::default()
+        }),
+        u_limits: Some([-0.005, 0.005]),
+        ..GpcConfig::default()
+    })
+    .unwrap();
     let cases: Vec<(&str, Box<dyn Controller>)> = vec![
+        ("gpc_siso_no_overshoot", Box::new(no_overshoot)),
         ("gpc_siso_n2_60", Box::new(gpc_siso_n2_60())),
         ("gpc_siso_nu3_tfilter_rls", Box::new(nu3)),
         ("gpc_siso_tfilter_estimation", Box::new(tfilter_est)),

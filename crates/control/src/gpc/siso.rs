@@ -5,7 +5,7 @@
 use super::design::ChannelDesign;
 use super::feed;
 use super::law::{cholesky_solve, normal_equations, ChannelHorizon};
-use super::qp::{self, Limits};
+use super::qp::{self, Limits, Moving, NoOvershoot};
 use crate::config::{
     check_forgetting, check_horizons, check_limits, check_nonneg, invalid, GpcConfig,
     GpcConstraints,
@@ -19,7 +19,9 @@ use crate::{Controller, ModelView, Result, StepStatus};
 /// is loaded into the design and (3-4) is solved for j = 1..N2, giving the step response
 /// g and the free response f; (3) Δu = (GᵀG + λc I)⁻¹Gᵀ(w − f), eq. (3-8) (a scalar
 /// division when Nu = 1); (4) u(t) = u(t−1) + λr·Δu(t), eq. (3-9) with the relaxing
-/// factor; (5) constraints, if configured and broken, re-solve (4) as a QP.
+/// factor; (5) constraints, if configured and broken, re-solve (4) as a QP (in closed form
+/// when Nu = 1; see [`super::qp`], which also describes the no-overshoot bound
+/// `y_no_overshoot`).
 ///
 /// Degenerate model: the last command is held and [`StepStatus::Held`] returned (the
 /// estimator keeps running, so the model can recover) only when the law is undefined:
@@ -54,6 +56,8 @@ pub struct GpcSiso {
     hfac: Vec<f64>,
     rfac: Vec<f64>,
     qp_solves: u64,
+    /// The memory of the no-overshoot bound (used only with `y_no_overshoot`).
+    no_overshoot: NoOvershoot,
 }
 
 impl std::fmt::Debug for GpcSiso {
@@ -89,6 +93,21 @@ pub(crate) fn check_constraints(name: &str, c: &GpcConstraints) -> Result<()> {
             return Err(invalid(&format!("{name}.du_max"), d, "du_max > 0"));
         }
     }
+    let m = c.y_no_overshoot_margin;
+    if !(m.is_finite() && m >= 0.0) {
+        return Err(invalid(
+            &format!("{name}.y_no_overshoot_margin"),
+            m,
+            "a finite margin >= 0",
+        ));
+    }
+    if c.y_no_overshoot_n2 == Some(0) {
+        return Err(invalid(
+            &format!("{name}.y_no_overshoot_n2"),
+            0,
+            "a constraint horizon >= 1 (or absent: N2)",
+        ));
+    }
     Ok(())
 }
 
@@ -120,6 +139,7 @@ impl GpcSiso {
             &cfg.t_filter,
         );
         let nu = cfg.nu;
+        let n2 = cfg.n2;
         Ok(Self {
             horizon: [ChannelHorizon {
                 n1: cfg.n1,
@@ -136,6 +156,7 @@ impl GpcSiso {
             hfac: vec![0.0; nu * nu],
             rfac: vec![0.0; nu],
             qp_solves: 0,
+            no_overshoot: NoOvershoot::new(n2),
         })
     }
 
@@ -164,7 +185,7 @@ impl GpcSiso {
         self.last_du_free
     }
 
-    /// How many steps needed the constrained QP.
+    /// How many steps a limit moved the plan (Nu = 1) or needed the constrained QP.
     pub fn qp_solves(&self) -> u64 {
         self.qp_solves
     }
@@ -249,6 +270,7 @@ impl GpcSiso {
         self.rbuf = vec![0.0; nu];
         self.hfac = vec![0.0; nu * nu];
         self.rfac = vec![0.0; nu];
+        self.no_overshoot.resize(n2);
         Ok(())
     }
 }
@@ -300,10 +322,16 @@ impl Controller for GpcSiso {
         feed::start(&mut self.design, &mut self.model, filtered, y0, &[u0]);
         self.u_prev = u0;
         self.last_du = 0.0;
+        self.no_overshoot.reset();
     }
 
     fn step(&mut self, y: &[f64], w: &[f64], u: &mut [f64]) -> StepStatus {
         let yt = y[0];
+        let no_overshoot = self.cfg.constraints.is_some_and(|c| c.y_no_overshoot);
+        if no_overshoot {
+            // Every sample, held or not: the bound must see each set-point change.
+            self.no_overshoot.update(&w[..self.cfg.n2]);
+        }
         if !yt.is_finite() {
             // Keep the histories aligned with a repeated output; do not feed the estimator.
             let last = self.design.last_output();
@@ -340,46 +368,58 @@ impl Controller for GpcSiso {
         self.last_du_free = du;
         if let Some(c) = self.cfg.constraints {
             let nu = self.cfg.nu;
-            let plan: &[f64] = if nu == 1 {
-                std::slice::from_ref(&du)
+            let moving = no_overshoot.then_some(Moving {
+                bound: &self.no_overshoot,
+                w,
+                margin: c.y_no_overshoot_margin,
+                lambda_r: self.cfg.lambda_r,
+                n2: c.y_no_overshoot_n2.unwrap_or(self.cfg.n2),
+            });
+            if nu == 1 {
+                let plan = qp::solve_scalar(
+                    &self.design,
+                    self.horizon[0],
+                    du,
+                    self.u_prev,
+                    &c,
+                    self.cfg.u_limits,
+                    moving,
+                );
+                if plan.active {
+                    self.qp_solves += 1;
+                }
+                du = plan.du;
             } else {
-                &self.rfac
-            };
-            let needs_qp = qp::violates(
-                std::slice::from_ref(&self.design),
-                &self.horizon,
-                nu,
-                &[self.u_prev],
-                plan,
-                &Limits { u: &[c], y: &[c] },
-            );
-            if needs_qp {
-                self.qp_solves += 1;
-                let lim = Limits { u: &[c], y: &[c] };
-                let sol = qp::solve_constrained(
+                let lim = Limits {
+                    u: &[c],
+                    y: &[c],
+                    moving,
+                };
+                let needs_qp = qp::violates(
                     std::slice::from_ref(&self.design),
                     &self.horizon,
                     nu,
                     &[self.u_prev],
-                    &self.hbuf,
-                    &self.rbuf,
+                    &self.rfac,
                     &lim,
-                    true,
-                )
-                .or_else(|| {
-                    qp::solve_constrained(
-                        std::slice::from_ref(&self.design),
-                        &self.horizon,
-                        nu,
-                        &[self.u_prev],
-                        &self.hbuf,
-                        &self.rbuf,
-                        &lim,
-                        false,
-                    )
-                });
-                if let Some(x) = sol {
-                    du = x[0];
+                );
+                if needs_qp {
+                    self.qp_solves += 1;
+                    let solve = |with_y| {
+                        qp::solve_constrained(
+                            std::slice::from_ref(&self.design),
+                            &self.horizon,
+                            nu,
+                            &[self.u_prev],
+                            &self.hbuf,
+                            &self.rbuf,
+                            &lim,
+                            with_y,
+                        )
+                    };
+                    if let Some(x) = solve(true).or_else(|| solve(false)) {
+                        du = x[0];
+                    }
                 }
             }
         }
