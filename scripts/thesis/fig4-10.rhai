@@ -51,8 +51,20 @@ if dcap > 0.0 { model.d_cap = [dcap, dcap, dcap, dcap, dcap, dcap, dcap]; }
 // any step; with the soft line the estimate became unstable at rest). 0 = no gate.
 let gate_band = param("gate_band", 0.00002);
 let gate = if gate_band > 0.0 { gate_band } else { () };
-let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], gate_band: gate, channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
-    lambda_r: lambda_r, t_filter: tf, model: model}]});
+// Beyond the thesis: `--set no_overshoot=1`, the no-overshoot constraint (as fig4-9.rhai).
+let no_overshoot = param("no_overshoot", 0) != 0;
+let margin = param("no_overshoot_margin_deg", 0.0) * PI() / 180.0;
+// The constraint horizon: the bound covers t+1 .. t+no_overshoot_n2 (0 = up to N2).
+let nc = param("no_overshoot_n2", 0);
+let nc = if nc > 0 { nc } else { () };
+let law = if no_overshoot {
+    gpc(#{n1: n1, n2: n2, nu: nu, lambda_c: lambda_c, lambda_r: lambda_r, t_filter: tf,
+        u_limits: [-0.005, 0.005], gate_band: gate, model: model,
+        constraints: #{y_no_overshoot: true, y_no_overshoot_margin: margin, y_no_overshoot_n2: nc}})
+} else {
+    mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], gate_band: gate, channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
+        lambda_r: lambda_r, t_filter: tf, model: model}]})
+};
 
 // Learning steps until 2 s, then the same step before, with and after the change (see the
 // header); step_deg = 15 gives the saturating steps of the first version of this script.

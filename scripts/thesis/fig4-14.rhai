@@ -15,6 +15,12 @@
 //   can be measured on the link at rest.
 // - Both links free (neither locked), friction as fig4-2.rhai; the loops see radians and
 //   the laws run as one-channel mimo_gpc (see fig4-2.rhai).
+// - `--set no_overshoot=1` (beyond the thesis, for hydrac's best-* entries; 0, the default,
+//   is the thesis law): the same law run as the `gpc` kind (SISO GPC (3-8); it equals the
+//   one-channel mimo_gpc step for step) with the constraint `y_no_overshoot`: no predicted
+//   angle of either link over its N1..N2 may pass the set-point beyond its last change, within
+//   `no_overshoot_margin_deg` (room for sensor noise). The bound moves with the set-point
+//   (crates/control/src/gpc/qp.rs): Fig. 4-2's "no overshoot" made a constraint.
 
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});
@@ -34,8 +40,20 @@ let lambda_c_theta1 = param("lambda_c_theta1", 3000.0);
 let lambda_c_theta2 = param("lambda_c_theta2", 1000.0);
 let lambda_r = param("lambda_r", 0.4);
 let lambda_f = param("lambda_f", 0.99);
-let law = |n2, lc| mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1,
-    n2: n2, lambda_c: lc, lambda_r: lambda_r, model: #{na: 3, nb: 2, lambda_f: lambda_f}}]});
+// Beyond the thesis: the no-overshoot constraint (see the header).
+let no_overshoot = param("no_overshoot", 0) != 0;
+let margin = param("no_overshoot_margin_deg", 0.0) * PI() / 180.0;
+// The constraint horizon: the bound covers t+1 .. t+no_overshoot_n2 (0 = up to N2).
+let nc = param("no_overshoot_n2", 0);
+let nc = if nc > 0 { nc } else { () };
+let law = |n2, lc| if no_overshoot {
+    gpc(#{n1: n1, n2: n2, nu: nu, lambda_c: lc, lambda_r: lambda_r, u_limits: [-0.005, 0.005],
+        model: #{na: 3, nb: 2, lambda_f: lambda_f},
+        constraints: #{y_no_overshoot: true, y_no_overshoot_margin: margin, y_no_overshoot_n2: nc}})
+} else {
+    mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1,
+        n2: n2, lambda_c: lc, lambda_r: lambda_r, model: #{na: 3, nb: 2, lambda_f: lambda_f}}]})
+};
 
 let sp1 = steps([[0.0, 60.0], [0.5, 65.0], [1.0, 55.0], [1.5, 60.0],
                  [2.2, 70.0], [5.0, 55.0], [8.0, 65.0]]);

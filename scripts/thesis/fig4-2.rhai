@@ -29,6 +29,12 @@
 // - The loop sees radians (scale pi/180; the log stays in degrees): the thesis' (4-7) is
 //   in rad per metre of spool, and lambda_c = 1000 weighs spool increments in metres
 //   against errors in radians.
+// - `--set no_overshoot=1` (beyond the thesis, for hydrac's best-* entries; 0, the default,
+//   is the thesis law): the same law run as the `gpc` kind (SISO GPC (3-8); it equals the
+//   one-channel mimo_gpc step for step) with the constraint `y_no_overshoot`: no predicted
+//   angle over N1..N2 may pass the set-point beyond its last change, within
+//   `no_overshoot_margin_deg` (room for sensor noise). The bound moves with the set-point
+//   (crates/control/src/gpc/qp.rs): Fig. 4-2's "no overshoot" made a constraint.
 
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});
@@ -74,7 +80,21 @@ let gate_band_m = param("gate_band_m", 0.0);
 let cfg = #{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
     lambda_r: lambda_r, t_filter: tf, t_filter_estimation: t_filter_est, model: model}]};
 if gate_band_m > 0.0 { cfg.gate_band = gate_band_m; }
-let law = mimo_gpc(cfg);
+// Beyond the thesis: the no-overshoot constraint (see the header).
+let no_overshoot = param("no_overshoot", 0) != 0;
+let margin = param("no_overshoot_margin_deg", 0.0) * PI() / 180.0;
+// The constraint horizon: the bound covers t+1 .. t+no_overshoot_n2 (0 = up to N2).
+let nc = param("no_overshoot_n2", 0);
+let nc = if nc > 0 { nc } else { () };
+let law = if no_overshoot {
+    let g = #{n1: n1, n2: n2, nu: nu, lambda_c: lambda_c, lambda_r: lambda_r, t_filter: tf,
+        t_filter_estimation: t_filter_est, u_limits: [-0.005, 0.005], model: model,
+        constraints: #{y_no_overshoot: true, y_no_overshoot_margin: margin, y_no_overshoot_n2: nc}};
+    if gate_band_m > 0.0 { g.gate_band = gate_band_m; }
+    gpc(g)
+} else {
+    mimo_gpc(cfg)
+};
 
 // Learning: +-5 deg steps around -60 deg (0.5 .. 2.2 s), so the model learnt by t = 2 s is
 // the one at the operating point of (4-7). Then steps of 20, 20, 10 and 20 deg in both

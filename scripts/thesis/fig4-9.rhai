@@ -19,6 +19,12 @@
 //   limit. The 15 deg runs stay in the report (`--set step_deg=15`).
 // - The estimation gate below (0.02 mm) and the step windows that start 0.1 s early.
 // - Link 1 gets no control effort (spool held at 0), friction as fig4-2.rhai.
+// - `--set no_overshoot=1` (beyond the thesis, for hydrac's best-* entries; 0, the default,
+//   is the thesis law): the same law run as the `gpc` kind (SISO GPC (3-8); it equals the
+//   one-channel mimo_gpc step for step) with the constraint `y_no_overshoot`: no predicted
+//   angle over N1..N2 may pass the set-point beyond its last change, within
+//   `no_overshoot_margin_deg` (room for sensor noise). The bound moves with the set-point
+//   (crates/control/src/gpc/qp.rs): Fig. 4-2's "no overshoot" made a constraint.
 
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});
@@ -64,8 +70,20 @@ if dcap > 0.0 { model.d_cap = [dcap, dcap, dcap, dcap, dcap, dcap, dcap]; }
 // any step; with the soft line the estimate became unstable at rest). 0 = no gate.
 let gate_band = param("gate_band", 0.00002);
 let gate = if gate_band > 0.0 { gate_band } else { () };
-let law = mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], gate_band: gate, channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
-    lambda_r: lambda_r, t_filter: tf, model: model}]});
+// Beyond the thesis: the no-overshoot constraint (see the header).
+let no_overshoot = param("no_overshoot", 0) != 0;
+let margin = param("no_overshoot_margin_deg", 0.0) * PI() / 180.0;
+// The constraint horizon: the bound covers t+1 .. t+no_overshoot_n2 (0 = up to N2).
+let nc = param("no_overshoot_n2", 0);
+let nc = if nc > 0 { nc } else { () };
+let law = if no_overshoot {
+    gpc(#{n1: n1, n2: n2, nu: nu, lambda_c: lambda_c, lambda_r: lambda_r, t_filter: tf,
+        u_limits: [-0.005, 0.005], gate_band: gate, model: model,
+        constraints: #{y_no_overshoot: true, y_no_overshoot_margin: margin, y_no_overshoot_n2: nc}})
+} else {
+    mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], gate_band: gate, channels: [#{n1: n1, n2: n2, lambda_c: lambda_c,
+        lambda_r: lambda_r, t_filter: tf, model: model}]})
+};
 
 // Learning steps until 2 s, then the same step before, with and after the change (see the
 // header); step_deg = 15 gives the saturating steps of the first version of this script.
