@@ -44,7 +44,7 @@ fn num(v: &serde_json::Value, fig: &str, key: &str) -> f64 {
 #[test]
 fn key_claims_hold_in_a_shortened_run() {
     let (v, dir) = thesis(
-        "fig4-2,best-fig4-2,fig4-19,fig4-9,fig4-10,best-fig4-9,fig4-14,fig4-4,fig4-5,fig4-6,fig4-7,fig4-8,fig4-12,fig4-13,fig4-25,fig5-31,best-noise",
+        "fig4-2,best-fig4-2,fig4-19,fig4-9,fig4-10,best-fig4-9,best-fig4-10,fig4-14,fig4-4,fig4-5,fig4-6,fig4-7,fig4-8,fig4-12,fig4-13,fig4-25,fig5-31,best-noise",
     );
 
     // Fig. 4-2: no overshoot (< 2 %), no offset (< 0.1 % of the step) after learning, and
@@ -127,15 +127,22 @@ fn key_claims_hold_in_a_shortened_run() {
         num(&v, "fig4-9", "slew_floor_changed") < 1.2 * num(&v, "fig4-9", "gpc_step_iae_before"),
         "{f9}"
     );
-    // hydrac's tuning (N2 = 80, λc = 2000, λr = 0.7) meets "as good as" on the payload:
-    // loaded step IAE ≤ 1.2x the unloaded one (1.16 measured), overshoot < 2 % (0.09 %).
-    assert!(
-        num(&v, "best-fig4-9", "gpc_step_iae_changed")
-            <= 1.2 * num(&v, "best-fig4-9", "gpc_step_iae_before"),
-        "{}",
-        v["figures"]["best-fig4-9"]
-    );
-    assert!(num(&v, "best-fig4-9", "gpc_step_overshoot_changed") < 2.0);
+    // hydrac's setting (N2 = 80, λc = 500, λr = 0.7, the no-overshoot constraint over 15
+    // samples) meets "as good as" on both changes with one setting: step IAE with the
+    // change ≤ 1.2x the one before (0.97 with 40 kg, 1.08 with the soft line measured),
+    // overshoot < 2 % (0 and 0.009 %).
+    for (fig, changed) in [("best-fig4-9", "40 kg"), ("best-fig4-10", "soft line")] {
+        assert!(
+            num(&v, fig, "gpc_step_iae_changed") <= 1.2 * num(&v, fig, "gpc_step_iae_before"),
+            "{fig} ({changed}): {}",
+            v["figures"][fig]
+        );
+        assert!(
+            num(&v, fig, "gpc_step_overshoot_changed") < 2.0,
+            "{fig} ({changed}): {}",
+            v["figures"][fig]
+        );
+    }
     // Fig. 4-10 vs 4-21: MVC no longer faults (it held on a b0 sign change at rest, with a
     // constant command that could never correct b0), it runs through the soft period and
     // its IAE there is above GPC's (12.6 vs 3.4 deg·s measured).

@@ -15,8 +15,16 @@ const ARX_4_7: [(&str, f64); 6] = [
     ("b2", 0.0029146),
 ];
 
-/// hydrac's tuning of link 2 for the plant changes (best-fig4-9, best-fig4-10).
-const BEST_CHANGE: &[(&str, &str)] = &[("n2", "80"), ("lambda_c", "2000.0"), ("lambda_r", "0.7")];
+/// hydrac's setting of link 2 for the plant changes (best-fig4-9, best-fig4-10): N2 = 80,
+/// λc = 500, λr = 0.7 and the no-overshoot constraint over the first 15 predicted samples
+/// (the `gpc` kind with `y_no_overshoot`, margin 0).
+const BEST_CHANGE: &[(&str, &str)] = &[
+    ("n2", "80"),
+    ("lambda_c", "500.0"),
+    ("lambda_r", "0.7"),
+    ("no_overshoot", "1"),
+    ("no_overshoot_n2", "15"),
+];
 
 /// The runs of the report.
 pub fn runs() -> Vec<RunDef> {
@@ -91,16 +99,19 @@ pub fn runs() -> Vec<RunDef> {
             &[("n2", "60"), ("lambda_c", "500.0")],
             4.0,
         ),
-        // The plant changes: one setting for both, N2 = 80, λc = 2000, λr = 0.7 (Nu = 1, the
-        // estimation gate of the scripts), the best of 193 settings swept on both scripts
-        // (Nu 1..4, N2 40..100, λc 500..20000, λr 0.4..1, T-filter none or 1 − 0.8 q⁻¹); none
-        // of them met "as good as" on both changes.
+        // The plant changes: one setting for both (BEST_CHANGE_SETTING gives the sweeps).
         r("best-fig4-9", "fig4-9.rhai", BEST_CHANGE, 8.0),
         r("best-fig4-10", "fig4-10.rhai", BEST_CHANGE, 8.0),
+        // Both links: link 1's λc = 2000 and the no-overshoot constraint of BEST_CHANGE on
+        // both loops (the same 15-sample constraint horizon).
         r(
             "best-fig4-14",
             "fig4-14.rhai",
-            &[("lambda_c_theta1", "2000.0")],
+            &[
+                ("lambda_c_theta1", "2000.0"),
+                ("no_overshoot", "1"),
+                ("no_overshoot_n2", "15"),
+            ],
             8.0,
         ),
         // Beyond the thesis, issue 6: fig4-2 with the same seeded 0.01 deg angle noise under
@@ -409,10 +420,11 @@ pub fn figures() -> Vec<Figure> {
         },
         Figure {
             id: "best-fig4-9",
-            title: "Beyond the thesis: the payload change with N2 = 80, λc = 2000, λr = 0.7",
-            short: "as fig4-9, hydrac's tuning",
-            claim: "Not a thesis claim: Fig. 4-9's criteria with hydrac's tuning N2 = 80, \
-                    λc = 2000, λr = 0.7 (Nu = 1; MVC as in Fig. 4-20).",
+            title: "Beyond the thesis: the payload change with the no-overshoot constraint",
+            short: "as fig4-9, hydrac's setting",
+            claim: "Not a thesis claim: Fig. 4-9's criteria with hydrac's setting: N2 = 80, \
+                    λc = 500, λr = 0.7 (Nu = 1) and the constraint that the predicted angle \
+                    does not pass the set-point (MVC as in Fig. 4-20).",
             setting: BEST_CHANGE_SETTING,
             runs: &["best-fig4-9", "fig4-20", "fig4-9-slew"],
             eval: |c| eval_change(c, "best-fig4-9", "fig4-20", "step loaded", "40 kg", None),
@@ -420,17 +432,18 @@ pub fn figures() -> Vec<Figure> {
                 plot_compare(
                     c,
                     p,
-                    "payload change, GPC N2 = 80, lambda_c = 2000, lambda_r = 0.7 vs MVC",
-                    &[("best-fig4-9", "theta2", "GPC N2=80"), ("fig4-20", "theta2", "MVC")],
+                    "payload change, GPC with the no-overshoot constraint vs MVC",
+                    &[("best-fig4-9", "theta2", "GPC no-overshoot"), ("fig4-20", "theta2", "MVC")],
                 )
             },
         },
         Figure {
             id: "best-fig4-10",
-            title: "Beyond the thesis: the compliance changes with N2 = 80, λc = 2000, λr = 0.7",
-            short: "as fig4-10, hydrac's tuning",
-            claim: "Not a thesis claim: Fig. 4-10's criteria with hydrac's tuning N2 = 80, \
-                    λc = 2000, λr = 0.7 (Nu = 1; MVC as in Fig. 4-21).",
+            title: "Beyond the thesis: the compliance changes with the no-overshoot constraint",
+            short: "as fig4-10, hydrac's setting",
+            claim: "Not a thesis claim: Fig. 4-10's criteria with hydrac's setting of \
+                    best-fig4-9 (the same for both changes): N2 = 80, λc = 500, λr = 0.7 \
+                    (Nu = 1) and the no-overshoot constraint (MVC as in Fig. 4-21).",
             setting: BEST_CHANGE_SETTING,
             runs: &["best-fig4-10", "fig4-21"],
             eval: |c| eval_change(c, "best-fig4-10", "fig4-21", "step soft", "C2 = 4.4e-11", None),
@@ -438,25 +451,36 @@ pub fn figures() -> Vec<Figure> {
                 plot_compare(
                     c,
                     p,
-                    "compliance changes, GPC N2 = 80, lambda_c = 2000, lambda_r = 0.7 vs MVC",
-                    &[("best-fig4-10", "theta2", "GPC N2=80"), ("fig4-21", "theta2", "MVC")],
+                    "compliance changes, GPC with the no-overshoot constraint vs MVC",
+                    &[("best-fig4-10", "theta2", "GPC no-overshoot"), ("fig4-21", "theta2", "MVC")],
                 )
             },
         },
         Figure {
             id: "best-fig4-14",
-            title: "Beyond the thesis: both links with link 1's λc = 2000",
-            short: "as fig4-14, hydrac's tuning",
+            title: "Beyond the thesis: both links with link 1's λc = 2000 and the no-overshoot constraint",
+            short: "as fig4-14, hydrac's setting",
             claim: "Not a thesis claim: Fig. 4-14's criteria with λc = 2000 instead of 3000 on \
-                    link 1 (link 2 as (4-8)).",
-            setting: "`fig4-14.rhai --set lambda_c_theta1=2000`.",
+                    link 1 (link 2 as (4-8)) and on both links the no-overshoot constraint of \
+                    best-fig4-9 (predicted angles t+1..t+15 may not pass the set-point). The \
+                    constraint cannot see the coupling (each SISO model knows only its own \
+                    input), so it does not bound the resting link's deviation directly; \
+                    measured, it lowers it: without it (λc = 2000 alone) link 1 at rest moved \
+                    by 8.3 % of link 2's step. Neighbouring constraint horizons: 10 samples \
+                    5.9 % (link 1 overshoot 1.97 %), 12: 7.6 %, 20: 3.1 %, 25: 4.4 %, 60/40 (the \
+                    cost's N2) 9.5 % with link 1 overshooting 9.2 %; with the thesis' λc = 3000 \
+                    on link 1 and 15 samples link 1 overshot 5.3 %. The price is speed: link 1's \
+                    step at 2.2 s has an IAE of 3.18 deg·s against 0.363 without the \
+                    constraint (link 2's: 1.11 vs 0.479).",
+            setting: "`fig4-14.rhai --set lambda_c_theta1=2000 --set no_overshoot=1 --set \
+                      no_overshoot_n2=15` (both laws then run as the `gpc` kind).",
             runs: &["best-fig4-14"],
             eval: |c| eval_4_14(c, "best-fig4-14"),
             plot: |c, p, _| {
                 plot_compare(
                     c,
                     p,
-                    "fig4-14 with link 1 lambda_c = 2000",
+                    "fig4-14 with link 1 lambda_c = 2000 and the no-overshoot constraint",
                     &[("best-fig4-14", "theta1", "theta1"), ("best-fig4-14", "theta2", "theta2")],
                 )
             },
@@ -478,7 +502,13 @@ pub fn figures() -> Vec<Figure> {
                     deg·s against the thesis tuning's 2.59–3.08, and its worst overshoot \
                     3.6–4.1 % against 6.4–29 %. No setting swept kept the overshoot under 2 % \
                     on every seed (λf = 0.998 alone: 2.2–2.5 deg·s, 2.6–3.9 %; noiseless it \
-                    already gives 3.0 %).",
+                    already gives 3.0 %). The no-overshoot constraint of best-fig4-9 removes \
+                    the overshoot here too, but under noise it leaves the arm short of the \
+                    set-point: with the best setting and the bound over all N2 = 40 samples \
+                    the step IAE was 13.6 deg·s (offsets 1.3–2.4°), over 15 samples 8.64 \
+                    (0.9–1.3°), and with a 0.03° margin (3σ of the noise) 8.60 with 0.19 % \
+                    overshoot; without noise the same bound leaves no offset (fig4-2 with it: \
+                    3.21 deg·s, no overshoot). So it is not part of this best.",
             setting: "`fig4-2.rhai --set noise_theta_deg=0.01` with nothing else (thesis \
                       tuning), with `t_filter=-0.8`, with `t_filter=-0.8 t_filter_est=1`, and \
                       with `t_filter=-0.8 t_filter_est=1 lambda_f=0.998` (best); seed 1.",
@@ -1281,11 +1311,28 @@ const CHANGE_SETTING_4_10: &str = "`fig4-10.rhai` (GPC) and `fig4-21.rhai` (MVC)
 
 /// The setting of the best-* plant-change entries.
 const BEST_CHANGE_SETTING: &str = "`fig4-9.rhai` / `fig4-10.rhai` `--set n2=80 --set \
-    lambda_c=2000 --set lambda_r=0.7` vs `fig4-20.rhai` / `fig4-21.rhai`: one setting for both \
-    changes, the best of 193 swept on both scripts (Nu 1..4, N2 40..100, λc 500..20000, λr \
-    0.4..1, T-filter none or 1 − 0.8 q⁻¹, all with the scripts' gate). None of the 193 met \
-    \"as good as\" on both changes; single settings that meet it on one change exist, but are \
-    not kept, since an adaptive law is not told which change is coming.";
+    lambda_c=500 --set lambda_r=0.7 --set no_overshoot=1 --set no_overshoot_n2=15` vs \
+    `fig4-20.rhai` / `fig4-21.rhai`, one setting for both changes (an adaptive law is not \
+    told which change is coming). `no_overshoot=1` runs the law as the `gpc` kind with the \
+    constraint `y_no_overshoot` (crates/control/src/gpc/qp.rs): no predicted angle \
+    t+1..t+15 may pass the set-point beyond its last change, the bound moving with the \
+    set-point the law previews; with Nu = 1 the constrained plan is solved exactly (the \
+    unconstrained Δu clipped to an interval). Without the constraint no setting met \
+    \"as good as\" on both changes: the best of 193 swept (Nu 1..4, N2 40..100, λc \
+    500..20000, λr 0.4..1, T-filter none or 1 − 0.8 q⁻¹), N2 = 80, λc = 2000, λr = 0.7, gave \
+    IAE ×1.16 / overshoot 0.09 % with 40 kg but ×0.85 / 2.60 % with the soft line. With the \
+    bound out to N2 = 80 the soft step was slow (×1.5, no overshoot): with Nu = 1 the \
+    prediction holds the command, so on the integrating joint nearly every held command's \
+    prediction passes the set-point within 80 ms; hence the shorter constraint horizon. \
+    Chosen from 48 constrained settings (N2 60/80, λc 500/1000/2000, λr 0.7/1, constraint \
+    horizon 10/15/20/30): 8 met \"as good as\" on both changes, among them all four \
+    horizons at N2 = 80, λc = 500, λr = 0.7 (worst IAE ratio 1.13, 1.08, 1.12, 1.19); 6 \
+    lost the loaded step (the estimate's gain reversed at the load, the law pushed the \
+    wrong way, a 25° excursion; the constraint leaves a reversed-gain row out and was \
+    inactive there). Not robust beyond the scripts' plant: with 25 N of Coulomb friction \
+    instead of 50 the loaded and soft steps took ×1.53 and ×1.43 (100 N: ×0.88, ×0.98), \
+    and on 10° steps ×1.46 and ×1.69, all without overshoot (the unconstrained best: \
+    ×2.25 / 77 % and ×0.95 / 4.0 % with 25 N).";
 
 /// The change periods GPC and MVC are compared over: (window, end s).
 const CHANGE_PERIODS: [(&str, f64); 2] = [("period 4 s", 7.9), ("period 8 s", 11.9)];
