@@ -83,8 +83,9 @@ pub struct GpcConstraints {
     /// set-point was last approached from: ŷ(t+j) ≤ w(t+j) + margin if the most recent
     /// change of the set-point at or before t+j was upward, ŷ(t+j) ≥ w(t+j) − margin if it
     /// was downward, no bound before the first change. The rows predict with the
-    /// increment actually applied (λr·Δu), and a row that no command within the
-    /// saturation can meet is left out (the past has already decided it). `false` = off.
+    /// increment actually applied (λr·Δu). With Nu = 1 a row that no command within the
+    /// saturation can meet (the past has already decided it) or whose model step response
+    /// g_j has the opposite sign of the model's summed one is left out. `false` = off.
     pub y_no_overshoot: bool,
     /// Tolerance of the no-overshoot bound, in the loop's output units (≥ 0): room for
     /// sensor noise, so that a noisy sample at rest is not a violation.

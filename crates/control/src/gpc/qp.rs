@@ -20,8 +20,10 @@
 //! unconstrained Δu clipped to it: exact and allocation-free. A no-overshoot row that no
 //! command within the saturation can meet (its predicted sample is already decided by the
 //! past, e.g. a noisy sample at rest just past the set-point) is left out instead of
-//! making the problem infeasible; if the rows that remain contradict each other, the
-//! no-overshoot rows are dropped for that sample.
+//! making the problem infeasible, and so is a row whose g_j has the opposite sign of the
+//! model's summed step response (a transient the learning model may have wrong: the bound
+//! must not trust a reversed gain to push the command); if the rows that remain contradict
+//! each other, the no-overshoot rows are dropped for that sample.
 //!
 //! **Allocation:** clarabel builds its own sparse matrices and workspace on every solve, so
 //! the general path (Nu > 1) allocates. That is accepted only here: the unconstrained path
