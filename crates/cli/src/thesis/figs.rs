@@ -1317,7 +1317,11 @@ const BEST_CHANGE_SETTING: &str = "`fig4-9.rhai` / `fig4-10.rhai` `--set n2=80 -
     constraint `y_no_overshoot` (crates/control/src/gpc/qp.rs): no predicted angle \
     t+1..t+15 may pass the set-point beyond its last change, the bound moving with the \
     set-point the law previews; with Nu = 1 the constrained plan is solved exactly (the \
-    unconstrained Δu clipped to an interval). Without the constraint no setting met \
+    unconstrained Δu clipped to an interval). The `gpc` kind is the one-channel mimo_gpc's \
+    law but not bit for bit (it adds λc to GᵀG first), and the adaptive loop amplifies the \
+    rounding: with the constraint made inactive (a 1000° margin) on the earlier best \
+    setting below, fig4-10's soft step was the same to four digits (0.1314 deg·s, 2.60 %) but \
+    its stiff step IAE 0.2230 against 0.2860 deg·s. Without the constraint no setting met \
     \"as good as\" on both changes: the best of 193 swept (Nu 1..4, N2 40..100, λc \
     500..20000, λr 0.4..1, T-filter none or 1 − 0.8 q⁻¹), N2 = 80, λc = 2000, λr = 0.7, gave \
     IAE ×1.16 / overshoot 0.09 % with 40 kg but ×0.85 / 2.60 % with the soft line. With the \
