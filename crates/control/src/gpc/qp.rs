@@ -277,7 +277,8 @@ pub(crate) fn solve_scalar(
         if p <= q {
             let mut iv = Some((lo, hi));
             for j in hz.n1..=hz.n2.min(mv.n2) {
-                if !(g[j - 1] * s > 0.0) {
+                let gs = g[j - 1] * s;
+                if gs.is_nan() || gs <= 0.0 {
                     continue;
                 }
                 let Some((k, cj)) = moving_row(
@@ -297,7 +298,7 @@ pub(crate) fn solve_scalar(
                 } else {
                     0.0
                 };
-                if !(kmin <= cj) {
+                if kmin.is_nan() || cj.is_nan() || kmin > cj {
                     continue;
                 }
                 if let Some((l, h)) = iv {
