@@ -1325,7 +1325,8 @@ const BEST_CHANGE_SETTING: &str = "`fig4-9.rhai` / `fig4-10.rhai` `--set n2=80 -
     \"as good as\" on both changes: the best of 193 swept (Nu 1..4, N2 40..100, λc \
     500..20000, λr 0.4..1, T-filter none or 1 − 0.8 q⁻¹), N2 = 80, λc = 2000, λr = 0.7, gave \
     IAE ×1.16 / overshoot 0.09 % with 40 kg but ×0.85 / 2.60 % with the soft line. With the \
-    bound out to N2 = 80 the soft step was slow (×1.5, no overshoot): with Nu = 1 the \
+    bound out to N2 = 80 the steps were slow, without overshoot (on that setting ×1.38 with \
+    40 kg and ×1.46 with the soft line; with λc = 500 ×1.96 and ×1.20): with Nu = 1 the \
     prediction holds the command, so on the integrating joint nearly every held command's \
     prediction passes the set-point within 80 ms; hence the shorter constraint horizon. \
     Chosen from 48 constrained settings (N2 60/80, λc 500/1000/2000, λr 0.7/1, constraint \
