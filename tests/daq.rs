@@ -107,6 +107,26 @@ fn wait_for_line(s: &Server, needle: &str) {
     panic!("the server never said `{needle}`");
 }
 
+/// Starts a 60 s run of [`SCRIPT`] over the DAQ at `link`, for the fault tests (which end
+/// it by killing or freezing the emulator long before 60 s).
+fn spawn_long_daq_run(link: &Path, map: &Path, out: &Path) -> std::process::Child {
+    hydrac()
+        .arg("run")
+        .arg(repo(SCRIPT))
+        .args(["--set", "duration_s=60"])
+        .arg("--daq")
+        .arg(link)
+        .arg("--map")
+        .arg(map)
+        .arg("--out")
+        .arg(out)
+        .args(["--quiet", "--no-plots"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
 fn summary(out: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
 }
@@ -198,21 +218,7 @@ fn killing_the_emulator_mid_run_is_a_timeout_fault_with_the_valve_nulled() {
     let mut server = serve(&map, &link);
 
     let out = dir.path().join("out");
-    let run = hydrac()
-        .arg("run")
-        .arg(repo(SCRIPT))
-        .args(["--set", "duration_s=60"])
-        .arg("--daq")
-        .arg(&link)
-        .arg("--map")
-        .arg(&map)
-        .arg("--out")
-        .arg(&out)
-        .args(["--quiet", "--no-plots"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let run = spawn_long_daq_run(&link, &map, &out);
     // The run connects (writes the null, reads once) before its loop starts.
     wait_for_line(&server, "first request answered");
     std::thread::sleep(Duration::from_millis(800));
@@ -257,21 +263,7 @@ fn a_frozen_emulator_is_a_timeout_fault_with_nothing_arrived() {
     let link = dir.path().join("daq");
     let server = serve(&map, &link);
     let out = dir.path().join("out");
-    let run = hydrac()
-        .arg("run")
-        .arg(repo(SCRIPT))
-        .args(["--set", "duration_s=60"])
-        .arg("--daq")
-        .arg(&link)
-        .arg("--map")
-        .arg(&map)
-        .arg("--out")
-        .arg(&out)
-        .args(["--quiet", "--no-plots"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let run = spawn_long_daq_run(&link, &map, &out);
     wait_for_line(&server, "first request answered");
     std::thread::sleep(Duration::from_millis(500));
     let pid = server.child.id().to_string();
