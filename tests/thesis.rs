@@ -455,8 +455,23 @@ fn force_claims_hold_in_a_shortened_run() {
 
 #[test]
 fn rig_claims_hold_in_a_shortened_run() {
-    let (v, _dir) = thesis("fig6-6,fig6-18,fig6-27,fig6-36,fig6-40,fig6-44");
+    let (v, _dir) = thesis("fig6-6,best-fig6-6,fig6-18,fig6-27,fig6-36,fig6-40,fig6-44");
     let fig = |f: &str| v["figures"][f].clone();
+
+    // best-fig6-6: with the inverse dead-band the thesis' tuning steps the piston within
+    // 0.1 mm and under 2 % overshoot (0.037 mm, 1.60 % measured), where the thesis' own
+    // settings end 9.4 mm off: a broken compensator (or a runner that drops it) fails this.
+    assert!(
+        num(&v, "best-fig6-6", "sse_mm") < 0.1,
+        "{}",
+        fig("best-fig6-6")
+    );
+    assert!(
+        num(&v, "best-fig6-6", "overshoot_pct") < 2.0,
+        "{}",
+        fig("best-fig6-6")
+    );
+    assert!(num(&v, "fig6-6", "sse_mm") > 1.0, "{}", fig("fig6-6"));
 
     // Fig. 6-6: the estimation gate holds every estimate exactly still on a sample whose
     // previous command lay inside the ±0.4 V dead-band, and without the gate they move

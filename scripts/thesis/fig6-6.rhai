@@ -18,7 +18,8 @@
 //   41 % of (6-12)'s (1.1e-4, 2.5e-4, 1.8e-4): the dead-band takes 0.4 V off every
 //   command, which the linear fit books as a smaller gain (the linearized station without its dead-band,
 //   `hydrac linearize --plant rig --input u --output x --dt 0.01`, has b = (1.16e-4,
-//   3.80e-4, 0.78e-4), close to (6-12)). `--set start=thesis` starts from (6-12) itself.
+//   3.80e-4, 0.78e-4), close to (6-12)). `--set start=thesis` starts from (6-12) itself;
+//   `--set start=linear` (beyond the thesis) from that linearization.
 // - Initial covariance P0 = (100 / 7) I: the D sum starts at its upper bound (the thesis
 //   gives no P0; the bound would clip any larger one at the first update).
 // - The controller knows the +-1.8 V range (`u_limits`), as the chapter-4/5 scripts know
@@ -53,22 +54,34 @@ let gate_band_v = param("gate_band_v", 0.4);
 let start = param("start", "offline");
 let theta0 = if start == "thesis" {
     [-2.3, 1.82, -0.48, 0.00011, 0.00025, 0.00018, 0.0]          // (6-12)
+} else if start == "linear" {
+    // hydrac's own (beyond the thesis): `hydrac linearize --plant rig --input u --output x
+    // --dt 0.01`, the station's ZOH model without its dead-band.
+    [-2.27630, 1.72563, -0.44933, 1.16105e-4, 3.79806e-4, 7.7777e-5, 0.0]
 } else if start == "offline" {
     [-2.3251, 1.7916, -0.4613, 5.564e-5, 1.4752e-4, 1.539e-5, 7.96e-4]
 } else {
-    throw `start must be "offline" or "thesis", got "${start}"`;
+    throw `start must be "offline", "thesis" or "linear", got "${start}"`;
 };
 let model = #{na: 3, nb: 2, lambda_f: lambda_f, p0_diag: param("p0", 100.0 / 7.0),
               theta0: theta0, adapt: param("adapt", true)};
 if param("bounds", true) { model.d_sum_bounds = [10.0, 100.0]; model.u_sum_bounds = [0.0, 1.2]; }
+// Beyond the thesis: `--set dead_band_comp_v=0.4` puts an inverse dead-band between the
+// law and the valve (crates/control/src/deadband.rs; linear inside a tenth of the band),
+// so the law and its estimator see a valve without a dead-band; the law is then limited
+// to the valve's range minus the band.
+let dead_band_comp_v = param("dead_band_comp_v", 0.0);
+let u_max_v = 1.8 - dead_band_comp_v;
 let cfg = #{n1: n1, n2: n2, nu: nu, lambda_c: lambda_c, lambda_r: lambda_r,
-            u_limits: [-1.8, 1.8], model: model};
+            u_limits: [-u_max_v, u_max_v], model: model};
 if gate_band_v > 0.0 { cfg.gate_band = gate_band_v; }
 let law = gpc(cfg);
 
 let sp = steps([[0.0, 0.15], [0.5, 0.20], [3.0, 0.10], [6.0, 0.18], [9.0, 0.13],
                 [12.0, 0.135]]);
-loop_siso("x", law, sp, #{input: "u"});
+let loop_opts = #{input: "u"};
+if dead_band_comp_v > 0.0 { loop_opts.dead_band_comp = dead_band_comp_v; }
+loop_siso("x", law, sp, loop_opts);
 
 window("learning", 0.0, 2.9);
 // Each window ends 0.3 s before the next step: GPC sees the set-point N2 samples (0.22 s)

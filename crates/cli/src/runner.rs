@@ -536,7 +536,10 @@ pub fn run(
                 }
             }
             for (j, &ii) in l.input_idx.iter().enumerate() {
-                u[ii] = st.u[j];
+                u[ii] = match &l.dead_band {
+                    Some(c) => c.apply(st.u[j]),
+                    None => st.u[j],
+                };
             }
         }
         prof.controller_ns += step_ns_total;

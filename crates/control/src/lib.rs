@@ -25,6 +25,7 @@
 pub mod bench_cases;
 pub mod config;
 mod controller;
+pub mod deadband;
 pub mod gpc;
 pub mod model;
 pub mod mvc;

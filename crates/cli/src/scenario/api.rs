@@ -135,6 +135,7 @@ struct LoopReq {
     trajs: Vec<Traj>,
     inputs: Option<Vec<String>>,
     scales: Option<Vec<f64>>,
+    dead_band: Option<hydrac_control::deadband::DeadBandInverse>,
     pos: Position,
 }
 
@@ -610,13 +611,18 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
                      opts: Map|
           -> RResult<()> {
         let traj = to_traj(&sp, "the set-point")?;
-        let (inputs, scales) = loop_options(&opts, 1)?;
+        let LoopOptions {
+            inputs,
+            scales,
+            dead_band,
+        } = loop_options(&opts, 1)?;
         lock(&bb).loops.push(LoopReq {
             signals: vec![signal.to_string()],
             ctrl,
             trajs: vec![traj],
             inputs,
             scales,
+            dead_band,
             pos: ctx.call_position(),
         });
         Ok(())
@@ -651,13 +657,18 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
             .iter()
             .map(|d| to_traj(d, "a set-point"))
             .collect::<RResult<Vec<_>>>()?;
-        let (inputs, scales) = loop_options(&opts, signals.len())?;
+        let LoopOptions {
+            inputs,
+            scales,
+            dead_band,
+        } = loop_options(&opts, signals.len())?;
         lock(&bb).loops.push(LoopReq {
             signals,
             ctrl,
             trajs,
             inputs,
             scales,
+            dead_band,
             pos: ctx.call_position(),
         });
         Ok(())
@@ -916,10 +927,17 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
     });
 }
 
-const LOOP_OPTIONS: &str = "input, inputs, scale";
+const LOOP_OPTIONS: &str = "input, inputs, scale, dead_band_comp, dead_band_smooth";
 
-/// The `inputs` and `scale` options of a loop, if given.
-type LoopOptions = (Option<Vec<String>>, Option<Vec<f64>>);
+/// The options of a loop, each if given.
+struct LoopOptions {
+    /// `input` / `inputs`.
+    inputs: Option<Vec<String>>,
+    /// `scale`, one per signal.
+    scales: Option<Vec<f64>>,
+    /// `dead_band_comp` (with `dead_band_smooth`): the inverse dead-band on the commands.
+    dead_band: Option<hydrac_control::deadband::DeadBandInverse>,
+}
 
 /// The registry kind of plugin controllers.
 const PLUGIN_KIND: &str = "plugin";
@@ -975,8 +993,11 @@ fn register_plugin(engine: &mut Engine, b: &Shared) {
 fn loop_options(opts: &Map, n: usize) -> RResult<LoopOptions> {
     let mut inputs = None;
     let mut scales = None;
+    let (mut band, mut smooth) = (None, None);
     for (k, v) in opts.iter() {
         match k.as_str() {
+            "dead_band_comp" => band = Some(finite(v, "dead_band_comp")?),
+            "dead_band_smooth" => smooth = Some(finite(v, "dead_band_smooth")?),
             "input" => inputs = Some(vec![string(v, "input")?]),
             "inputs" => inputs = Some(strings(v, "inputs")?),
             "scale" => {
@@ -1005,7 +1026,26 @@ fn loop_options(opts: &Map, n: usize) -> RResult<LoopOptions> {
             return fail("scale must be non-zero");
         }
     }
-    Ok((inputs, scales))
+    let dead_band = match (band, smooth) {
+        (None, None) => None,
+        (None, Some(_)) => {
+            return fail("dead_band_smooth needs dead_band_comp (the band, in input units)")
+        }
+        // Linear inside a tenth of the band by default: small enough to be exact wherever
+        // the law commands motion, wide enough not to chatter about zero.
+        (Some(b), s) => Some(
+            hydrac_control::deadband::DeadBandInverse::new(
+                b,
+                s.unwrap_or(0.1 * b).max(f64::MIN_POSITIVE),
+            )
+            .map_err(|m| -> Box<EvalAltResult> { m.into() })?,
+        ),
+    };
+    Ok(LoopOptions {
+        inputs,
+        scales,
+        dead_band,
+    })
 }
 
 fn script_error(file: &str, source: &str, e: &EvalAltResult) -> ScenarioError {
@@ -1288,6 +1328,7 @@ pub(super) fn load(
             inputs,
             input_idx,
             scale,
+            dead_band: lr.dead_band,
             trajs: lr.trajs,
             kind: lr.ctrl.kind,
             controller,

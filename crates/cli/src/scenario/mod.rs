@@ -171,6 +171,9 @@ pub struct LoopSpec {
     pub scale: Vec<f64>,
     /// The set-point trajectory per signal, in log units.
     pub trajs: Vec<Traj>,
+    /// Inverse dead-band applied to every command of the loop before the plant (the loop
+    /// option `dead_band_comp`; `None` = the command goes as the law computed it).
+    pub dead_band: Option<hydrac_control::deadband::DeadBandInverse>,
     /// The controller's kind, e.g. `gpc`.
     pub kind: String,
     /// The controller.

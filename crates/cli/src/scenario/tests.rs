@@ -596,3 +596,54 @@ fn build_wall_clock_limit_stops_slow_scripts() {
     assert!(e.message.contains("too long"), "{e}");
     assert_eq!(e.line, Some(2));
 }
+
+#[test]
+fn dead_band_compensation_shapes_every_command_the_plant_gets() {
+    // P control with kp = 0.02 of a lag at rest at its set-point 0 (the law's command 0,
+    // inside the smoothing band) until a step to -10 at 0.5 s (0.02·10 = 0.2, outside):
+    // what the plant gets and the log holds is the compensator's image of the law's
+    // command, bit for bit.
+    let src = "plant(\"lag\");\nplant_initial_placeholder\nsample_time(0.01);\nduration(1.0);\n\
+               loop_siso(\"theta2\", prop(#{kp: 0.02}), steps([[0.0, 0.0], [0.5, -10.0]]), \
+               #{dead_band_comp: 0.4, dead_band_smooth: 0.05});"
+        .replace(
+            "plant(\"lag\");\nplant_initial_placeholder",
+            "let p = plant(\"lag\");\np.initial(#{theta2: 0.0});",
+        );
+    let sc = load_str(&src).unwrap();
+    let mut rec = MemRec::default();
+    runner::run(sc, &mut rec, &RunConfig::default(), &mut |_, _| {}).unwrap();
+    let comp = hydrac_control::deadband::DeadBandInverse::new(0.4, 0.05).unwrap();
+    let (mut outside, mut inside) = (0, 0);
+    // The law sees the set-point one sample ahead (its window starts at t_k+1).
+    for pair in rec.samples.windows(2) {
+        let (s, next) = (&pair[0], &pair[1]);
+        let law = 0.02 * (next.2[0][0] - s.2[0][1]);
+        assert_eq!(s.3[1].to_bits(), comp.apply(law).to_bits(), "law {law}");
+        if law.abs() >= 0.05 {
+            outside += 1;
+            assert!((s.3[1] - law - 0.4f64.copysign(law)).abs() < 1e-15);
+        } else {
+            inside += 1;
+        }
+    }
+    assert!(
+        outside > 5 && inside > 5,
+        "{outside} outside, {inside} inside"
+    );
+
+    assert_at(
+        &load_err(&format!(
+            "{BASE}loop_siso(\"theta2\", prop(#{{}}), 0.0, #{{dead_band_smooth: 0.1}});"
+        )),
+        6,
+        &["dead_band_smooth needs dead_band_comp"],
+    );
+    assert_at(
+        &load_err(&format!(
+            "{BASE}loop_siso(\"theta2\", prop(#{{}}), 0.0, #{{dead_band_comp: -0.4}});"
+        )),
+        6,
+        &["-0.4", ">= 0"],
+    );
+}

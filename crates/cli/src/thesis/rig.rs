@@ -18,6 +18,30 @@ const X_SSE_BOUND_M: f64 = 1e-4;
 /// Force steady-state bound, N: 1 % of the smallest (10 N) step.
 const F_SSE_BOUND_N: f64 = 0.1;
 
+/// hydrac's rig position setting: the thesis' (6-13) tuning and our off-line start, with
+/// an inverse dead-band between law and valve; the gate and the D/U bounds off (the law's
+/// command no longer lies in the valve's dead-band, and the bounds made every measured
+/// variant worse).
+const BEST_6_6: &[(&str, &str)] = &[
+    ("dead_band_comp_v", "0.4"),
+    ("gate_band_v", "0"),
+    ("bounds", "false"),
+];
+/// Its neighbour with N2 = 30.
+const BEST_6_6_N2_30: &[(&str, &str)] = &[
+    ("dead_band_comp_v", "0.4"),
+    ("gate_band_v", "0"),
+    ("bounds", "false"),
+    ("n2", "30"),
+];
+/// Its neighbour started from `hydrac linearize`'s model of the rig.
+const BEST_6_6_LINEAR: &[(&str, &str)] = &[
+    ("dead_band_comp_v", "0.4"),
+    ("gate_band_v", "0"),
+    ("bounds", "false"),
+    ("start", "linear"),
+];
+
 /// The rig runs of the report.
 pub fn rig_runs() -> Vec<RunDef> {
     let r = |id, script, sets, quick_s| RunDef {
@@ -41,6 +65,9 @@ pub fn rig_runs() -> Vec<RunDef> {
             &[("gate_band_v", "0")],
             15.0,
         ),
+        r("best-fig6-6", "fig6-6.rhai", BEST_6_6, 15.0),
+        r("best-fig6-6-n2-30", "fig6-6.rhai", BEST_6_6_N2_30, 15.0),
+        r("best-fig6-6-linear", "fig6-6.rhai", BEST_6_6_LINEAR, 15.0),
         r("fig6-18", "fig6-18.rhai", &[], 15.0),
         r(
             "fig6-18-nodb",
@@ -96,6 +123,39 @@ pub fn rig_figures() -> Vec<Figure> {
                         ("fig6-6", "x", "GPC (6-13)"),
                         ("fig6-6-fixed", "x", "model fixed at the start"),
                         ("fig6-6-nobounds", "x", "no D/U bounds"),
+                    ],
+                )
+            },
+        },
+        Figure {
+            id: "best-fig6-6",
+            title: "Beyond the thesis: rig GPC piston steps with an inverse dead-band",
+            short: "as fig6-6, hydrac's setting",
+            claim: "Not a thesis claim: Fig. 6-6's step criteria with the thesis' (6-13) tuning \
+                    and our off-line start, the valve's dead-band compensated by an inverse \
+                    dead-band between law and valve (crates/control/src/deadband.rs), so that \
+                    the law and its estimator see a linear valve; the estimation gate and the \
+                    D/U bounds are off.",
+            setting: "`fig6-6.rhai --set dead_band_comp_v=0.4 --set gate_band_v=0 --set \
+                      bounds=false` (the law limited to ±1.4 V, the valve's range minus the \
+                      band); shown besides: the same with N2 = 30 and started from `hydrac \
+                      linearize --plant rig --input u --output x --dt 0.01` (`start=linear`). \
+                      Measured by hand (worst overshoot / |sse|): from our off-line start \
+                      N2 = 18 2.49 % / 0.048 mm, 26 1.09 % / 0.039 mm, 35 0.93 % / 0.009 mm, \
+                      40 0.59 % / 0.192 mm (still converging at the window's end); from the \
+                      linearized start N2 = 18 2.38 % / 0.073 mm, 26 1.95 % / 0.053 mm, 35 \
+                      0.66 % / 0.019 mm, 40 0.19 % / 0.183 mm; with the D/U bounds kept, \
+                      linearized start 1.33 % / 0.093 mm, our off-line start 121 % / 5.4 mm.",
+            runs: &["best-fig6-6", "best-fig6-6-n2-30", "best-fig6-6-linear", "fig6-6"],
+            eval: eval_best_gpc_position,
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Fig. 6-6 with an inverse dead-band (hydrac)",
+                    &[
+                        ("best-fig6-6", "x", "GPC (6-13) + inverse dead-band"),
+                        ("fig6-6", "x", "GPC (6-13), thesis settings"),
                     ],
                 )
             },
@@ -294,6 +354,85 @@ fn add_rows(e: &mut Eval, rows: &[StepRow], unit: &str, scale: f64) {
             ),
         );
     }
+}
+
+fn eval_best_gpc_position(c: &Ctx<'_>) -> Eval {
+    let crit = "fig6-6's step bounds on the four steps from 3 s: overshoot < 2 % and \
+                |steady-state error| < 0.1 mm. Better: |steady-state error| < 0.1 % of every \
+                step as well.";
+    let rows = step_rows(c, "best-fig6-6", "x", &X_STEPS);
+    let Some((os, sse, n)) = worst(&rows) else {
+        return Eval::missing(crit, &c.why_missing("best-fig6-6"));
+    };
+    let mut e = Eval::new(crit);
+    e.num(
+        "overshoot_pct",
+        &format!("worst overshoot over {n} steps"),
+        os,
+        "%",
+    );
+    e.num("sse_mm", "worst |steady-state error|", 1e3 * sse, "mm");
+    add_rows(&mut e, &rows, "mm", 1e3);
+    let mut neighbours = Vec::new();
+    for (id, key, label) in [
+        ("best-fig6-6-n2-30", "n2_30", "the same with N2 = 30"),
+        (
+            "best-fig6-6-linear",
+            "linear",
+            "the same started from hydrac linearize",
+        ),
+        ("fig6-6", "thesis", "thesis settings (fig6-6)"),
+    ] {
+        if let Some((o, s, _)) = worst(&step_rows(c, id, "x", &X_STEPS)) {
+            e.num(
+                &format!("{key}_overshoot_pct"),
+                &format!("{label}: worst overshoot"),
+                o,
+                "%",
+            );
+            e.num(
+                &format!("{key}_sse_mm"),
+                &format!("{label}: worst |sse|"),
+                1e3 * s,
+                "mm",
+            );
+            neighbours.push((label, o, s));
+        }
+    }
+    let pct_ok = rows.iter().all(|r| r.sse.abs() < 1e-3 * r.step.abs());
+    let claim = os < 2.0 && sse < X_SSE_BOUND_M;
+    e.verdict = Verdict::from(claim, pct_ok);
+    e.headline = format!(
+        "worst overshoot {} %, worst offset {} mm",
+        sig(os),
+        sig(1e3 * sse)
+    );
+    let others = neighbours
+        .iter()
+        .map(|(l, o, s)| format!("{l}: {} % / {} mm", sig(*o), sig(1e3 * s)))
+        .collect::<Vec<_>>()
+        .join("; ");
+    e.why = if claim {
+        format!(
+            "with the dead-band compensated every step from 3 s ends within 0.1 mm \
+             (worst {} mm) and overshoots less than 2 % (worst {} %){}. Worst overshoot / \
+             offset of the others: {others}.",
+            sig(1e3 * sse),
+            sig(os),
+            if pct_ok {
+                ", within 0.1 % of every step"
+            } else {
+                ""
+            }
+        )
+    } else {
+        format!(
+            "the steps miss the bounds (worst overshoot {} %, offset {} mm). Others: {others}.",
+            sig(os),
+            sig(1e3 * sse)
+        )
+    };
+    e
 }
 
 fn eval_gpc_position(c: &Ctx<'_>) -> Eval {
