@@ -455,7 +455,8 @@ fn force_claims_hold_in_a_shortened_run() {
 
 #[test]
 fn rig_claims_hold_in_a_shortened_run() {
-    let (v, _dir) = thesis("fig6-6,best-fig6-6,fig6-18,fig6-27,fig6-36,fig6-40,fig6-44");
+    let (v, _dir) =
+        thesis("fig6-6,best-fig6-6,fig6-18,fig6-27,best-fig6-27,fig6-36,fig6-40,fig6-44");
     let fig = |f: &str| v["figures"][f].clone();
 
     // best-fig6-6: with the inverse dead-band the thesis' tuning steps the piston within
@@ -472,6 +473,18 @@ fn rig_claims_hold_in_a_shortened_run() {
         fig("best-fig6-6")
     );
     assert!(num(&v, "fig6-6", "sse_mm") > 1.0, "{}", fig("fig6-6"));
+    // best-fig6-27: the same compensation on the force loop (0.0018 N, 0 % measured; the
+    // thesis' settings 0.50 N, 3.3 %).
+    assert!(
+        num(&v, "best-fig6-27", "sse_n") < 0.1,
+        "{}",
+        fig("best-fig6-27")
+    );
+    assert!(
+        num(&v, "best-fig6-27", "overshoot_pct") < 2.0,
+        "{}",
+        fig("best-fig6-27")
+    );
 
     // Fig. 6-6: the estimation gate holds every estimate exactly still on a sample whose
     // previous command lay inside the ±0.4 V dead-band, and without the gate they move

@@ -20,6 +20,9 @@
 //   rig_spring --input u --output f --env k=3404 --dt 0.01`) has a = (-2.2317, 1.6810,
 //   -0.4493): poles 1 and a pair of radius 0.67. `--set start=thesis` starts from (6-24).
 // - P0 = (1 / 7) I: the D sum starts at its upper bound.
+// - `--set start=linear` (beyond the thesis, best-fig6-27) starts from `hydrac linearize
+//   --plant rig_spring --input u --output f --dt 0.01`, the station on 3404 N/m without its
+//   dead-band; `--set dead_band_comp_v=0.4` adds an inverse dead-band (see below).
 // - Estimation gate in the dead-band (0.4 V), as for position (the text describes the
 //   gate in section 6.1.3 and the force section keeps its devices); `--set gate_band_v=0`
 //   turns it off.
@@ -51,21 +54,32 @@ let gate_band_v = param("gate_band_v", 0.4);
 let start = param("start", "offline");
 let theta0 = if start == "thesis" {
     [-1.350, -0.0207, 0.369, 0.380, -0.635, 1.874, -0.0517]       // (6-24)
+} else if start == "linear" {
+    // hydrac's own (beyond the thesis): `hydrac linearize --plant rig_spring --input u
+    // --output f --dt 0.01`, the station on the 3404 N/m springs without its dead-band.
+    [-2.23165, 1.68098, -0.44933, 0.393966, 1.284092, 0.263793, 0.0]
 } else if start == "offline" {
     [-2.3129, 1.8282, -0.5298, 0.36553, 0.69863, 0.24734, -0.55096]
 } else {
-    throw `start must be "offline" or "thesis", got "${start}"`;
+    throw `start must be "offline", "thesis" or "linear", got "${start}"`;
 };
 let model = #{na: 3, nb: 2, lambda_f: lambda_f, p0_diag: param("p0", 1.0 / 7.0),
               theta0: theta0, adapt: param("adapt", true)};
 if param("bounds", true) { model.d_sum_bounds = [0.04, 1.0]; model.u_sum_bounds = [-1.0, 2.0]; }
+// Beyond the thesis: `--set dead_band_comp_v=0.4` puts an inverse dead-band between the
+// law and the valve (crates/control/src/deadband.rs), as in fig6-6.rhai; the law is then
+// limited to the valve's range minus the band.
+let dead_band_comp_v = param("dead_band_comp_v", 0.0);
+let u_max_v = 1.8 - dead_band_comp_v;
 let cfg = #{n1: n1, n2: n2, nu: nu, lambda_c: lambda_c, lambda_r: lambda_r,
-            u_limits: [-1.8, 1.8], model: model};
+            u_limits: [-u_max_v, u_max_v], model: model};
 if gate_band_v > 0.0 { cfg.gate_band = gate_band_v; }
 let law = gpc(cfg);
 
 let sp = steps([[0.0, 40.0], [5.0, 60.0], [8.0, 30.0], [11.0, 40.0], [14.0, 80.0]]);
-loop_siso("f", law, sp, #{input: "u"});
+let loop_opts = #{input: "u"};
+if dead_band_comp_v > 0.0 { loop_opts.dead_band_comp = dead_band_comp_v; }
+loop_siso("f", law, sp, loop_opts);
 
 window("preload", 0.0, 4.6);
 // Each window ends 0.4 s before the next step (N2 = 35 samples of preview).

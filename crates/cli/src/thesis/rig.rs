@@ -42,6 +42,59 @@ const BEST_6_6_LINEAR: &[(&str, &str)] = &[
     ("start", "linear"),
 ];
 
+/// hydrac's rig force setting: the thesis' (6-25) tuning and D/U bounds, the model started
+/// from `hydrac linearize` of the station on 3404 N/m, an inverse dead-band between law and
+/// valve, the gate off.
+const BEST_F: &[(&str, &str)] = &[
+    ("dead_band_comp_v", "0.4"),
+    ("gate_band_v", "0"),
+    ("start", "linear"),
+];
+/// The same on the 6940 N/m spring (same start: the law is not told of the change).
+const BEST_F_STIFF: &[(&str, &str)] = &[
+    ("dead_band_comp_v", "0.4"),
+    ("gate_band_v", "0"),
+    ("start", "linear"),
+    ("k_env", "6940"),
+];
+/// Neighbour: started from the thesis' (6-24).
+const BEST_F_THESIS_START: &[(&str, &str)] = &[
+    ("dead_band_comp_v", "0.4"),
+    ("gate_band_v", "0"),
+    ("start", "thesis"),
+];
+/// Neighbour: N2 = 25.
+const BEST_F_N2_25: &[(&str, &str)] = &[
+    ("dead_band_comp_v", "0.4"),
+    ("gate_band_v", "0"),
+    ("start", "linear"),
+    ("n2", "25"),
+];
+/// Neighbour: N2 = 45.
+const BEST_F_N2_45: &[(&str, &str)] = &[
+    ("dead_band_comp_v", "0.4"),
+    ("gate_band_v", "0"),
+    ("start", "linear"),
+    ("n2", "45"),
+];
+/// Neighbour: λr = 0.1.
+const BEST_F_LR_01: &[(&str, &str)] = &[
+    ("dead_band_comp_v", "0.4"),
+    ("gate_band_v", "0"),
+    ("start", "linear"),
+    ("lambda_r", "0.1"),
+];
+/// The neighbours of best-fig6-27 shown with it: run id and label.
+const BEST_F_NEIGHBOURS: [(&str, &str); 4] = [
+    (
+        "best-fig6-27-thesis-start",
+        "started from the thesis' (6-24)",
+    ),
+    ("best-fig6-27-n2-25", "N2 = 25"),
+    ("best-fig6-27-n2-45", "N2 = 45"),
+    ("best-fig6-27-lr-0.1", "λr = 0.1"),
+];
+
 /// The rig runs of the report.
 pub fn rig_runs() -> Vec<RunDef> {
     let r = |id, script, sets, quick_s| RunDef {
@@ -83,6 +136,17 @@ pub fn rig_runs() -> Vec<RunDef> {
             &[("bounds", "false")],
             17.0,
         ),
+        r("best-fig6-27", "fig6-27.rhai", BEST_F, 17.0),
+        r("best-fig6-36", "fig6-27.rhai", BEST_F_STIFF, 17.0),
+        r(
+            "best-fig6-27-thesis-start",
+            "fig6-27.rhai",
+            BEST_F_THESIS_START,
+            17.0,
+        ),
+        r("best-fig6-27-n2-25", "fig6-27.rhai", BEST_F_N2_25, 17.0),
+        r("best-fig6-27-n2-45", "fig6-27.rhai", BEST_F_N2_45, 17.0),
+        r("best-fig6-27-lr-0.1", "fig6-27.rhai", BEST_F_LR_01, 17.0),
         r("fig6-40", "fig6-40.rhai", &[], 17.0),
         r(
             "fig6-40-nodb",
@@ -226,6 +290,61 @@ pub fn rig_figures() -> Vec<Figure> {
                     p,
                     "Fig. 6-36: rig, GPC force steps, 6940 N/m",
                     &[("fig6-36", "f", "GPC (6-25), 6940 N/m")],
+                )
+            },
+        },
+        Figure {
+            id: "best-fig6-27",
+            title: "Beyond the thesis: rig GPC force steps with an inverse dead-band, 3404 N/m",
+            short: "as fig6-27, hydrac's setting",
+            claim: "Not a thesis claim: Fig. 6-27's criteria with the thesis' (6-25) tuning and \
+                    D/U bounds, the valve's dead-band compensated by an inverse dead-band \
+                    (crates/control/src/deadband.rs), the gate off, and the model started from \
+                    hydrac's own linearization of the station on the 3404 N/m springs.",
+            setting: "`fig6-27.rhai --set dead_band_comp_v=0.4 --set gate_band_v=0 --set \
+                      start=linear` (`hydrac linearize --plant rig_spring --input u --output f \
+                      --dt 0.01`; the law limited to ±1.4 V); neighbours shown besides: the \
+                      thesis' start (6-24), N2 = 25 and 45, λr = 0.1.",
+            runs: &[
+                "best-fig6-27",
+                "best-fig6-27-thesis-start",
+                "best-fig6-27-n2-25",
+                "best-fig6-27-n2-45",
+                "best-fig6-27-lr-0.1",
+                "fig6-27",
+            ],
+            eval: |c| eval_best_force(c, "best-fig6-27", &BEST_F_NEIGHBOURS),
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Fig. 6-27 with an inverse dead-band (hydrac)",
+                    &[
+                        ("best-fig6-27", "f", "GPC (6-25) + inverse dead-band"),
+                        ("fig6-27", "f", "GPC (6-25), thesis settings"),
+                    ],
+                )
+            },
+        },
+        Figure {
+            id: "best-fig6-36",
+            title: "Beyond the thesis: rig GPC force steps with an inverse dead-band, 6940 N/m",
+            short: "as fig6-36, hydrac's setting",
+            claim: "Not a thesis claim: best-fig6-27's setting, unchanged (the start still the \
+                    3404 N/m linearization), on the 6940 N/m spring.",
+            setting: "`fig6-27.rhai --set dead_band_comp_v=0.4 --set gate_band_v=0 --set \
+                      start=linear --set k_env=6940`.",
+            runs: &["best-fig6-36", "fig6-36"],
+            eval: |c| eval_best_force(c, "best-fig6-36", &[]),
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "Fig. 6-36 with an inverse dead-band (hydrac)",
+                    &[
+                        ("best-fig6-36", "f", "GPC (6-25) + inverse dead-band"),
+                        ("fig6-36", "f", "GPC (6-25), thesis settings"),
+                    ],
                 )
             },
         },
@@ -702,6 +821,54 @@ fn eval_gpc_force(c: &Ctx<'_>, id: &str, nobounds: Option<&str>) -> Eval {
             sig(os)
         )
     };
+    e
+}
+
+/// [`eval_gpc_force`] on a best-* run, with the worst overshoot / offset of its
+/// neighbours (other settings of the same scenario) as rows and in the reason.
+fn eval_best_force(c: &Ctx<'_>, id: &str, neighbours: &[(&str, &str)]) -> Eval {
+    let mut e = eval_gpc_force(c, id, None);
+    let mut others = Vec::new();
+    for (nid, label) in neighbours {
+        if let Some((o, s, _)) = worst(&step_rows(c, nid, "f", &F_STEPS)) {
+            e.row(
+                &format!("{label}: worst overshoot / |sse|"),
+                format!("{} % / {} N", sig(o), sig(s)),
+            );
+            others.push(format!("{label} {} % / {} N", sig(o), sig(s)));
+        }
+    }
+    let v = |k: &str| e.values.get(k).copied().unwrap_or(f64::NAN);
+    let (os, sse, pre) = (v("overshoot_pct"), v("sse_n"), v("preload_max_err_n"));
+    let steps = format!(
+        "with the dead-band compensated every force step from 5 s ends within {} N and \
+         overshoots {} % at most",
+        sig(sse),
+        sig(os)
+    );
+    e.why = if e.verdict != Verdict::Worse {
+        format!("{steps}.")
+    } else if os < 2.0 && sse < F_SSE_BOUND_N {
+        format!(
+            "{steps}, but the 40 N preload is off by up to {} N before 4.6 s, while the \
+             start model (the 3404 N/m linearization) is corrected on the stiffer spring.",
+            sig(pre)
+        )
+    } else {
+        format!(
+            "the steps miss the bounds even with the dead-band compensated (worst overshoot \
+             {} %, offset {} N; preload off by up to {} N).",
+            sig(os),
+            sig(sse),
+            sig(pre)
+        )
+    };
+    if !others.is_empty() {
+        e.why.push_str(&format!(
+            " Not robust in every direction: worst overshoot / offset of the neighbours: {}.",
+            others.join("; ")
+        ));
+    }
     e
 }
 
