@@ -18,72 +18,34 @@ const X_SSE_BOUND_M: f64 = 1e-4;
 /// Force steady-state bound, N: 1 % of the smallest (10 N) step.
 const F_SSE_BOUND_N: f64 = 0.1;
 
-/// hydrac's rig position setting: the thesis' (6-13) tuning and our off-line start, with
-/// an inverse dead-band between law and valve; the gate and the D/U bounds off (the law's
-/// command no longer lies in the valve's dead-band, and the bounds made every measured
-/// variant worse).
-const BEST_6_6: &[(&str, &str)] = &[
-    ("dead_band_comp_v", "0.4"),
-    ("gate_band_v", "0"),
-    ("bounds", "false"),
-];
-/// Its neighbour with N2 = 30.
-const BEST_6_6_N2_30: &[(&str, &str)] = &[
-    ("dead_band_comp_v", "0.4"),
-    ("gate_band_v", "0"),
-    ("bounds", "false"),
-    ("n2", "30"),
-];
-/// Its neighbour started from `hydrac linearize`'s model of the rig.
-const BEST_6_6_LINEAR: &[(&str, &str)] = &[
-    ("dead_band_comp_v", "0.4"),
-    ("gate_band_v", "0"),
-    ("bounds", "false"),
-    ("start", "linear"),
-];
+/// A `--set` list with the inverse dead-band (0.4 V, the valve's) and the estimation gate
+/// off (the law's command no longer lies in the valve's dead-band), plus `extra` overrides.
+macro_rules! comp_sets {
+    ($($k:literal = $v:literal),* $(,)?) => {
+        &[("dead_band_comp_v", "0.4"), ("gate_band_v", "0") $(, ($k, $v))*]
+    };
+}
 
+/// hydrac's rig position setting: the thesis' (6-13) tuning and our off-line start with the
+/// inverse dead-band; the D/U bounds off (they made every measured variant worse).
+const BEST_6_6: &[(&str, &str)] = comp_sets!("bounds" = "false");
+/// Its neighbour with N2 = 30.
+const BEST_6_6_N2_30: &[(&str, &str)] = comp_sets!("bounds" = "false", "n2" = "30");
+/// Its neighbour started from `hydrac linearize`'s model of the rig.
+const BEST_6_6_LINEAR: &[(&str, &str)] = comp_sets!("bounds" = "false", "start" = "linear");
 /// hydrac's rig force setting: the thesis' (6-25) tuning and D/U bounds, the model started
-/// from `hydrac linearize` of the station on 3404 N/m, an inverse dead-band between law and
-/// valve, the gate off.
-const BEST_F: &[(&str, &str)] = &[
-    ("dead_band_comp_v", "0.4"),
-    ("gate_band_v", "0"),
-    ("start", "linear"),
-];
+/// from `hydrac linearize` of the station on 3404 N/m, with the inverse dead-band.
+const BEST_F: &[(&str, &str)] = comp_sets!("start" = "linear");
 /// The same on the 6940 N/m spring (same start: the law is not told of the change).
-const BEST_F_STIFF: &[(&str, &str)] = &[
-    ("dead_band_comp_v", "0.4"),
-    ("gate_band_v", "0"),
-    ("start", "linear"),
-    ("k_env", "6940"),
-];
+const BEST_F_STIFF: &[(&str, &str)] = comp_sets!("start" = "linear", "k_env" = "6940");
 /// Neighbour: started from the thesis' (6-24).
-const BEST_F_THESIS_START: &[(&str, &str)] = &[
-    ("dead_band_comp_v", "0.4"),
-    ("gate_band_v", "0"),
-    ("start", "thesis"),
-];
+const BEST_F_THESIS_START: &[(&str, &str)] = comp_sets!("start" = "thesis");
 /// Neighbour: N2 = 25.
-const BEST_F_N2_25: &[(&str, &str)] = &[
-    ("dead_band_comp_v", "0.4"),
-    ("gate_band_v", "0"),
-    ("start", "linear"),
-    ("n2", "25"),
-];
+const BEST_F_N2_25: &[(&str, &str)] = comp_sets!("start" = "linear", "n2" = "25");
 /// Neighbour: N2 = 45.
-const BEST_F_N2_45: &[(&str, &str)] = &[
-    ("dead_band_comp_v", "0.4"),
-    ("gate_band_v", "0"),
-    ("start", "linear"),
-    ("n2", "45"),
-];
+const BEST_F_N2_45: &[(&str, &str)] = comp_sets!("start" = "linear", "n2" = "45");
 /// Neighbour: λr = 0.1.
-const BEST_F_LR_01: &[(&str, &str)] = &[
-    ("dead_band_comp_v", "0.4"),
-    ("gate_band_v", "0"),
-    ("start", "linear"),
-    ("lambda_r", "0.1"),
-];
+const BEST_F_LR_01: &[(&str, &str)] = comp_sets!("start" = "linear", "lambda_r" = "0.1");
 /// The neighbours of best-fig6-27 shown with it: run id and label.
 const BEST_F_NEIGHBOURS: [(&str, &str); 4] = [
     (
