@@ -457,7 +457,19 @@ pub fn notes() -> &'static str {
      pushes; `--set contact=1` gives a one-sided wall) and start the estimator at \
      P0 = 1e7 I with the thesis' regularization (3-22), caps c_i = P0: with P0 = 1000 the \
      b's (hundreds of N per m of spool) learn too slowly, and without the caps the \
-     covariance winds up while a force is held.\n\n"
+     covariance winds up while a force is held.\n\
+     - **The chapter-6 rig.** The text gives the valve's dead-band (±0.4 V), its linear \
+     range (±1.8 V), the supply (about 7 MPa), T = 10 ms and the springs, not the cylinder: \
+     bore, rod, piston mass (5 kg), line compliance (5e-10 m⁵/N, long hoses), damping and \
+     Coulomb friction (20 N) are ours (crates/plant/src/rig.rs), chosen so that the \
+     linearized station's poles are close to the thesis' off-line model (6-12). The thesis \
+     started its estimators from off-line estimates of its hardware; the rig scripts start \
+     from the same experiment on our station (`ident-rig.rhai`), whose fitted gain is lower \
+     than (6-12)'s because the dead-band takes 0.4 V off every command (`--set start=thesis` \
+     uses the thesis' numbers). The thesis' gate and D/U sum bounds are used as given. The \
+     0.1 mm and 0.1 N steady-state bounds are ours (the thesis gives no resolution). The \
+     best-fig6-* entries add an inverse dead-band between law and valve, a device the \
+     thesis does not use.\n\n"
 }
 
 /// The note on the machine and the build, for the report's end.
