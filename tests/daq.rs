@@ -190,18 +190,19 @@ fn rig_gpc_step_runs_over_the_emulated_daq() {
     );
 
     // The position moved from 0.15 m to the 0.17 m set-point: at the end it is within
-    // 2 mm of it (measured on an idle machine: 0.43 mm; the simulated run: 0.35 mm).
+    // 2 mm of it (the simulated run: 0.064 mm).
     let (x, sp) = x_series(&log);
     assert!((sp - 0.17).abs() < 1e-12, "set-point {sp}");
     assert!((x[0] - 0.15).abs() < 1e-4, "x(0) = {}", x[0]);
     let end = *x.last().unwrap();
     assert!((end - sp).abs() < 2e-3, "x(2 s) = {end}, set-point {sp}");
-    // It went past the set-point on the way, as the simulated run does (peak 0.1869 m).
-    // No sample-by-sample comparison with the simulation: under load, late ticks let the
-    // emulated rig run on (measured: 0.84 mm apart at worst on an idle machine, 11 mm with
-    // the tests of this file running side by side).
+    // It got most of the way and did not overshoot by more than the end tolerance (the
+    // simulated run peaks at 0.17012 m). No sample-by-sample comparison with the
+    // simulation: under load, late ticks let the emulated rig run on (measured with the
+    // earlier, adapting version of this script: 0.84 mm apart at worst on an idle machine,
+    // 11 mm with the tests of this file running side by side).
     let peak = x.iter().copied().fold(f64::MIN, f64::max);
-    assert!(peak > sp, "peak {peak}");
+    assert!(peak > 0.165 && peak < sp + 2e-3, "peak {peak}");
 
     let sum = summary(&out);
     assert_eq!(sum["end"]["status"], "completed");
@@ -392,10 +393,10 @@ fn the_rig_script_reaches_its_set_point_in_simulation() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (x, sp) = x_series(&out.join("run.mcap"));
     assert_eq!(x.len(), 200);
-    // The step overshoots while the model adapts (to 0.1869 m), then the integrating
-    // action through the dead-band brings it back: 0.35 mm from the set-point at 2 s.
+    // With the dead-band compensated the 20 mm step overshoots by less than 2 % (peak
+    // 0.17012 m measured) and ends within 0.1 mm (0.064 mm measured).
     let peak = x.iter().copied().fold(f64::MIN, f64::max);
-    assert!((0.18..0.19).contains(&peak), "peak {peak}");
+    assert!(peak > sp && peak < sp + 0.02 * 0.02, "peak {peak}");
     let end = *x.last().unwrap();
-    assert!((end - sp).abs() < 1e-3, "x(2 s) = {end}, set-point {sp}");
+    assert!((end - sp).abs() < 1e-4, "x(2 s) = {end}, set-point {sp}");
 }
