@@ -107,13 +107,13 @@ fn wait_for_line(s: &Server, needle: &str) {
     panic!("the server never said `{needle}`");
 }
 
-/// Starts a 60 s run of [`SCRIPT`] over the DAQ at `link`, for the fault tests (which end
-/// it by killing or freezing the emulator long before 60 s).
-fn spawn_long_daq_run(link: &Path, map: &Path, out: &Path) -> std::process::Child {
-    hydrac()
-        .arg("run")
+/// `hydrac run SCRIPT --daq LINK --map MAP --out OUT` with `extra` arguments before the
+/// DAQ options, quiet and without plots, its output piped.
+fn daq_run(link: &Path, map: &Path, out: &Path, extra: &[&str]) -> Command {
+    let mut cmd = hydrac();
+    cmd.arg("run")
         .arg(repo(SCRIPT))
-        .args(["--set", "duration_s=60"])
+        .args(extra)
         .arg("--daq")
         .arg(link)
         .arg("--map")
@@ -122,7 +122,14 @@ fn spawn_long_daq_run(link: &Path, map: &Path, out: &Path) -> std::process::Chil
         .arg(out)
         .args(["--quiet", "--no-plots"])
         .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
+        .stderr(Stdio::piped());
+    cmd
+}
+
+/// Starts a 60 s run of [`SCRIPT`] over the DAQ at `link`, for the fault tests (which end
+/// it by killing or freezing the emulator long before 60 s).
+fn spawn_long_daq_run(link: &Path, map: &Path, out: &Path) -> std::process::Child {
+    daq_run(link, map, out, &["--set", "duration_s=60"])
         .spawn()
         .unwrap()
 }
@@ -154,18 +161,7 @@ fn rig_gpc_step_runs_over_the_emulated_daq() {
     let server = serve(&map, &link);
 
     let out = dir.path().join("out");
-    let o = hydrac()
-        .arg("run")
-        .arg(repo(SCRIPT))
-        .arg("--daq")
-        .arg(&link)
-        .arg("--map")
-        .arg(&map)
-        .arg("--out")
-        .arg(&out)
-        .args(["--quiet", "--no-plots"])
-        .output()
-        .unwrap();
+    let o = daq_run(&link, &map, &out, &[]).output().unwrap();
     assert!(
         o.status.success(),
         "hydrac run --daq failed:\n{}\n{}",

@@ -10,47 +10,16 @@ use counting_alloc::allocs_here;
 #[global_allocator]
 static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
 
-use std::time::Duration;
-
-use hydrac_io::daq::serve::Emulator;
-use hydrac_io::daq::{DaqPlant, Link, RegisterMap};
+use hydrac_io::daq::serve::{Emulator, EmulatorLink};
+use hydrac_io::daq::{DaqPlant, RegisterMap};
 use hydrac_plant::Plant;
-
-/// Answers each request at once from the emulator, advancing it one period per request.
-struct EmuLink {
-    emu: Emulator,
-    pending: Vec<u8>,
-}
-
-impl Link for EmuLink {
-    fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
-        self.emu.tick().map_err(std::io::Error::other)?;
-        if let (_, Some(a)) = self.emu.handle(bytes) {
-            self.pending.extend_from_slice(a);
-        }
-        Ok(())
-    }
-    fn recv(&mut self, buf: &mut [u8], _timeout: Duration) -> std::io::Result<usize> {
-        let n = buf.len().min(self.pending.len());
-        buf[..n].copy_from_slice(&self.pending[..n]);
-        self.pending.drain(..n);
-        Ok(n)
-    }
-    fn discard_input(&mut self) -> std::io::Result<()> {
-        self.pending.clear();
-        Ok(())
-    }
-}
 
 #[test]
 fn a_daq_sample_allocates_nothing() {
     let src = include_str!("../../../scripts/daq/rig-map.toml");
     let map = RegisterMap::parse("rig-map.toml", src).unwrap();
     let emu = Emulator::new(hydrac_plant::preset("rig").unwrap(), map.clone()).unwrap();
-    let link = EmuLink {
-        emu,
-        pending: Vec::with_capacity(1024),
-    };
+    let link = EmulatorLink::new(emu);
     let mut p = DaqPlant::connect(map, link, 0.001).unwrap();
     let mut y = [0.0; 6];
     for _ in 0..5 {

@@ -1027,15 +1027,7 @@ fn batch_4_4(c: &Ctx<'_>, id: &str, t0_s: f64, t1_s: f64, lambda: f64) -> Option
     );
     let (mut phis, mut ys) = (Vec::new(), Vec::new());
     for k in a..b {
-        phis.extend_from_slice(&[
-            -y[k - 1],
-            -y[k - 2],
-            -y[k - 3],
-            u[k - 1],
-            u[k - 2],
-            u[k - 3],
-            1.0,
-        ]);
+        phis.extend_from_slice(&phi_4_4(&y, u, k));
         ys.push(y[k]);
     }
     let fit = hydrac_estim::batch_least_squares(&phis, &ys, 7, lambda).ok()?;
@@ -1060,27 +1052,25 @@ const THETA0_4_8A: [f64; 7] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
 fn replay_4_4(y: &[f64], u: &[f64], lambda_f: f64, p0: f64, k_end: usize) -> Option<Vec<f64>> {
     use hydrac_estim::{Estimator, UdRls, UdRlsConfig};
     let mut est = UdRls::new(UdRlsConfig::new(lambda_f, p0, THETA0_4_8A.to_vec())).ok()?;
-    let y0 = *y.first()?;
-    let past = |s: &[f64], k: usize, lag: usize, rest: f64| {
-        if k >= lag {
-            s[k - lag]
-        } else {
-            rest
-        }
-    };
     for k in 0..=k_end.min(y.len().min(u.len()).checked_sub(1)?) {
-        let phi = [
-            -past(y, k, 1, y0),
-            -past(y, k, 2, y0),
-            -past(y, k, 3, y0),
-            past(u, k, 1, 0.0),
-            past(u, k, 2, 0.0),
-            past(u, k, 3, 0.0),
-            1.0,
-        ];
-        est.update(&phi, y[k]);
+        est.update(&phi_4_4(y, u, k), y[k]);
     }
     Some(est.theta().to_vec())
+}
+
+/// The regressor of model (4-4) predicting y[k]: −y(k−1..k−3), u(k−1..k−3), 1, with the
+/// history before the first sample at rest (y[0], u = 0), as the controllers start.
+fn phi_4_4(y: &[f64], u: &[f64], k: usize) -> [f64; 7] {
+    let past = |s: &[f64], lag: usize, rest: f64| if k >= lag { s[k - lag] } else { rest };
+    [
+        -past(y, 1, y[0]),
+        -past(y, 2, y[0]),
+        -past(y, 3, y[0]),
+        past(u, 1, 0.0),
+        past(u, 2, 0.0),
+        past(u, 3, 0.0),
+        1.0,
+    ]
 }
 
 /// (4-7)'s own response (rad) to a command sequence (spool m), from rest at `y0_rad`.

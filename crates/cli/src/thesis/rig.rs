@@ -46,15 +46,16 @@ const BEST_F_N2_25: &[(&str, &str)] = comp_sets!("start" = "linear", "n2" = "25"
 const BEST_F_N2_45: &[(&str, &str)] = comp_sets!("start" = "linear", "n2" = "45");
 /// Neighbour: λr = 0.1.
 const BEST_F_LR_01: &[(&str, &str)] = comp_sets!("start" = "linear", "lambda_r" = "0.1");
-/// The neighbours of best-fig6-27 shown with it: run id and label.
-const BEST_F_NEIGHBOURS: [(&str, &str); 4] = [
+/// The neighbours of best-fig6-27 shown with it: run id, results key and label.
+const BEST_F_NEIGHBOURS: [(&str, &str, &str); 4] = [
     (
         "best-fig6-27-thesis-start",
+        "thesis_start",
         "started from the thesis' (6-24)",
     ),
-    ("best-fig6-27-n2-25", "N2 = 25"),
-    ("best-fig6-27-n2-45", "N2 = 45"),
-    ("best-fig6-27-lr-0.1", "λr = 0.1"),
+    ("best-fig6-27-n2-25", "n2_25", "N2 = 25"),
+    ("best-fig6-27-n2-45", "n2_45", "N2 = 45"),
+    ("best-fig6-27-lr-0.1", "lr_0_1", "λr = 0.1"),
 ];
 
 /// The rig runs of the report.
@@ -368,7 +369,8 @@ struct StepRow {
 }
 
 /// The step windows of a run, only those the run covers fully.
-fn step_rows(c: &Ctx<'_>, id: &str, signal: &str, windows: &[&str]) -> Vec<StepRow> {
+fn step_rows(c: &Ctx<'_>, id: &str, st: Steps) -> Vec<StepRow> {
+    let (signal, windows) = (st.signal, st.windows);
     let (Some(v), Some(t)) = (c.loop_view(id, signal), c.t(id)) else {
         return Vec::new();
     };
@@ -423,7 +425,99 @@ fn gated_drift(c: &Ctx<'_>, id: &str, model: &str) -> Option<f64> {
     Some(worst)
 }
 
-fn add_rows(e: &mut Eval, rows: &[StepRow], unit: &str, scale: f64) {
+/// How a loop's step table is measured and reported: the signal, its step windows, the
+/// unit of the report rows, the suffix of the results keys and the factor from log units.
+#[derive(Clone, Copy)]
+struct Steps {
+    signal: &'static str,
+    windows: &'static [&'static str],
+    unit: &'static str,
+    key: &'static str,
+    scale: f64,
+}
+
+/// Piston steps, reported in mm.
+const POSITION: Steps = Steps {
+    signal: "x",
+    windows: &X_STEPS,
+    unit: "mm",
+    key: "mm",
+    scale: 1e3,
+};
+/// Force steps, reported in N.
+const FORCE: Steps = Steps {
+    signal: "f",
+    windows: &F_STEPS,
+    unit: "N",
+    key: "n",
+    scale: 1.0,
+};
+
+/// The start of every step criterion: the run's step rows and an [`Eval`] holding their
+/// worst overshoot (`overshoot_pct`) and worst |steady-state error| (`sse_<key>`); with
+/// them the worst overshoot and |sse| (log units). `None` if the run covers no step.
+fn step_eval(
+    c: &Ctx<'_>,
+    id: &str,
+    st: Steps,
+    crit: &str,
+) -> Option<(Eval, Vec<StepRow>, f64, f64)> {
+    let rows = step_rows(c, id, st);
+    let (os, sse, n) = worst(&rows)?;
+    let mut e = Eval::new(crit);
+    e.num(
+        "overshoot_pct",
+        &format!("worst overshoot over {n} steps"),
+        os,
+        "%",
+    );
+    e.num(
+        &format!("sse_{}", st.key),
+        "worst |steady-state error|",
+        st.scale * sse,
+        st.unit,
+    );
+    Some((e, rows, os, sse))
+}
+
+/// Another run's (another setting of the same scenario) worst overshoot and |sse| as the
+/// rows and values `<key>_overshoot_pct` and `<key>_sse_<unit key>` of `e`.
+fn other_worst(
+    c: &Ctx<'_>,
+    e: &mut Eval,
+    id: &str,
+    st: Steps,
+    key: &str,
+    label: &str,
+) -> Option<(f64, f64)> {
+    let (o, s, _) = worst(&step_rows(c, id, st))?;
+    e.num(
+        &format!("{key}_overshoot_pct"),
+        &format!("{label}: worst overshoot"),
+        o,
+        "%",
+    );
+    e.num(
+        &format!("{key}_sse_{}", st.key),
+        &format!("{label}: worst |sse|"),
+        st.scale * s,
+        st.unit,
+    );
+    Some((o, s))
+}
+
+/// The summary cell of a step figure.
+fn step_headline(os: f64, sse: f64, st: Steps) -> String {
+    format!(
+        "worst overshoot {} %, worst offset {} {}",
+        sig(os),
+        sig(st.scale * sse),
+        st.unit
+    )
+}
+
+fn add_rows(e: &mut Eval, rows: &[StepRow], st: Steps) {
+    let (unit, scale) = (st.unit, st.scale);
     for r in rows {
         e.row(
             &format!("{}: step / overshoot / steady-state error", r.window),
@@ -441,20 +535,11 @@ fn eval_best_gpc_position(c: &Ctx<'_>) -> Eval {
     let crit = "fig6-6's step bounds on the four steps from 3 s: overshoot < 2 % and \
                 |steady-state error| < 0.1 mm. Better: |steady-state error| < 0.1 % of every \
                 step as well.";
-    let rows = step_rows(c, "best-fig6-6", "x", &X_STEPS);
-    let Some((os, sse, n)) = worst(&rows) else {
+    let Some((mut e, rows, os, sse)) = step_eval(c, "best-fig6-6", POSITION, crit) else {
         return Eval::missing(crit, &c.why_missing("best-fig6-6"));
     };
-    let mut e = Eval::new(crit);
-    e.num(
-        "overshoot_pct",
-        &format!("worst overshoot over {n} steps"),
-        os,
-        "%",
-    );
-    e.num("sse_mm", "worst |steady-state error|", 1e3 * sse, "mm");
-    add_rows(&mut e, &rows, "mm", 1e3);
-    let mut neighbours = Vec::new();
+    add_rows(&mut e, &rows, POSITION);
+    let mut others = Vec::new();
     for (id, key, label) in [
         ("best-fig6-6-n2-30", "n2_30", "the same with N2 = 30"),
         (
@@ -464,35 +549,15 @@ fn eval_best_gpc_position(c: &Ctx<'_>) -> Eval {
         ),
         ("fig6-6", "thesis", "thesis settings (fig6-6)"),
     ] {
-        if let Some((o, s, _)) = worst(&step_rows(c, id, "x", &X_STEPS)) {
-            e.num(
-                &format!("{key}_overshoot_pct"),
-                &format!("{label}: worst overshoot"),
-                o,
-                "%",
-            );
-            e.num(
-                &format!("{key}_sse_mm"),
-                &format!("{label}: worst |sse|"),
-                1e3 * s,
-                "mm",
-            );
-            neighbours.push((label, o, s));
+        if let Some((o, s)) = other_worst(c, &mut e, id, POSITION, key, label) {
+            others.push(format!("{label}: {} % / {} mm", sig(o), sig(1e3 * s)));
         }
     }
+    let others = others.join("; ");
     let pct_ok = rows.iter().all(|r| r.sse.abs() < 1e-3 * r.step.abs());
     let claim = os < 2.0 && sse < X_SSE_BOUND_M;
     e.verdict = Verdict::from(claim, pct_ok);
-    e.headline = format!(
-        "worst overshoot {} %, worst offset {} mm",
-        sig(os),
-        sig(1e3 * sse)
-    );
-    let others = neighbours
-        .iter()
-        .map(|(l, o, s)| format!("{l}: {} % / {} mm", sig(*o), sig(1e3 * s)))
-        .collect::<Vec<_>>()
-        .join("; ");
+    e.headline = step_headline(os, sse, POSITION);
     e.why = if claim {
         format!(
             "with the dead-band compensated every step from 3 s ends within 0.1 mm \
@@ -521,19 +586,13 @@ fn eval_gpc_position(c: &Ctx<'_>) -> Eval {
                 (an encoder resolution we assume; the thesis gives none); the estimates never \
                 move on a sample whose previous command lay inside the ±0.4 V gate. Better: \
                 |steady-state error| < 0.1 % of every step as well.";
-    let rows = step_rows(c, "fig6-6", "x", &X_STEPS);
-    let (Some((os, sse, n)), Some(drift)) = (worst(&rows), gated_drift(c, "fig6-6", "x")) else {
+    let (Some((mut e, rows, os, sse)), Some(drift)) = (
+        step_eval(c, "fig6-6", POSITION, crit),
+        gated_drift(c, "fig6-6", "x"),
+    ) else {
         return Eval::missing(crit, &c.why_missing("fig6-6"));
     };
-    let mut e = Eval::new(crit);
-    e.num(
-        "overshoot_pct",
-        &format!("worst overshoot over {n} steps"),
-        os,
-        "%",
-    );
-    e.num("sse_mm", "worst |steady-state error|", 1e3 * sse, "mm");
-    add_rows(&mut e, &rows, "mm", 1e3);
+    add_rows(&mut e, &rows, POSITION);
     e.num(
         "gated_drift",
         "largest estimate change on a gated sample",
@@ -548,25 +607,22 @@ fn eval_gpc_position(c: &Ctx<'_>) -> Eval {
             "",
         );
     }
-    let other = |id: &str, key: &str, label: &str, e: &mut Eval| {
-        let rows = step_rows(c, id, "x", &X_STEPS);
-        worst(&rows).inspect(|&(o, s, _)| {
-            e.num(
-                &format!("{key}_overshoot_pct"),
-                &format!("{label}: worst overshoot"),
-                o,
-                "%",
-            );
-            e.num(
-                &format!("{key}_sse_mm"),
-                &format!("{label}: worst |sse|"),
-                1e3 * s,
-                "mm",
-            );
-        })
-    };
-    let fixed = other("fig6-6-fixed", "fixed", "model fixed at the start", &mut e);
-    let nob = other("fig6-6-nobounds", "nobounds", "no D/U bounds", &mut e);
+    let fixed = other_worst(
+        c,
+        &mut e,
+        "fig6-6-fixed",
+        POSITION,
+        "fixed",
+        "model fixed at the start",
+    );
+    let nob = other_worst(
+        c,
+        &mut e,
+        "fig6-6-nobounds",
+        POSITION,
+        "nobounds",
+        "no D/U bounds",
+    );
     if let Some(th) = c.theta_at("fig6-6", "x", 14.99) {
         let b: Vec<String> = th
             .iter()
@@ -578,20 +634,16 @@ fn eval_gpc_position(c: &Ctx<'_>) -> Eval {
     let pct_ok = rows.iter().all(|r| r.sse.abs() < 1e-3 * r.step.abs());
     let claim = os < 2.0 && sse < X_SSE_BOUND_M && drift == 0.0;
     e.verdict = Verdict::from(claim, pct_ok);
-    e.headline = format!(
-        "worst overshoot {} %, worst offset {} mm",
-        sig(os),
-        sig(1e3 * sse)
-    );
+    e.headline = step_headline(os, sse, POSITION);
     e.why = if claim {
         "every step from 3 s is clean within 0.1 mm and the gate holds the estimates still in \
          the dead-band."
             .into()
     } else {
-        let f = fixed.map_or("not measured".to_string(), |(o, s, _)| {
+        let f = fixed.map_or("not measured".to_string(), |(o, s)| {
             format!("{} % / {} mm", sig(o), sig(1e3 * s))
         });
-        let nb = nob.map_or("not measured".to_string(), |(o, s, _)| {
+        let nb = nob.map_or("not measured".to_string(), |(o, s)| {
             format!("{} % / {} mm", sig(o), sig(1e3 * s))
         });
         format!(
@@ -619,8 +671,8 @@ fn eval_mvc_position(c: &Ctx<'_>) -> Eval {
                 of the same run without the dead-band (so the dead-band causes it). Better: \
                 on every one of those steps MVC stops short by more than 0.1 mm. The speed \
                 remark is reported (IAE over the steps), not judged.";
-    let rows = step_rows(c, "fig6-18", "x", &X_STEPS);
-    let rows0 = step_rows(c, "fig6-18-nodb", "x", &X_STEPS);
+    let rows = step_rows(c, "fig6-18", POSITION);
+    let rows0 = step_rows(c, "fig6-18-nodb", POSITION);
     let (Some((os, sse, n)), Some((_, sse0, _))) = (worst(&rows), worst(&rows0)) else {
         return Eval::missing(crit, &c.why_missing("fig6-18"));
     };
@@ -638,8 +690,8 @@ fn eval_mvc_position(c: &Ctx<'_>) -> Eval {
         1e3 * sse0,
         "mm",
     );
-    add_rows(&mut e, &rows, "mm", 1e3);
-    if let Some((_, g, _)) = worst(&step_rows(c, "fig6-6", "x", &X_STEPS)) {
+    add_rows(&mut e, &rows, POSITION);
+    if let Some((_, g, _)) = worst(&step_rows(c, "fig6-6", POSITION)) {
         e.num("gpc_sse_mm", "GPC (fig6-6): worst |sse|", 1e3 * g, "mm");
     }
     let iae = |id: &str| -> Option<f64> { X_STEPS.iter().map(|w| c.wnum(id, "x", w, "iae")).sum() };
@@ -715,47 +767,31 @@ fn eval_gpc_force(c: &Ctx<'_>, id: &str, nobounds: Option<&str>) -> Eval {
     let crit = "on the four steps from 5 s (60, 30, 40, 80 N): overshoot < 2 % and \
                 |steady-state error| < 0.1 N (1 % of the 10 N step); the 40 N preload held \
                 within 0.1 N. Better: |steady-state error| < 0.1 % of every step.";
-    let rows = step_rows(c, id, "f", &F_STEPS);
-    let (Some((os, sse, n)), Some(pre)) =
-        (worst(&rows), c.wnum(id, "f", "preload", "max_abs_error"))
-    else {
+    let (Some((mut e, rows, os, sse)), Some(pre)) = (
+        step_eval(c, id, FORCE, crit),
+        c.wnum(id, "f", "preload", "max_abs_error"),
+    ) else {
         return Eval::missing(crit, &c.why_missing(id));
     };
-    let mut e = Eval::new(crit);
-    e.num(
-        "overshoot_pct",
-        &format!("worst overshoot over {n} steps"),
-        os,
-        "%",
-    );
-    e.num("sse_n", "worst |steady-state error|", sse, "N");
     e.num(
         "preload_max_err_n",
         "preload: max |error| over [0, 4.6) s",
         pre,
         "N",
     );
-    add_rows(&mut e, &rows, "N", 1.0);
+    add_rows(&mut e, &rows, FORCE);
     for w in F_STEPS {
         if let Some(s) = c.wnum(id, "f", w, "settling_time_s") {
             e.row(&format!("{w}: 2 % settling time"), format!("{} s", sig(s)));
         }
     }
     if let Some(nb) = nobounds {
-        if let Some((o, s, _)) = worst(&step_rows(c, nb, "f", &F_STEPS)) {
-            e.num(
-                "nobounds_overshoot_pct",
-                "no D/U bounds: worst overshoot",
-                o,
-                "%",
-            );
-            e.num("nobounds_sse_n", "no D/U bounds: worst |sse|", s, "N");
-        }
+        other_worst(c, &mut e, nb, FORCE, "nobounds", "no D/U bounds");
     }
     let pct_ok = rows.iter().all(|r| r.sse.abs() < 1e-3 * r.step.abs());
     let claim = os < 2.0 && sse < F_SSE_BOUND_N && pre < F_SSE_BOUND_N;
     e.verdict = Verdict::from(claim, pct_ok);
-    e.headline = format!("worst overshoot {} %, worst offset {} N", sig(os), sig(sse));
+    e.headline = step_headline(os, sse, FORCE);
     let worst_w = rows
         .iter()
         .max_by(|a, b| a.sse.abs().total_cmp(&b.sse.abs()))
@@ -788,15 +824,11 @@ fn eval_gpc_force(c: &Ctx<'_>, id: &str, nobounds: Option<&str>) -> Eval {
 
 /// [`eval_gpc_force`] on a best-* run, with the worst overshoot / offset of its
 /// neighbours (other settings of the same scenario) as rows and in the reason.
-fn eval_best_force(c: &Ctx<'_>, id: &str, neighbours: &[(&str, &str)]) -> Eval {
+fn eval_best_force(c: &Ctx<'_>, id: &str, neighbours: &[(&str, &str, &str)]) -> Eval {
     let mut e = eval_gpc_force(c, id, None);
     let mut others = Vec::new();
-    for (nid, label) in neighbours {
-        if let Some((o, s, _)) = worst(&step_rows(c, nid, "f", &F_STEPS)) {
-            e.row(
-                &format!("{label}: worst overshoot / |sse|"),
-                format!("{} % / {} N", sig(o), sig(s)),
-            );
+    for (nid, key, label) in neighbours {
+        if let Some((o, s)) = other_worst(c, &mut e, nid, FORCE, key, label) {
             others.push(format!("{label} {} % / {} N", sig(o), sig(s)));
         }
     }
@@ -839,8 +871,8 @@ fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
                 (the thesis: up to about 11.5 N) and at least 5 times that of the same run \
                 without the dead-band; and the 10 N step at 11 s is missed: the settled force \
                 changes by less than 5 N. Better: the worst offset reaches 10 N.";
-    let rows = step_rows(c, "fig6-40", "f", &F_STEPS);
-    let rows0 = step_rows(c, "fig6-40-nodb", "f", &F_STEPS);
+    let rows = step_rows(c, "fig6-40", FORCE);
+    let rows0 = step_rows(c, "fig6-40-nodb", FORCE);
     let (Some((os, sse, n)), Some((_, sse0, _))) = (worst(&rows), worst(&rows0)) else {
         return Eval::missing(crit, &c.why_missing("fig6-40"));
     };
@@ -872,8 +904,8 @@ fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
         moved,
         "N",
     );
-    add_rows(&mut e, &rows, "N", 1.0);
-    if let Some((_, g, _)) = worst(&step_rows(c, "fig6-27", "f", &F_STEPS)) {
+    add_rows(&mut e, &rows, FORCE);
+    if let Some((_, g, _)) = worst(&step_rows(c, "fig6-27", FORCE)) {
         e.num("gpc_sse_n", "GPC (fig6-27): worst |sse|", g, "N");
     }
     let ratio = sse / sse0.max(1e-12);
@@ -924,7 +956,7 @@ fn eval_mvc_stiff(c: &Ctx<'_>) -> Eval {
     let crit = "on the four steps from 5 s on the 6940 N/m spring, MVC's worst overshoot \
                 exceeds 10 % (\"large\"); GPC on the same spring (fig6-36) for comparison. \
                 Better: MVC's worst overshoot is also at least twice GPC's.";
-    let rows = step_rows(c, "fig6-44", "f", &F_STEPS);
+    let rows = step_rows(c, "fig6-44", FORCE);
     let Some((os, sse, n)) = worst(&rows) else {
         return Eval::missing(crit, &c.why_missing("fig6-44"));
     };
@@ -936,8 +968,8 @@ fn eval_mvc_stiff(c: &Ctx<'_>) -> Eval {
         "%",
     );
     e.num("mvc_sse_n", "MVC worst |sse|", sse, "N");
-    add_rows(&mut e, &rows, "N", 1.0);
-    let g = worst(&step_rows(c, "fig6-36", "f", &F_STEPS)).map(|r| r.0);
+    add_rows(&mut e, &rows, FORCE);
+    let g = worst(&step_rows(c, "fig6-36", FORCE)).map(|r| r.0);
     if let Some(g) = g {
         e.num(
             "gpc_overshoot_pct",

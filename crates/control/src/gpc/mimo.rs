@@ -150,6 +150,15 @@ impl GpcMimo {
     fn hold(&mut self, y: &[f64], u: &mut [f64], why: &'static str) -> StepStatus {
         u[..self.p].copy_from_slice(&self.u_prev);
         self.du_buf.fill(0.0);
+        self.record_sample(y, true);
+        StepStatus::Held(why)
+    }
+
+    /// Records the sample's increments (`du_buf`) in every channel's design and pushes y and
+    /// the applied commands (`u_buf`, or `u_prev` when the command was `held`) into its
+    /// design and model.
+    fn record_sample(&mut self, y: &[f64], held: bool) {
+        let applied = if held { &self.u_prev } else { &self.u_buf };
         for i in 0..self.p {
             self.designs[i].record_increments(&self.du_buf);
             let filtered = self.cfg.channels[i].t_filter_estimation;
@@ -158,10 +167,9 @@ impl GpcMimo {
                 &mut self.models[i],
                 filtered,
                 y[i],
-                &self.u_prev,
+                applied,
             );
         }
-        StepStatus::Held(why)
     }
 }
 
@@ -253,17 +261,7 @@ impl Controller for GpcMimo {
         for k in 0..p {
             self.du_buf[k] = self.u_buf[k] - self.u_prev[k];
         }
-        for i in 0..p {
-            self.designs[i].record_increments(&self.du_buf);
-            let filtered = self.cfg.channels[i].t_filter_estimation;
-            feed::push(
-                &mut self.designs[i],
-                &mut self.models[i],
-                filtered,
-                y[i],
-                &self.u_buf,
-            );
-        }
+        self.record_sample(y, false);
         self.u_prev.copy_from_slice(&self.u_buf);
         u[..p].copy_from_slice(&self.u_buf);
         StepStatus::Ok

@@ -21,6 +21,7 @@ use std::time::{Duration, Instant};
 use hydrac_plant::rig::RIG_SIGNAL_NAMES;
 use hydrac_plant::Plant;
 
+use super::link::Link;
 use super::map::RegisterMap;
 use super::modbus::{
     encode_exception, encode_read_response, encode_write_response, parse_request, Parsed, Request,
@@ -233,6 +234,50 @@ impl Drop for LinkGuard {
     }
 }
 
+/// An in-process [`Link`] to an [`Emulator`]: each request advances the emulator one
+/// period and is answered at once; a `recv` with nothing pending waits out its timeout and
+/// returns nothing, as a silent DAQ would. For running a [`super::DaqPlant`] without a
+/// pseudo-terminal (tests, dry runs). Its buffer is reserved once, so an exchange
+/// allocates nothing.
+pub struct EmulatorLink {
+    emu: Emulator,
+    pending: Vec<u8>,
+}
+
+impl EmulatorLink {
+    /// A link to `emu`.
+    pub fn new(emu: Emulator) -> Self {
+        Self {
+            emu,
+            pending: Vec::with_capacity(1024),
+        }
+    }
+}
+
+impl Link for EmulatorLink {
+    fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        self.emu.tick().map_err(std::io::Error::other)?;
+        if let (_, Some(a)) = self.emu.handle(bytes) {
+            self.pending.extend_from_slice(a);
+        }
+        Ok(())
+    }
+    fn recv(&mut self, buf: &mut [u8], timeout: Duration) -> std::io::Result<usize> {
+        if self.pending.is_empty() {
+            std::thread::sleep(timeout);
+            return Ok(0);
+        }
+        let n = buf.len().min(self.pending.len());
+        buf[..n].copy_from_slice(&self.pending[..n]);
+        self.pending.drain(..n);
+        Ok(n)
+    }
+    fn discard_input(&mut self) -> std::io::Result<()> {
+        self.pending.clear();
+        Ok(())
+    }
+}
+
 /// Serves `emu` on a new pseudo-terminal in real time until `stop` is set (module doc).
 /// With `link`, a symlink there points at the slave device (replaced if it exists, removed
 /// at the end).
@@ -351,7 +396,6 @@ pub fn serve_pty(
 
 #[cfg(test)]
 mod tests {
-    use super::super::link::Link;
     use super::super::modbus::{self, Request};
     use super::super::DaqPlant;
     use super::*;
@@ -377,15 +421,24 @@ mod tests {
         SilentFrom(u64),
     }
 
-    /// An in-memory link to an [`Emulator`]; each request is answered at once and the
-    /// emulator advances `ticks_per_request` periods per write (the master's real-time
-    /// waits are real, the plant's time is whatever the test wants).
+    /// [`EmulatorLink`] with faults on cue ([`Mischief`]) and a record of every command
+    /// written (shared, since the plant owns the link).
     struct EmuLink {
-        emu: Arc<Mutex<Emulator>>,
-        pending: Vec<u8>,
+        inner: EmulatorLink,
         requests: u64,
         mischief: Mischief,
         writes: Arc<Mutex<Vec<u16>>>,
+    }
+
+    impl EmuLink {
+        fn new(mischief: Mischief) -> Self {
+            Self {
+                inner: EmulatorLink::new(emulator()),
+                requests: 0,
+                mischief,
+                writes: Arc::new(Mutex::new(Vec::new())),
+            }
+        }
     }
 
     impl Link for EmuLink {
@@ -403,31 +456,18 @@ mod tests {
             {
                 self.writes.lock().unwrap().push(value);
             }
-            let mut emu = self.emu.lock().unwrap();
-            emu.tick().unwrap();
-            let (_, a) = emu.handle(bytes);
-            if let Some(a) = a {
-                self.pending.extend_from_slice(a);
-            }
+            self.inner.send(bytes)?;
             if self.mischief == Mischief::CorruptAnswer(self.requests) {
-                let k = self.pending.len() - 3;
-                self.pending[k] ^= 0x10;
+                let k = self.inner.pending.len() - 3;
+                self.inner.pending[k] ^= 0x10;
             }
             Ok(())
         }
         fn recv(&mut self, buf: &mut [u8], timeout: Duration) -> std::io::Result<usize> {
-            if self.pending.is_empty() {
-                std::thread::sleep(timeout);
-                return Ok(0);
-            }
-            let n = buf.len().min(self.pending.len());
-            buf[..n].copy_from_slice(&self.pending[..n]);
-            self.pending.drain(..n);
-            Ok(n)
+            self.inner.recv(buf, timeout)
         }
         fn discard_input(&mut self) -> std::io::Result<()> {
-            self.pending.clear();
-            Ok(())
+            self.inner.discard_input()
         }
     }
 
@@ -439,14 +479,8 @@ mod tests {
         mischief: Mischief,
         mut m: RegisterMap,
     ) -> (DaqPlant<EmuLink>, Arc<Mutex<Vec<u16>>>) {
-        let writes = Arc::new(Mutex::new(Vec::new()));
-        let link = EmuLink {
-            emu: Arc::new(Mutex::new(emulator())),
-            pending: Vec::new(),
-            requests: 0,
-            mischief,
-            writes: writes.clone(),
-        };
+        let link = EmuLink::new(mischief);
+        let writes = link.writes.clone();
         m.timeout_ms = 20;
         (DaqPlant::connect(m, link, 0.002).unwrap(), writes)
     }
@@ -561,13 +595,7 @@ mod tests {
 
     #[test]
     fn a_sample_time_below_the_daq_period_is_refused() {
-        let link = EmuLink {
-            emu: Arc::new(Mutex::new(emulator())),
-            pending: Vec::new(),
-            requests: 0,
-            mischief: Mischief::None,
-            writes: Arc::new(Mutex::new(Vec::new())),
-        };
+        let link = EmuLink::new(Mischief::None);
         let e = DaqPlant::connect(map(), link, 0.0005).err().unwrap();
         assert!(e.to_string().contains("period_s = 0.001"), "{e}");
     }
