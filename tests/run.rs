@@ -505,3 +505,33 @@ fn ctrl_c_leaves_a_readable_log_and_says_so() {
     assert_eq!(n as u64, sum["samples"].as_u64().unwrap() + 1);
     assert!(n > 1 && n < 600_000, "{n} samples");
 }
+
+#[test]
+fn plant_parameters_set_before_the_run_define_the_rest_state() {
+    // 40 N into the 6940 N/m spring, set on the 3404 N/m preset, valve at null (kp = 0):
+    // the start must rest under the spring actually set. Before the runner re-derived the
+    // start (Plant::settle_start) the pressures held 19.6 N and the force moved 7.2 N.
+    let dir = tempfile::tempdir().unwrap();
+    let script = write_script(
+        dir.path(),
+        "rest.rhai",
+        r#"
+let rig = plant("rig_spring");
+rig.set("k_env", 6940.0);
+rig.initial(#{x: 0.15 + 40.0 / 6940.0});
+sample_time(0.01);
+duration(2.0);
+loop_siso("f", pid(#{kp: 0.0, ki: 0.0, kd: 0.0}), 40.0, #{input: "u"});
+"#,
+    );
+    run_ok(&script, &dir.path().join("out"), &[]);
+    let s: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("out/summary.json")).unwrap(),
+    )
+    .unwrap();
+    let max_err_n = s["loops"]["f"]["whole_run"]["max_abs_error"]
+        .as_f64()
+        .unwrap();
+    // Tolerance: 1e-6 N over 2 s at rest (the settled rig drifts below 1e-9 N).
+    assert!(max_err_n < 1e-6, "the force moved {max_err_n} N at null");
+}

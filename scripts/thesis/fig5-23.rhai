@@ -7,7 +7,7 @@
 // Parameters beyond the thesis, all off or at the thesis' values by default: error_reject_n
 // (the estimator skips samples whose prediction error exceeds it, in N; report entry
 // best-fig5-23, where 50 N lies between the largest error before the change, below 3 N,
-// and the three GPC samples straddling it, 286 to 626 N), t_stiffen_s and k_new_npm (the
+// and the three GPC samples straddling it, 272 to 538 N), t_stiffen_s and k_new_npm (the
 // instant and the new stiffness of the change, for best-fig5-23's neighbourhood and the
 // timing check in the fig5-23 text) and gate_band_m (the chapter-6 dead-band gate, only
 // for the by-hand comparison in the fig5-23 text).

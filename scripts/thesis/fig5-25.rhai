@@ -27,8 +27,10 @@
 //   cross-coupling b's of (5-11) are identified: fx 100 N at 0.5 s, fy 100 N at 1 s, fx
 //   150 N at 2 s, fy 50 N at 2.5 s, fx 100 N at 3 s, fy 100 N at 3.5 s. (With both
 //   channels stepping together at 0.5 s, u1 and u2 move together and the cross b's are
-//   weakly determined.) Measured: 0.5 s-apart designs with c_i = 0.3 .. 3 for the a's give
-//   worst post-learning overshoots of 3.7 .. 8.6 % and coupling below 6.4 N. After
+//   weakly determined.) Measured with this design (`--set dcap_a=C`): c_i = 0.3, 0.5, 1,
+//   2, 3 for the a's give worst post-learning overshoots of 5.03, 4.78, 10.78, 6.45 and
+//   4.85 % (the fy step down at 6 s or the fx step down at 8 s); c_i = 1 is kept for the
+//   scale argument above, not picked from the sweep. After
 //   learning, fx 200 N at 4 s and 100 N at 8 s, fy 50 N at 6 s and 150 N at 10 s: one
 //   channel steps while the other holds, so the coupling shows.
 // - Coulomb friction as fig4-2.rhai.

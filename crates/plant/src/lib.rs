@@ -141,7 +141,18 @@ pub trait Plant: Send {
     /// Reads a parameter by name.
     fn param(&self, name: &str) -> Result<f64>;
     /// Changes a parameter by name, mid-run (payload, compliance, environment, supply...).
+    /// The state carries over, as on a real plant: a payload added at rest makes the arm
+    /// sag until the controller answers.
     fn set_param(&mut self, name: &str, value: f64) -> Result<()>;
+    /// Re-derives the start state from the current parameters, before the first sample:
+    /// parameters set before a run (a scenario's top-level `p.set`) describe the plant the
+    /// run starts on, so a plant that starts at static rest must rest under them (the
+    /// pressures that hold the payload, the spring or the wall's preload), not under the
+    /// defaults it was built with. Errs after the first [`Plant::advance`]. Default:
+    /// nothing to re-derive (a real rig's state is what it is).
+    fn settle_start(&mut self) -> Result<()> {
+        Ok(())
+    }
 
     /// Index of a signal in [`Plant::signal_names`] (default method), or an error naming
     /// the valid signals.

@@ -426,3 +426,81 @@ fn a_locked_joint_stays_put_while_the_other_moves_and_unlocking_frees_it() {
     let err = arm.set_param("lock2", 0.5).unwrap_err();
     assert!(err.to_string().contains("0 (free) or 1 (locked)"), "{err}");
 }
+
+/// Force signal of a plant (N), read through its measurement vector.
+fn measured(p: &mut dyn Plant, name: &str) -> f64 {
+    let mut out = vec![0.0; p.signal_names().len()];
+    p.measure(&mut out);
+    out[p.signal_index(name).unwrap()]
+}
+
+/// Largest |f − f0| over `t_s` seconds with the valve at null (1 ms samples).
+fn drift_at_null(p: &mut dyn Plant, signal: &str, t_s: f64) -> f64 {
+    let f0 = measured(p, signal);
+    let u = vec![0.0; p.input_names().len()];
+    let mut worst: f64 = 0.0;
+    for _ in 0..(t_s / 1e-3).round() as usize {
+        p.advance(&u, 1e-3).unwrap();
+        worst = worst.max((measured(p, signal) - f0).abs());
+    }
+    worst
+}
+
+#[test]
+fn rig_settle_start_rests_under_parameters_set_before_the_run() {
+    // Built on the 3404 N/m preset, 40 N into a 6940 N/m spring once k_env is set: the
+    // construction's pressures hold 3404 * 40 / 6940 = 19.6 N, not the 40 N the spring
+    // pushes with, until settle_start re-derives them.
+    let cfg = RigConfig {
+        initial_x_m: 0.15 + 40.0 / 6940.0,
+        ..RigConfig::with_spring(3404.0)
+    };
+    let mut stale = Rig::new(cfg.clone()).unwrap();
+    stale.set_param("k_env", 6940.0).unwrap();
+    let mut settled = stale.clone();
+    settled.settle_start().unwrap();
+    assert!((measured(&mut settled, "f") - 40.0).abs() < 1e-9);
+    // Without it the piston is pushed back: the force falls by newtons.
+    let moved = drift_at_null(&mut stale, "f", 0.5);
+    assert!(
+        moved > 5.0,
+        "the stale start moved the force only {moved} N"
+    );
+    // With it the rig rests: under 1e-6 N of drift over 2 s at null.
+    let rest = drift_at_null(&mut settled, "f", 2.0);
+    assert!(rest < 1e-6, "the settled start drifted {rest} N");
+    // Only before the first sample.
+    let err = settled.settle_start().unwrap_err();
+    assert!(matches!(err, PlantError::OutOfRange { .. }), "{err}");
+}
+
+#[test]
+fn arm_settle_start_holds_a_wall_preload_set_before_the_run() {
+    // Fig. 5-2's pose; the wall, set after construction, 20 mm behind the tip at 5000 N/m:
+    // 100 N of preload that the construction's pressures (no contact) do not hold.
+    let mut stale = Arm::new(ArmConfig {
+        initial_theta_deg: [70.0, -100.0],
+        ..ArmConfig::default()
+    })
+    .unwrap();
+    stale.set_param("lock1", 1.0).unwrap();
+    let x_tip = measured(&mut stale, "x");
+    for (n, v) in [
+        ("contact_x", 2.0),
+        ("kx", 5000.0),
+        ("dx", 80.0),
+        ("wall_x", x_tip - 0.02),
+    ] {
+        stale.set_param(n, v).unwrap();
+    }
+    let mut settled = stale.clone();
+    settled.settle_start().unwrap();
+    assert!((measured(&mut settled, "fx") - 100.0).abs() < 1e-6);
+    // Without it the closed valve's oil columns take up the unbalanced load: the tip
+    // yields and the force drops by newtons (2.4 N measured) before the columns hold it.
+    let moved = drift_at_null(&mut stale, "fx", 0.2);
+    assert!(moved > 1.0, "the stale start moved fx only {moved} N");
+    // The settled arm holds the preload: under 1e-5 N of drift over 1 s at null.
+    let rest = drift_at_null(&mut settled, "fx", 1.0);
+    assert!(rest < 1e-5, "the settled start drifted {rest} N");
+}

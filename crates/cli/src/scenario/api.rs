@@ -1208,6 +1208,12 @@ pub(super) fn load(
             .set_param(name, *v)
             .map_err(|e| at(*pos, plant_err(&e)))?;
     }
+    // The top-level sets describe the plant the run starts on: re-derive its rest state
+    // (the pressures holding the payload, spring or wall preload) under them.
+    plant.settle_start().map_err(|e| {
+        let pos = preq.sets.last().map(|s| s.2).unwrap_or(preq.pos);
+        at(pos, plant_err(&e))
+    })?;
     let signal_names: Vec<&'static str> = plant.signal_names().to_vec();
     let input_names: Vec<&'static str> = plant.input_names().to_vec();
     let find_signal = |s: &str, pos: Position| {

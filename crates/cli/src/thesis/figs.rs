@@ -1060,7 +1060,7 @@ fn replay_4_4(y: &[f64], u: &[f64], lambda_f: f64, p0: f64, k_end: usize) -> Opt
 
 /// The regressor of model (4-4) predicting y[k]: −y(k−1..k−3), u(k−1..k−3), 1, with the
 /// history before the first sample at rest (y[0], u = 0), as the controllers start.
-fn phi_4_4(y: &[f64], u: &[f64], k: usize) -> [f64; 7] {
+pub(super) fn phi_4_4(y: &[f64], u: &[f64], k: usize) -> [f64; 7] {
     let past = |s: &[f64], lag: usize, rest: f64| if k >= lag { s[k - lag] } else { rest };
     [
         -past(y, 1, y[0]),

@@ -812,8 +812,10 @@ fn eval_cart_steps(c: &Ctx<'_>) -> Eval {
              are scaled to each parameter (1 for the a's, P0 for the b's and h). With the \
              earlier equal caps and both channels stepping together at 0.5 s the worst \
              overshoot was 51.6 % and the coupling 98 N; the caps alone give 4.2 %, the \
-             staggered steps alone 9.2 %; over a's caps 0.3 .. 3 and two staggered designs \
-             3.7 .. 8.6 %. Not better: the steps still overshoot more than 2 %.",
+             staggered steps alone 9.2 % (both measured before the start-state fix of \
+             Plant::settle_start); over a's caps 0.3 .. 3 the worst overshoot is 4.78 .. \
+             10.78 % (the script's header). Not better: the steps still overshoot more \
+             than 2 %.",
             sig(osx),
             sig(osy)
         )
@@ -821,7 +823,12 @@ fn eval_cart_steps(c: &Ctx<'_>) -> Eval {
         format!(
             "both forces settle on every post-learning step without offset, but the steps \
              after learning still overshoot (worst fx {} %, fy {} %), and a step in one \
-             channel disturbs the other (the coupling rows).",
+             channel disturbs the other (the coupling rows). The overshoot depends on how \
+             the learning phase leaves the 38 parameters: with the a's (3-22) caps c_i = \
+             0.3, 0.5, 1 (ours, for their unit scale), 2 and 3 the worst is 5.03, 4.78, \
+             10.78, 6.45 and 4.85 % (`--set dcap_a=C`), always on a step down (fy at 6 s \
+             or fx at 8 s); before the start-state fix of Plant::settle_start, which \
+             changes the start by 0.02 N of contact force, c_i = 1 gave 8.59 %.",
             sig(osx),
             sig(osy)
         )
@@ -1249,35 +1256,69 @@ fn eval_fig5_23(c: &Ctx<'_>) -> Eval {
         return e;
     }
     let v = |k: &str| e.values.get(k).copied().map_or("-".into(), sig);
+    let trace = match (trace_change(c, "fig5-15"), trace_change(c, "fig5-23")) {
+        (Some(g), Some(m)) => format!(
+            "Traced sample by sample from the logs: the stiffening turns the held 100 N into \
+             400 N within one sample at an unchanged spool, and the next three one-step \
+             prediction errors (GPC: {}, {}, {} N; MVC: {}, {}, {} N) are samples no (5-2) \
+             model explains, as the regressor straddles the change; all errors before the \
+             change, learning included, stay below {} N (GPC) and {} N (MVC), and past \
+             those three samples GPC's pre-change model predicts the stiffer plant to within \
+             {} N (a rerun with `--set error_reject_n=3` skips those three and no other). \
+             These samples meet a covariance wound up to the (3-22) caps during the 4 s \
+             hold: within two samples GPC's a's move from ({}, {}, {}) to ({}, {}, {}), a \
+             model with a pole of modulus {}, which its N2 = 60 prediction extrapolates \
+             ({}^60 ≈ {}); its commands swing to {}, {}, {} mm and then stay negative for \
+             {} ms while the force falls through the set-point to {} N. MVC's b0 estimate \
+             is negative for {} ms as well (the force rises to {} N), but its one-step law \
+             recovers faster.",
+            sig(g.errors_n[0]),
+            sig(g.errors_n[1]),
+            sig(g.errors_n[2]),
+            sig(m.errors_n[0]),
+            sig(m.errors_n[1]),
+            sig(m.errors_n[2]),
+            sig(g.max_err_before_n),
+            sig(m.max_err_before_n),
+            sig(g.old_model_err_after_n),
+            sig(g.a_before[0]),
+            sig(g.a_before[1]),
+            sig(g.a_before[2]),
+            sig(g.a_after[0]),
+            sig(g.a_after[1]),
+            sig(g.a_after[2]),
+            sig(g.pole_after),
+            sig(g.pole_after),
+            sig(g.pole_after.powi(60)),
+            sig(g.u_mm[0]),
+            sig(g.u_mm[1]),
+            sig(g.u_mm[2]),
+            sig(g.negative_after_ms),
+            sig(g.f_min_n),
+            sig(m.b0_negative_ms),
+            sig(m.f_max_n),
+        ),
+        _ => "(The logs needed for the sample-by-sample trace are missing.)".into(),
+    };
+    // The sweeps below were run by hand on the current plant (`hydrac run
+    // scripts/thesis/fig5-15.rhai --set ...`, and fig5-23.rhai), IAE over [change, 8.5) s.
     e.why = format!(
         "{} The comparison is decided in the first 100 ms: GPC's IAE is {} N·s over \
          [4.5, 4.6) s and {} N·s over [4.6, 5.5) s, MVC's {} and {} N·s; after 5.5 s both \
-         are within a fraction of a newton. Traced sample by sample: the stiffening turns \
-         the held 100 N into 400 N within one sample at an unchanged spool, and the next \
-         three one-step prediction errors (GPC: +300, −626, −287 N; MVC: +300, −588, \
-         −31 N) are samples no (5-2) model explains, as the regressor straddles the change; \
-         all errors before the change, learning included, stay below 3 N, and past \
-         those three samples GPC's pre-change model predicts the stiffer plant to within \
-         3 N (a rerun with `--set error_reject_n=3` skips those three and no other). These samples meet a covariance wound up to \
-         the (3-22) caps during the 4 s hold: within one sample GPC's a's move from \
-         (−2.94, 2.89, −0.95) to (−0.99, −0.94, 0.90), a model with a pole at 1.10, which \
-         its N2 = 60 prediction extrapolates (1.10^60 ≈ 240); it commands +5 mm, the \
-         wrong way, then keeps the command negative for 30 ms while the force falls \
-         through the set-point to the lowest value in the rows. MVC's b0 estimate changes sign \
-         for about 20 ms as well (the force rises to 514 N), but its one-step law \
-         recovers faster. Where three samples throw the estimate decides the outcome, \
-         which is why GPC's IAE here is erratic under small changes of its settings (24 \
-         to 261 N·s under the caps, λr, λf, N2 or a T-filter), not chaos in time: with \
-         the stiffening moved in 1 ms steps over 4.490 to 4.510 s (`--set \
-         t_stiffen_s=T`, 21 instants) MVC gives 23.90 N·s at every instant and GPC 41.76 \
-         N·s (11 instants) or 75.45 N·s (10), so the ordering never flips with the timing \
-         (the loop rests at 1e-10 N before the change). It does flip with the held force \
-         (`--set force_n=F`, GPC / MVC: 50 N 23.65 / 13.07, 120 N 47.27 / 33.77, 150 N \
-         570 / 537, 200 N 535 / 860 N·s) and with the chapter-6 dead-band gate used \
-         against the hold's windup (`--set gate_band_m=B` on both laws: 1 µm 27.22 / \
-         22.95, 10 µm 17.17 / 25.61, 0.1 mm 19.90 / 13.53 N·s), so neither is a fix that \
-         decides the claim; the thesis says the stiffness changed suddenly, so the \
-         abrupt change is kept. best-fig5-23 removes the three samples' influence.",
+         are within a fraction of a newton. {trace} Where three samples throw the estimate \
+         decides the outcome, which is why GPC's IAE here is erratic under small changes of \
+         its settings (measured, N·s: caps 1e5 28.63, 1e6 88.47, none 32.87; λr 0.04 66.62, \
+         0.08 454.8; λf 0.98 26.40, 0.995 261.1; N2 50 182.9, 70 274.7; T-filter −0.5 \
+         70.33, −0.8 61.15), not chaos in time: with the stiffening moved in 1 ms steps \
+         over 4.490 to 4.510 s (`--set t_stiffen_s=T`, 21 instants) MVC gives 23.90 N·s \
+         and GPC 41.77 N·s at every instant, so the ordering never flips with the timing. \
+         It does flip with the held force (`--set force_n=F`, GPC / MVC: 50 N 23.67 / \
+         16.43, 120 N 46.68 / 33.78, 150 N 569.9 / 536.7, 200 N 535.3 / 864.0 N·s) and with \
+         the chapter-6 dead-band gate used against the hold's windup (`--set \
+         gate_band_m=B` on both laws: 1 µm 27.22 / 22.95, 10 µm 17.17 / 25.61, 0.1 mm \
+         19.90 / 13.53 N·s), so neither is a fix that decides the claim; the thesis says \
+         the stiffness changed suddenly, so the abrupt change is kept. best-fig5-23 \
+         removes the three samples' influence.",
         e.why,
         v("gpc_iae_jump"),
         v("gpc_iae_re_learning"),
@@ -1285,6 +1326,92 @@ fn eval_fig5_23(c: &Ctx<'_>) -> Eval {
         v("mvc_iae_re_learning"),
     );
     e
+}
+
+/// What a run's force loop and estimator do around the stiffening at 4.5 s (Fig. 5-23's
+/// trace), from its series.
+struct ChangeTrace {
+    /// The one-step prediction errors of the three samples from the change, N.
+    errors_n: [f64; 3],
+    /// max |one-step error| over the samples before the change (from the fourth), N.
+    max_err_before_n: f64,
+    /// max |error| of the last pre-change model predicting the samples after the three,
+    /// to 8.5 s, N.
+    old_model_err_after_n: f64,
+    /// a1..a3 just before the change and two samples after it.
+    a_before: [f64; 3],
+    a_after: [f64; 3],
+    /// The largest pole modulus of the model two samples after the change.
+    pole_after: f64,
+    /// The force command (u2) at the change and the next two samples, mm.
+    u_mm: [f64; 3],
+    /// How long the command stays negative from the third sample after the change, ms.
+    negative_after_ms: f64,
+    /// b0 < 0 over the first 100 ms after the change, ms.
+    b0_negative_ms: f64,
+    /// min and max force over [4.5, 5.5) s, N.
+    f_min_n: f64,
+    f_max_n: f64,
+}
+
+/// The trace of `id` (a SISO force run with model (5-2) on `fx` driving `u2`).
+fn trace_change(c: &Ctx<'_>, id: &str) -> Option<ChangeTrace> {
+    const T_CHANGE_S: f64 = 4.5;
+    let out = &c.ok(id)?.outcome;
+    let y = &out.series.iter().find(|s| s.signal == "fx")?.measured;
+    let u = &out.inputs.iter().find(|(n, _)| n == "u2")?.1;
+    let (_, labels, th) = out.theta_series.iter().find(|(n, _, _)| n == "fx")?;
+    let want = ["a1", "a2", "a3", "b0", "b1", "b2", "h"];
+    if labels.len() != want.len() || labels.iter().zip(want).any(|(l, w)| l != w) {
+        return None;
+    }
+    let theta = |k: usize| -> [f64; 7] { std::array::from_fn(|i| th[i][k]) };
+    let kc = out.t_s.partition_point(|&t| t < T_CHANGE_S - 1e-9);
+    let k_end = out.t_s.partition_point(|&t| t < 8.5 - 1e-9);
+    let k_1s = out.t_s.partition_point(|&t| t < T_CHANGE_S + 1.0 - 1e-9);
+    if k_end <= kc + 3 || y.len() < k_end || u.len() < k_end || th[0].len() < k_end {
+        return None;
+    }
+    let err = |k: usize, t: &[f64; 7]| {
+        let phi = super::figs::phi_4_4(y, u, k);
+        y[k] - phi.iter().zip(t).map(|(p, q)| p * q).sum::<f64>()
+    };
+    let errors_n = [0, 1, 2].map(|i| err(kc + i, &theta(kc + i - 1)));
+    let max_err_before_n = (3..kc)
+        .map(|k| err(k, &theta(k - 1)).abs())
+        .fold(0.0, f64::max);
+    let old = theta(kc - 1);
+    let old_model_err_after_n = (kc + 3..k_end)
+        .map(|k| err(k, &old).abs())
+        .fold(0.0, f64::max);
+    let after = theta(kc + 1);
+    let companion = nalgebra::Matrix3::new(
+        -after[0], -after[1], -after[2], 1.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+    );
+    let pole_after = companion
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max);
+    let dt_ms = out.dt_s * 1e3;
+    let negative_after_ms =
+        u[kc + 2..k_end].iter().take_while(|&&v| v < 0.0).count() as f64 * dt_ms;
+    let k_100ms = (kc + (0.1 / out.dt_s).round() as usize).min(k_end);
+    let b0_negative_ms = th[3][kc..k_100ms].iter().filter(|&&b| b < 0.0).count() as f64 * dt_ms;
+    let f = &y[kc..k_1s.min(y.len())];
+    Some(ChangeTrace {
+        errors_n,
+        max_err_before_n,
+        old_model_err_after_n,
+        a_before: [old[0], old[1], old[2]],
+        a_after: [after[0], after[1], after[2]],
+        pole_after,
+        u_mm: [u[kc] * 1e3, u[kc + 1] * 1e3, u[kc + 2] * 1e3],
+        negative_after_ms,
+        b0_negative_ms,
+        f_min_n: f.iter().copied().fold(f64::INFINITY, f64::min),
+        f_max_n: f.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    })
 }
 
 /// best-fig5-23: GPC with the rejecting estimator vs the thesis' MVC, at the thesis'
@@ -1370,21 +1497,43 @@ fn eval_best_env_vs(c: &Ctx<'_>) -> Eval {
             against.join(", ")
         )
     };
+    let thesis = trace_change(c, "fig5-15");
+    let best = trace_change(c, "best-fig5-15");
+    let (smallest, largest, before, kept) = match (&thesis, &best) {
+        (Some(g), Some(b)) => (
+            sig(g
+                .errors_n
+                .iter()
+                .map(|x| x.abs())
+                .fold(f64::INFINITY, f64::min)),
+            sig(g.errors_n.iter().map(|x| x.abs()).fold(0.0, f64::max)),
+            sig(g.max_err_before_n),
+            sig(b.old_model_err_after_n),
+        ),
+        _ => ("-".into(), "-".into(), "-".into(), "-".into()),
+    };
+    let mvc_band = c
+        .loop_view("fig5-23-rej50", "fx")
+        .and_then(|v| Some((min_in(&v, 5.5, 8.5)?, max_in(&v, 5.5, 8.5)?)))
+        .map_or("-".into(), |(lo, hi)| {
+            format!("{} and {} N", sig(lo), sig(hi))
+        });
     e.why = format!(
         "{} (median ratio {}). The three samples that straddle the change (prediction \
-         errors of 286 to 626 N, against below 3 N everywhere before it) are skipped, so \
-         GPC keeps its pre-change model, whose one-step errors on the stiffer plant stay \
-         below 3 N, and adapts on from there (the force still swings down to the lowest \
-         value in the rows, the four-fold gain error acting through the law); the \
-         thesis' estimator makes {} N·s of the same run. The threshold hardly matters: 5 N and 250 N give {} and \
-         {} N·s (any threshold between the largest error before the change, below 3 N, \
-         and the smallest of the three, 286 N, skips exactly those three samples). The pole-radius check of the earlier best entry gives {} N·s. \
-         The rejection does not help MVC ({} N·s with it: kept on its pre-change model, \
-         the one-step law oscillates between about 10 and 190 N until 8.5 s), so the gain is \
-         GPC's tolerance of the four-fold gain error over its N2 = 60 horizon, with the \
-         estimator kept off samples no model explains. The device's limit: a threshold \
-         below the plant's normal one-step errors would skip every sample and stop \
-         adaptation.",
+         errors of {smallest} to {largest} N in the thesis' run, against below {before} N \
+         everywhere before it) are skipped, so GPC keeps its pre-change model, whose \
+         one-step errors on the stiffer plant stay below {kept} N, and adapts on from there \
+         (the force still swings down to the lowest value in the rows, the four-fold gain \
+         error acting through the law); the thesis' estimator makes {} N·s of the same \
+         run. The threshold hardly matters: 5 N and 250 N give {} and {} N·s (any \
+         threshold between the largest error before the change, {before} N, and the \
+         smallest of the three, {smallest} N, skips exactly those three samples). The \
+         pole-radius check of the earlier best entry gives {} N·s. The rejection does not \
+         help MVC ({} N·s with it: kept on its pre-change model, the one-step law swings \
+         between {mvc_band} over [5.5, 8.5) s), so the gain is GPC's tolerance of the \
+         four-fold gain error over its N2 = 60 horizon, with the estimator kept off \
+         samples no model explains. The device's limit: a threshold below the plant's \
+         normal one-step errors would skip every sample and stop adaptation.",
         against_txt,
         sig(median),
         val("iae_fig5_15"),
@@ -1394,6 +1543,16 @@ fn eval_best_env_vs(c: &Ctx<'_>) -> Eval {
         val("iae_fig5_23_rej50"),
     );
     e
+}
+
+/// Highest measured value of a loop over [t0_s, t1_s).
+fn max_in(v: &LoopView<'_>, t0_s: f64, t1_s: f64) -> Option<f64> {
+    v.t_s
+        .iter()
+        .zip(v.y)
+        .filter(|(t, _)| **t >= t0_s - 1e-9 && **t < t1_s - 1e-9)
+        .map(|(_, y)| *y)
+        .reduce(f64::max)
 }
 
 /// Lowest measured value of a loop over [t0_s, t1_s).
