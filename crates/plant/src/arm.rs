@@ -892,13 +892,7 @@ impl Plant for Arm {
     }
 
     fn settle_start(&mut self) -> Result<()> {
-        if self.t_s != 0.0 {
-            return Err(PlantError::OutOfRange {
-                name: "t_s (settle_start)".into(),
-                value: self.t_s,
-                valid: "0: the start state is re-derived before the first sample only".into(),
-            });
-        }
+        crate::check_settle_at_start(self.t_s)?;
         // The configuration holds every parameter set so far and the initial state;
         // building from it re-derives the static pressures (unless it fixes them) and
         // the noise source (nothing has been drawn yet).

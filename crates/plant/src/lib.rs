@@ -168,6 +168,19 @@ pub trait Plant: Send {
     }
 }
 
+/// The check every [`Plant::settle_start`] of a simulated plant starts with: the start
+/// state is re-derived before the first sample only.
+pub(crate) fn check_settle_at_start(t_s: f64) -> Result<()> {
+    if t_s == 0.0 {
+        return Ok(());
+    }
+    Err(PlantError::OutOfRange {
+        name: "t_s (settle_start)".into(),
+        value: t_s,
+        valid: "0: the start state is re-derived before the first sample only".into(),
+    })
+}
+
 /// The argument checks every [`Plant::advance`] starts with: `expected` inputs and a
 /// finite, positive period.
 pub(crate) fn check_advance_args(u: &[f64], expected: usize, dt_s: f64) -> Result<()> {

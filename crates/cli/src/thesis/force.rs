@@ -1260,39 +1260,29 @@ fn eval_fig5_23(c: &Ctx<'_>) -> Eval {
         (Some(g), Some(m)) => format!(
             "Traced sample by sample from the logs: the stiffening turns the held 100 N into \
              400 N within one sample at an unchanged spool, and the next three one-step \
-             prediction errors (GPC: {}, {}, {} N; MVC: {}, {}, {} N) are samples no (5-2) \
+             prediction errors (GPC: {} N; MVC: {} N) are samples no (5-2) \
              model explains, as the regressor straddles the change; all errors before the \
              change, learning included, stay below {} N (GPC) and {} N (MVC), and past \
              those three samples GPC's pre-change model predicts the stiffer plant to within \
              {} N (a rerun with `--set error_reject_n=3` skips those three and no other). \
              These samples meet a covariance wound up to the (3-22) caps during the 4 s \
-             hold: within two samples GPC's a's move from ({}, {}, {}) to ({}, {}, {}), a \
+             hold: within two samples GPC's a's move from ({}) to ({}), a \
              model with a pole of modulus {}, which its N2 = 60 prediction extrapolates \
-             ({}^60 ≈ {}); its commands swing to {}, {}, {} mm and then stay negative for \
+             ({}^60 ≈ {}); its commands swing to {} mm and then stay negative for \
              {} ms while the force falls through the set-point to {} N. MVC's b0 estimate \
              is negative for {} ms as well (the force rises to {} N), but its one-step law \
              recovers faster.",
-            sig(g.errors_n[0]),
-            sig(g.errors_n[1]),
-            sig(g.errors_n[2]),
-            sig(m.errors_n[0]),
-            sig(m.errors_n[1]),
-            sig(m.errors_n[2]),
+            sigs(&g.errors_n),
+            sigs(&m.errors_n),
             sig(g.max_err_before_n),
             sig(m.max_err_before_n),
             sig(g.old_model_err_after_n),
-            sig(g.a_before[0]),
-            sig(g.a_before[1]),
-            sig(g.a_before[2]),
-            sig(g.a_after[0]),
-            sig(g.a_after[1]),
-            sig(g.a_after[2]),
+            sigs(&g.a_before),
+            sigs(&g.a_after),
             sig(g.pole_after),
             sig(g.pole_after),
             sig(g.pole_after.powi(60)),
-            sig(g.u_mm[0]),
-            sig(g.u_mm[1]),
-            sig(g.u_mm[2]),
+            sigs(&g.u_mm),
             sig(g.negative_after_ms),
             sig(g.f_min_n),
             sig(m.b0_negative_ms),
@@ -1326,6 +1316,11 @@ fn eval_fig5_23(c: &Ctx<'_>) -> Eval {
         v("mvc_iae_re_learning"),
     );
     e
+}
+
+/// Numbers joined with ", ", each as [`sig`] writes it.
+fn sigs(v: &[f64]) -> String {
+    v.iter().map(|x| sig(*x)).collect::<Vec<_>>().join(", ")
 }
 
 /// What a run's force loop and estimator do around the stiffening at 4.5 s (Fig. 5-23's
