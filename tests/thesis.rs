@@ -197,8 +197,9 @@ fn key_claims_hold_in_a_shortened_run() {
     // Issue 6, with the same seeded 0.01 deg angle noise (full-length runs): the T-filter
     // with the estimator on filtered data cuts the thesis tuning's post-learning step IAE
     // to 0.64x (1.85 vs 2.89 deg·s; 0.59x..0.70x on noise seeds 1..6), and hydrac's best
-    // (that and lambda_f = 0.998) overshoots less than the thesis tuning (4.1 vs 7.0 %;
-    // lower on every seed 1..6). Its verdict stays "worse": not under 2 %.
+    // (that and lambda_f raised from 0.99 to 1 at 1 s) keeps every post-learning step under
+    // 2 % overshoot (1.33 % measured; 1.17..1.40 % on seeds 1..6) with a step IAE below the
+    // thesis tuning's with noise (1.66 vs 2.89) and without (2.04): "better".
     assert!(
         num(&v, "best-noise", "noise-t-est_step_iae")
             < 0.75 * num(&v, "best-noise", "noise-thesis_step_iae"),
@@ -206,8 +207,18 @@ fn key_claims_hold_in_a_shortened_run() {
         v["figures"]["best-noise"]
     );
     assert!(
-        num(&v, "best-noise", "best-noise_overshoot_pct")
-            < num(&v, "best-noise", "noise-thesis_overshoot_pct"),
+        num(&v, "best-noise", "best-noise_overshoot_pct") < 1.6,
+        "{}",
+        v["figures"]["best-noise"]
+    );
+    assert!(
+        num(&v, "best-noise", "best-noise_step_iae")
+            < 0.9 * num(&v, "best-noise", "noise-none_step_iae"),
+        "{}",
+        v["figures"]["best-noise"]
+    );
+    assert_eq!(
+        v["figures"]["best-noise"]["verdict"], "better",
         "{}",
         v["figures"]["best-noise"]
     );

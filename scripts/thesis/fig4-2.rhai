@@ -35,6 +35,14 @@
 //   angle over N1..N2 may pass the set-point beyond its last change, within
 //   `no_overshoot_margin_deg` (room for sensor noise). The bound moves with the set-point
 //   (crates/control/src/gpc/qp.rs): Fig. 4-2's "no overshoot" made a constraint.
+// - `--set lambda_f_after=L` (beyond the thesis, for the best-noise entry; 0, the default,
+//   keeps lambda_f for the whole run as the thesis does): at t = `lambda_f_after_s`
+//   (default 1.0 s, after the first learning step) the forgetting factor becomes L. With
+//   L = 1 the estimator stops forgetting once the (4-8a) start and the first saturated
+//   step have been forgotten: the plant of this run does not change, so forgetting after
+//   that only lets the sensor noise of the latest ~1/(1 - lambda_f) samples move the
+//   model, and with L = 1 the covariance cannot wind up while the arm rests. The price is
+//   that the model no longer tracks a plant change (a plant-change run would keep L < 1).
 
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});
@@ -102,6 +110,14 @@ let law = if no_overshoot {
 let sp = steps([[0.0, -60.0], [0.5, -65.0], [1.0, -55.0], [1.5, -60.0],
                 [2.2, -80.0], [4.0, -60.0], [6.0, -70.0], [8.0, -90.0]]);
 loop_siso("theta2", law, sp, #{input: "u2", scale: PI() / 180.0});
+// Beyond the thesis: the forgetting factor after learning (see the header).
+let lambda_f_after = param("lambda_f_after", 0.0);
+let lambda_f_after_s = param("lambda_f_after_s", 1.0);
+if lambda_f_after > 0.0 {
+    // The `gpc` kind names it lambda_f, the one-channel mimo_gpc lambda_f[0].
+    let name = if no_overshoot { "lambda_f" } else { "lambda_f[0]" };
+    at(lambda_f_after_s, set_controller("theta2", name, lambda_f_after));
+}
 hold("u1", 0.0);
 
 window("learning", 0.0, 1.9);

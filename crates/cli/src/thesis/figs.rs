@@ -116,7 +116,7 @@ pub fn runs() -> Vec<RunDef> {
         ),
         // Beyond the thesis, issue 6: fig4-2 with the same seeded 0.01 deg angle noise under
         // the thesis tuning, the T-filter on the predictor only, the T-filter with the
-        // estimator on filtered data, and hydrac's best (that and λf = 0.998). Full length
+        // estimator on filtered data, and hydrac's best (that and λf = 1 from 1 s). Full length
         // in the quick report too (0.05 s each in release): the effect is on the later steps.
         r("noise-thesis", "fig4-2.rhai", NOISE, 10.0),
         r("noise-t-pred", "fig4-2.rhai", NOISE_T_PRED, 10.0),
@@ -137,12 +137,14 @@ const NOISE_T_EST: &[(&str, &str)] = &[
     ("t_filter", "-0.8"),
     ("t_filter_est", "1"),
 ];
-/// hydrac's best under noise: [`NOISE_T_EST`] with λf = 0.998.
+/// hydrac's best under noise: [`NOISE_T_EST`] with the forgetting factor raised from
+/// 0.99 to 1 at t = 1 s (after the first learning step; fig4-2.rhai's `lambda_f_after`).
 const BEST_NOISE: &[(&str, &str)] = &[
     ("noise_theta_deg", "0.01"),
     ("t_filter", "-0.8"),
     ("t_filter_est", "1"),
-    ("lambda_f", "0.998"),
+    ("lambda_f_after", "1.0"),
+    ("lambda_f_after_s", "1.0"),
 ];
 
 /// The runs of the noise entry, with their labels, the thesis tuning's first.
@@ -150,7 +152,7 @@ const NOISE_RUNS: [(&str, &str); 4] = [
     ("noise-thesis", "thesis tuning (4-8b)"),
     ("noise-t-pred", "T = 1 − 0.8 q⁻¹, predictor only"),
     ("noise-t-est", "T = 1 − 0.8 q⁻¹, estimator on y/T, u/T"),
-    ("best-noise", "that and λf = 0.998 (hydrac's best)"),
+    ("best-noise", "that and λf = 1 from 1 s (hydrac's best)"),
 ];
 
 /// The figures of the report, in order.
@@ -494,24 +496,44 @@ pub fn figures() -> Vec<Figure> {
                     is Clarke's T-filter T = 1 − 0.8 q⁻¹ with the estimator fed the filtered \
                     data y/T, u/T (A y/T = B u/T + h/T(1) holds for the plant's own A and B, \
                     so the regressors lose high-frequency noise without changing the model \
-                    the design needs), and λf = 0.998. Filtering only the predictor, as \
-                    hydrac did before, leaves the estimator's noise as it was. Chosen from a \
-                    sweep of T (−0.5..−0.95), λf (0.99..0.999), N2 (40, 60), λc (500..2000), \
-                    λr, Nu, the (3-22) cap and the estimation gate on noise seeds 1–6 \
-                    (`--set noise_seed=N`); on every seed the best's step IAE was 1.89–2.02 \
-                    deg·s against the thesis tuning's 2.59–3.08, and its worst overshoot \
-                    3.6–4.1 % against 6.4–29 %. No setting swept kept the overshoot under 2 % \
-                    on every seed (λf = 0.998 alone: 2.2–2.5 deg·s, 2.6–3.9 %; noiseless it \
-                    already gives 3.0 %). The no-overshoot constraint of best-fig4-9 removes \
-                    the overshoot here too, but under noise it leaves the arm short of the \
-                    set-point: with the best setting and the bound over all N2 = 40 samples \
-                    the step IAE was 13.6 deg·s (offsets 1.3–2.4°), over 15 samples 8.64 \
-                    (0.9–1.3°), and with a 0.03° margin (3σ of the noise) 8.60 with 0.19 % \
-                    overshoot; without noise the same bound leaves no offset (fig4-2 with it: \
-                    3.21 deg·s, no overshoot). So it is not part of this best.",
+                    the design needs), and the forgetting factor raised from 0.99 to 1 at \
+                    t = 1 s, after the first learning step (fig4-2.rhai's `lambda_f_after`). \
+                    Why, measured: the overshoot came from the estimate, not the law. With a \
+                    fixed model (the thesis tuning's noiseless estimate at 2 s, adaptation \
+                    off) and the same T the steps overshot 4.7 % without noise and 2.4–4.6 % \
+                    with it (seeds 1–6), so noise through the filtered predictor adds little \
+                    (with T = 1 it does: step IAE 41–47 deg·s). With forgetting the noisy \
+                    estimate drifts instead: under the previous best (λf = 0.998 throughout) \
+                    the model's 40-sample step response was 0.36, 0.66, 1.34 and 1.56 times \
+                    (4-7)'s just before the steps at 2.2, 4, 6 and 8 s (0.34, 0.22, 0.46, \
+                    0.42 without noise), and the steps overshot 3.6–4.1 % on seeds 1–6 (4.12 % \
+                    without noise: λf = 0.998 still remembers the start). With λf = 1 from \
+                    1 s the noisy model is biased but still (0.57, 0.57, 0.59, 0.56; 0.46, \
+                    0.45, 0.47, 0.46 without noise): the noise of the rests no longer moves \
+                    it. On seeds 1–6 (`--set noise_seed=N`) the best's step IAE was \
+                    1.61–1.67 deg·s against the thesis tuning's 2.59–3.08, its worst \
+                    overshoot 1.17–1.40 % against 6.4–29 %; without noise 1.334 deg·s and \
+                    0 %. Neighbours (worst over seeds 1–6): the switch at 0.7, 1.3, 1.6 s \
+                    1.59, 1.73, 1.69 %, at 1.9 s 3.61 % (the model at 2.2 s is then mostly \
+                    the last noisy ~100 samples); 0.9999 instead of 1 1.62 % (IAE \
+                    1.64–1.70), 0.9995 2.00 %, 0.999 2.22 %; T = 1 − 0.7 q⁻¹ 2.04 %, \
+                    1 − 0.9 q⁻¹ 1.48 %; stopping adaptation at 1 s instead (adapt = 0) \
+                    freezes a noisy model, up to 5.66 %. The switch needs the filtered \
+                    estimator: without the T-filter 3.3–4.7 %, with it on the predictor \
+                    only 3.9–5.1 %, with λf = 0.998 before the switch 4.3–5.1 %. Earlier \
+                    sweeps of T, λf (0.99..0.999), N2, λc, λr, Nu, the (3-22) cap and the \
+                    estimation gate found no constant λf under 2 % on every seed. The \
+                    no-overshoot constraint of best-fig4-9 removes the overshoot but under \
+                    noise leaves the arm short of the set-point (with the best setting and \
+                    the bound over N2: 13.2 deg·s; without noise fig4-2 with it: 3.21 \
+                    deg·s, no overshoot). The price of λf = 1: the model no longer tracks a \
+                    plant change. Without noise, with 20 kg picked up at 5 s the step at \
+                    6 s overshoots 12.0 % against 1.11 % with λf = 0.99 (40 kg: 28.0 vs \
+                    15.6 %), so a run whose plant changes (fig4-9, fig4-10) keeps λf < 1.",
             setting: "`fig4-2.rhai --set noise_theta_deg=0.01` with nothing else (thesis \
                       tuning), with `t_filter=-0.8`, with `t_filter=-0.8 t_filter_est=1`, and \
-                      with `t_filter=-0.8 t_filter_est=1 lambda_f=0.998` (best); seed 1.",
+                      with `t_filter=-0.8 t_filter_est=1 lambda_f_after=1 lambda_f_after_s=1` \
+                      (best); seed 1.",
             runs: &["noise-thesis", "noise-t-pred", "noise-t-est", "best-noise", "noise-none"],
             eval: eval_noise,
             plot: |c, p, _| {
@@ -573,9 +595,20 @@ fn eval_noise(c: &Ctx<'_>) -> Eval {
         sig(os0)
     );
     e.why = if claim {
+        let without = match noiseless {
+            Some(n) if stricter => format!(
+                ", and even below the thesis tuning's {} deg·s without noise",
+                sig(n)
+            ),
+            Some(n) => format!(
+                ", but not below the thesis tuning's {} deg·s without noise",
+                sig(n)
+            ),
+            None => String::new(),
+        };
         format!(
             "the best's worst overshoot {} % is under 2 % and its step IAE {} deg·s is below \
-             the thesis tuning's {} deg·s with the same noise.",
+             the thesis tuning's {} deg·s with the same noise{without}.",
             sig(os),
             sig(iae),
             sig(iae0)
@@ -583,9 +616,8 @@ fn eval_noise(c: &Ctx<'_>) -> Eval {
     } else if iae < iae0 && os < os0 {
         format!(
             "better than the thesis tuning on both measures (step IAE {} vs {} deg·s, worst \
-             overshoot {} vs {} %), but the overshoot is not under 2 %: no setting swept kept \
-             it there under noise (with λf = 0.99 the filtered estimator's is {} %; λf = 0.998 \
-             overshoots even without noise, see the claim).",
+             overshoot {} vs {} %), but the overshoot is not under 2 % (the filtered \
+             estimator with λf = 0.99 throughout: {} %).",
             sig(iae),
             sig(iae0),
             sig(os),
