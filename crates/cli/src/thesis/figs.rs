@@ -513,7 +513,9 @@ pub fn figures() -> Vec<Figure> {
                     it. On seeds 1–6 (`--set noise_seed=N`) the best's step IAE was \
                     1.61–1.67 deg·s against the thesis tuning's 2.59–3.08, its worst \
                     overshoot 1.17–1.40 % against 6.4–29 %; without noise 1.334 deg·s and \
-                    0 %. Neighbours (worst over seeds 1–6): the switch at 0.7, 1.3, 1.6 s \
+                    0 %. At half the noise (0.005°) its worst overshoot was 0.71–0.97 %; at \
+                    double (0.02°) 2.16–2.86 %, over the bound (the thesis tuning's \
+                    9.1–17.9 %). Neighbours (worst over seeds 1–6): the switch at 0.7, 1.3, 1.6 s \
                     1.59, 1.73, 1.69 %, at 1.9 s 3.61 % (the model at 2.2 s is then mostly \
                     the last noisy ~100 samples); 0.9999 instead of 1 1.62 % (IAE \
                     1.64–1.70), 0.9995 2.00 %, 0.999 2.22 %; T = 1 − 0.7 q⁻¹ 2.04 %, \
