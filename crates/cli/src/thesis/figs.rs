@@ -489,7 +489,7 @@ pub fn figures() -> Vec<Figure> {
         },
         Figure {
             id: "best-noise",
-            title: "Beyond the thesis: fig4-2 with 0.01° angle noise, T-filter and filtered estimation",
+            title: "Beyond the thesis: fig4-2 with 0.01° angle noise, T-filter, filtered estimation, no forgetting after learning",
             short: "under sensor noise, hydrac's best vs the thesis tuning",
             claim: "Not a thesis claim (issue 6): with the same seeded 0.01° joint-angle noise, \
                     hydrac's best setting for fig4-2 beats the thesis tuning (4-8b). The best \
@@ -542,7 +542,7 @@ pub fn figures() -> Vec<Figure> {
                 plot_compare(
                     c,
                     p,
-                    "fig4-2 with 0.01 deg angle noise: thesis tuning vs T-filter + filtered estimation",
+                    "fig4-2 with 0.01 deg angle noise: thesis tuning vs T-filter + filtered estimation, lambda_f = 1 from 1 s",
                     &[("noise-thesis", "theta2", "thesis tuning"), ("best-noise", "theta2", "best")],
                 )
             },
