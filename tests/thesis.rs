@@ -535,6 +535,24 @@ fn rig_claims_hold_in_a_shortened_run() {
         fig("fig6-27")
     );
 
+    // Fig. 6-40's tail of 10 N steps: on the 6940 N/m spring MVC misses at least one
+    // (the settled force moves under 5 N: 0 N measured at 20 and 23 s); on 3404 N/m it
+    // follows all four (9.6 to 16.4 N measured), which is why fig6-40 stays "worse".
+    let moves = |id: &str| {
+        ["step_11_s", "step_17_s", "step_20_s", "step_23_s"]
+            .map(|w| num(&v, "fig6-40", &format!("{id}_moved_{w}")).abs())
+    };
+    assert!(
+        moves("fig6_44_tens").iter().any(|m| *m < 5.0),
+        "{}",
+        fig("fig6-40")
+    );
+    assert!(
+        moves("fig6_40_tens").iter().all(|m| *m > 5.0),
+        "{}",
+        fig("fig6-40")
+    );
+
     // best-fig6-36: on the 6940 N/m spring, set before the run, the start rests under it:
     // the preload holds within 0.1 N (7e-14 N measured; 2.4 N when the start pressures
     // were those of the 3404 N/m preset, before Plant::settle_start).

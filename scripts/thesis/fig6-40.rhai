@@ -12,6 +12,9 @@
 // start, `--set start=thesis` for (6-24); P0 = (1 / 7) I; the estimation gate in the
 // dead-band, `--set gate_band_v=0` turns it off; one-sided springs pre-loaded to 40 N;
 // set-points 40, 60, 30, 40 (the 10 N step) and 80 N; newtons and volts; no noise).
+// - `--set ten_n_tail=1` (for the report's check of "a 10 N step can fail to move the
+//   piston"): three more 10 N steps, 70, 80 and 70 N at 17, 20 and 23 s (the run then
+//   lasts 26 s), so 10 N steps also follow offsets of both signs. Off by default.
 
 let k_env = param("k_env", 3404.0);
 let rig = plant("rig_spring");
@@ -20,7 +23,8 @@ rig.set("noise_f", param("noise_f_n", 0.0));
 rig.set("dead_band_v", param("dead_band_v", 0.4));
 rig.initial(#{x: 0.15 + 40.0 / k_env});
 sample_time(0.01);
-duration(param("duration_s", 17.0));
+let ten_n_tail = param("ten_n_tail", 0) != 0;
+duration(param("duration_s", if ten_n_tail { 26.0 } else { 17.0 }));
 seed(1);
 
 let lambda_r = param("lambda_r", 0.03);
@@ -41,12 +45,18 @@ let cfg = #{mode: #{kind: "force"}, lambda_r: lambda_r, u_limits: [-1.8, 1.8], m
 if gate_band_v > 0.0 { cfg.gate_band = gate_band_v; }
 let law = mvc(cfg);
 
-let sp = steps([[0.0, 40.0], [5.0, 60.0], [8.0, 30.0], [11.0, 40.0], [14.0, 80.0]]);
-loop_siso("f", law, sp, #{input: "u"});
+let points = [[0.0, 40.0], [5.0, 60.0], [8.0, 30.0], [11.0, 40.0], [14.0, 80.0]];
+if ten_n_tail { points += [[17.0, 70.0], [20.0, 80.0], [23.0, 70.0]]; }
+loop_siso("f", law, steps(points), #{input: "u"});
 
 window("preload", 0.0, 4.6);
 window("step 5 s", 5.0, 7.6);
 window("step 8 s", 8.0, 10.6);
 window("step 11 s", 11.0, 13.6);
 window("step 14 s", 14.0, 17.0);
+if ten_n_tail {
+    window("step 17 s", 17.0, 20.0);
+    window("step 20 s", 20.0, 23.0);
+    window("step 23 s", 23.0, 26.0);
+}
 record(["x", "v", "f", "p_s", "p_i", "p_o"]);

@@ -118,7 +118,49 @@ pub fn rig_runs() -> Vec<RunDef> {
             17.0,
         ),
         r("fig6-44", "fig6-40.rhai", &[("k_env", "6940")], 17.0),
+        // Three more 10 N steps (70, 80, 70 N at 17, 20, 23 s) on both springs.
+        r("fig6-40-tens", "fig6-40.rhai", &[("ten_n_tail", "1")], 26.0),
+        r(
+            "fig6-44-tens",
+            "fig6-40.rhai",
+            &[("ten_n_tail", "1"), ("k_env", "6940")],
+            26.0,
+        ),
     ]
+}
+
+/// The 10 N steps of `fig6-40.rhai --set ten_n_tail=1`: (window of the step, window of the
+/// step before it, set-point before, set-point after), N.
+const TEN_N_STEPS: [(&str, &str, f64, f64); 4] = [
+    ("step 11 s", "step 8 s", 30.0, 40.0),
+    ("step 17 s", "step 14 s", 80.0, 70.0),
+    ("step 20 s", "step 17 s", 70.0, 80.0),
+    ("step 23 s", "step 20 s", 80.0, 70.0),
+];
+
+/// A run's 10 N steps: how far each moved the settled force (set-point − steady-state
+/// error, after minus before), N; and the worst |steady-state error| over all its steps.
+fn ten_n_moves(c: &Ctx<'_>, id: &str) -> Option<([f64; 4], f64)> {
+    let sse = |w: &str| c.wnum(id, "f", w, "steady_state_error");
+    let mut moved = [0.0; 4];
+    for (m, (w, before, sp0, sp1)) in moved.iter_mut().zip(TEN_N_STEPS) {
+        *m = (sp1 - sse(w)?) - (sp0 - sse(before)?);
+    }
+    let worst = [
+        "step 5 s",
+        "step 8 s",
+        "step 11 s",
+        "step 14 s",
+        "step 17 s",
+        "step 20 s",
+        "step 23 s",
+    ]
+    .iter()
+    .map(|w| sse(w).map(f64::abs))
+    .collect::<Option<Vec<_>>>()?
+    .into_iter()
+    .fold(0.0, f64::max);
+    Some((moved, worst))
 }
 
 /// The rig figures of the report, in order.
@@ -319,8 +361,10 @@ pub fn rig_figures() -> Vec<Figure> {
                     steady-state force error because of the dead-band, up to about 11.5 N, \
                     so a set-point change of 10 N can fail to move the piston at all.",
             setting: "`fig6-40.rhai`: fig6-27's set-up and set-points under MVC (5-8); \
-                      `fig6-40-nodb` without the dead-band.",
-            runs: &["fig6-40", "fig6-40-nodb", "fig6-27"],
+                      `fig6-40-nodb` without the dead-band; `fig6-40-tens` and \
+                      `fig6-44-tens` (`--set ten_n_tail=1`, the second also `k_env=6940`) \
+                      add 10 N steps to 70, 80 and 70 N at 17, 20 and 23 s.",
+            runs: &["fig6-40", "fig6-40-nodb", "fig6-27", "fig6-40-tens", "fig6-44-tens"],
             eval: eval_mvc_force,
             plot: |c, p, _| {
                 plot_compare(
@@ -869,8 +913,10 @@ fn eval_best_force(c: &Ctx<'_>, id: &str, neighbours: &[(&str, &str, &str)]) -> 
 fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
     let crit = "on the four steps from 5 s, MVC's worst |steady-state error| is at least 5 N \
                 (the thesis: up to about 11.5 N) and at least 5 times that of the same run \
-                without the dead-band; and the 10 N step at 11 s is missed: the settled force \
-                changes by less than 5 N. Better: the worst offset reaches 10 N.";
+                without the dead-band; and a 10 N step on the 3404 N/m springs is missed: \
+                the settled force changes by less than 5 N (the step at 11 s, or one of the \
+                three of fig6-40-tens). Better: the worst offset reaches 10 N. The 6940 N/m \
+                runs are shown, not judged (the thesis' Fig. 6-40 is on 3404 N/m).";
     let rows = step_rows(c, "fig6-40", FORCE);
     let rows0 = step_rows(c, "fig6-40-nodb", FORCE);
     let (Some((os, sse, n)), Some((_, sse0, _))) = (worst(&rows), worst(&rows0)) else {
@@ -915,8 +961,51 @@ fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
         ratio,
         "",
     );
+    let mut tens_missed = 0usize;
+    let mut tens_text = Vec::new();
+    for (id, spring) in [("fig6-40-tens", "3404 N/m"), ("fig6-44-tens", "6940 N/m")] {
+        let Some((m, worst_n)) = ten_n_moves(c, id) else {
+            continue;
+        };
+        let missed_here = m.iter().filter(|x| x.abs() < 5.0).count();
+        if id == "fig6-40-tens" {
+            // Its step at 11 s is fig6-40's own (the same run up to 17 s).
+            tens_missed = m[1..].iter().filter(|x| x.abs() < 5.0).count();
+        }
+        let key = id.replace('-', "_");
+        for ((w, _, sp0, sp1), x) in TEN_N_STEPS.iter().zip(m) {
+            e.num(
+                &format!("{key}_moved_{}", w.replace(' ', "_")),
+                &format!("{spring}, {w} ({sp0} → {sp1} N): settled force change"),
+                x,
+                "N",
+            );
+        }
+        e.num(
+            &format!("{key}_sse_n"),
+            &format!("{spring}, with the tail: worst |sse| over 7 steps"),
+            worst_n,
+            "N",
+        );
+        tens_text.push(format!(
+            "on {spring} {missed_here} of the four 10 N steps {} missed (settled force \
+             changes {} N) and the worst offset is {} N",
+            if missed_here == 1 { "is" } else { "are" },
+            m.map(sig).join(", "),
+            sig(worst_n)
+        ));
+    }
     let offset_ok = sse >= 5.0 && ratio >= 5.0;
-    let missed = moved.abs() < 5.0;
+    let missed = moved.abs() < 5.0 || tens_missed > 0;
+    let tens = if tens_text.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " With three more 10 N steps after offsets of both signs (fig6-40-tens, \
+             fig6-44-tens): {}.",
+            tens_text.join("; ")
+        )
+    };
     e.verdict = Verdict::from(offset_ok && missed, sse >= 10.0);
     e.headline = format!(
         "worst offset {} N ({} N without the dead-band); the 10 N step moves the force {} N",
@@ -926,8 +1015,8 @@ fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
     );
     e.why = match (offset_ok, missed) {
         (true, true) => format!(
-            "MVC's steady command sits in the dead-band: offsets up to {} N, and the 10 N \
-             step does not get the valve open.",
+            "MVC's steady command sits in the dead-band: offsets up to {} N, and a 10 N \
+             step (at 11 s or in the tail) does not get the valve open.",
             sig(sse)
         ),
         (true, false) => format!(
@@ -949,6 +1038,7 @@ fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
             sig(ratio)
         ),
     };
+    e.why.push_str(&tens);
     e
 }
 
