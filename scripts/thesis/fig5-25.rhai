@@ -76,6 +76,14 @@ if dcap > 0.0 {
 let ch_x = #{n1: n1, n2: n2, lambda_c: lambda_c, lambda_r: lambda_r, model: model};
 let ch_y = #{n1: n1, n2: n2, lambda_c: lambda_c, lambda_r: lambda_r, model: model};
 if t_filter != 0.0 { ch_x.t_filter = [t_filter]; ch_y.t_filter = [t_filter]; }
+// Beyond the thesis: the no-overshoot constraint on both forces (see the header).
+if param("no_overshoot", 0) != 0 {
+    let nc = param("no_overshoot_n2", 0);
+    let bound = #{y_no_overshoot: true, y_no_overshoot_margin: param("no_overshoot_margin_n", 0.0)};
+    if nc > 0 { bound.y_no_overshoot_n2 = nc; }
+    ch_x.constraints = bound;
+    ch_y.constraints = bound;
+}
 
 let sp_x = steps([[0.0, 0.0], [0.5, 100.0], [2.0, 150.0], [3.0, 100.0], [4.0, 200.0], [8.0, 100.0]]);
 let sp_y = steps([[0.0, 0.0], [1.0, 100.0], [2.5, 50.0], [3.5, 100.0], [6.0, 50.0], [10.0, 150.0]]);

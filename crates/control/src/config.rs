@@ -190,6 +190,11 @@ pub struct MimoChannelConfig {
     /// the design (the estimator itself runs on). `None` (the default): every estimate is
     /// used, as in the thesis. See [`crate::stability`].
     pub pole_radius_max: Option<f64>,
+    /// Beyond the thesis: limits of this channel, as in SISO GPC. `u_min`, `u_max` and
+    /// `du_max` bound the input with this index; `y_min`, `y_max` and the no-overshoot
+    /// bound (`y_no_overshoot`) bound this output, predicted with every input. `None` (the
+    /// default): unconstrained, the thesis' law. Solved as in `gpc/qp.rs`.
+    pub constraints: Option<GpcConstraints>,
 }
 
 impl Default for MimoChannelConfig {
@@ -209,6 +214,7 @@ impl Default for MimoChannelConfig {
                 ..ModelConfig::default()
             },
             pole_radius_max: None,
+            constraints: None,
         }
     }
 }

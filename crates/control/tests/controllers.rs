@@ -1,10 +1,11 @@
-//! Controller-level checks: MIMO GPC with p = 1 equals SISO GPC; constrained GPC respects
-//! its limits and equals the unconstrained law when they are inactive; MVC equals (4-13)
-//! and (5-8) written out by hand; degenerate models hold; invalid settings are refused.
+//! Controller-level checks: MIMO GPC with p = 1 equals SISO GPC, with and without the
+//! no-overshoot bound; constrained GPC (SISO and MIMO) respects its limits and equals the
+//! unconstrained law when they are inactive; MVC equals (4-13) and (5-8) written out by
+//! hand; degenerate models hold; invalid settings are refused.
 
 mod common;
 
-use common::{ArxPlant, A47, B47};
+use common::{coupled_47_gpc, coupled_47_plants, coupled_window, ArxPlant, A47, B47};
 use hydrac_control::{
     ControlError, Controller, GpcConfig, GpcConstraints, GpcMimo, GpcSiso, MimoChannelConfig,
     MimoGpcConfig, ModelConfig, Mvc, MvcConfig, MvcMode, Pid, PidConfig, StepStatus,
@@ -45,6 +46,7 @@ fn mimo_with_one_channel_equals_siso_step_for_step() {
                 t_filter_estimation: false,
                 model: scfg.model.clone(),
                 pole_radius_max: None,
+                constraints: None,
             }],
             nu,
             ..MimoGpcConfig::default()
@@ -78,6 +80,166 @@ fn mimo_with_one_channel_equals_siso_step_for_step() {
             ps.advance(&us);
             pm.advance(&um);
         }
+    }
+}
+
+#[test]
+fn mimo_one_channel_with_the_no_overshoot_bound_equals_siso_step_for_step() {
+    // The adaptive loop of the test above, Nu = 1, with the bound on the output (constraint
+    // horizon 10) and the saturation: the one-channel MIMO law runs SISO GPC's closed form.
+    let bound = GpcConstraints {
+        y_no_overshoot: true,
+        y_no_overshoot_n2: Some(10),
+        ..GpcConstraints::default()
+    };
+    let scfg = GpcConfig {
+        constraints: Some(bound),
+        u_limits: Some([-3.0, 3.0]),
+        ..siso_cfg()
+    };
+    let mcfg = MimoGpcConfig {
+        channels: vec![MimoChannelConfig {
+            name: "y".into(),
+            n1: scfg.n1,
+            n2: scfg.n2,
+            lambda_c: scfg.lambda_c,
+            lambda_r: scfg.lambda_r,
+            model: scfg.model.clone(),
+            constraints: Some(bound),
+            ..MimoChannelConfig::default()
+        }],
+        nu: 1,
+        u_limits: scfg.u_limits,
+        ..MimoGpcConfig::default()
+    };
+    let mut s = GpcSiso::new(scfg).unwrap();
+    let mut m = GpcMimo::new(mcfg).unwrap();
+    let mut ps = ArxPlant::new(&[-1.6, 0.64], &[vec![0.5, 0.3, 0.0]], 0.2, 0.01, 7);
+    let mut pm = ArxPlant::new(&[-1.6, 0.64], &[vec![0.5, 0.3, 0.0]], 0.2, 0.01, 7);
+    s.start(&[0.0], &[0.0]);
+    m.start(&[0.0], &[0.0]);
+    let (mut us, mut um) = ([0.0], [0.0]);
+    for t in 0..800 {
+        let w = square_wave(t, 25, 1.0);
+        let st1 = s.step(&[ps.y()], &w, &mut us);
+        let st2 = m.step(&[pm.y()], &w, &mut um);
+        assert_eq!(st1, st2, "t = {t}");
+        assert!(
+            (us[0] - um[0]).abs() <= 1e-9 * (1.0 + us[0].abs()),
+            "t = {t}: {} vs {}",
+            us[0],
+            um[0]
+        );
+        ps.advance(&us);
+        pm.advance(&um);
+    }
+    assert!(
+        s.qp_solves() > 20,
+        "the bound acted {} times",
+        s.qp_solves()
+    );
+    assert_eq!(s.qp_solves(), m.qp_solves());
+}
+
+/// Runs the coupled exact-model loop 1500 samples; returns each output's worst pass of its
+/// set-point (beyond the last change) and its offset at the end of a half period.
+fn coupled_run(c: &mut GpcMimo) -> ([f64; 2], [f64; 2]) {
+    let mut pl = coupled_47_plants();
+    c.start(&[0.0, 0.0], &[0.0, 0.0]);
+    let mut u = [0.0, 0.0];
+    let (mut ys, mut ws) = ([vec![], vec![]], [vec![], vec![]]);
+    for t in 0..1500 {
+        let w = coupled_window(t, 40);
+        // The set-point in force at t is the one the window gave one sample earlier.
+        let w_now = coupled_window(t.saturating_sub(1), 1);
+        for i in 0..2 {
+            ys[i].push(pl[i].y());
+            ws[i].push(w_now[i]);
+        }
+        c.step(&[pl[0].y(), pl[1].y()], &w, &mut u);
+        for p in &mut pl {
+            p.advance(&u);
+        }
+    }
+    // Before the preview (N2 = 40) of each channel's next change moves it.
+    let settled = [1159, 1309];
+    (
+        [0, 1].map(|i| worst_pass(&ys[i], &ws[i])),
+        [0, 1].map(|i| (ys[i][settled[i]] - ws[i][settled[i]]).abs()),
+    )
+}
+
+#[test]
+fn mimo_no_overshoot_keeps_a_coupled_exact_model_loop_on_its_side_of_both_set_points() {
+    // Two coupled (4-7) links, each stepping while the other holds, plant = model: with
+    // λc = 10 the unconstrained law passes the set-points (so the test can fail); with the
+    // bound on both outputs (constraint horizon 15) neither output may pass its set-point
+    // (to 1e-12 of the 0.5 step, the one-step prediction being exact and the two-input
+    // plan exact), and both still reach their set-points (to 0.1 % of the step).
+    let (free, _) = coupled_run(&mut coupled_47_gpc(None));
+    assert!(
+        free[0] > 0.01 && free[1] > 0.01,
+        "unconstrained passes by only {free:?}"
+    );
+    let bound = GpcConstraints {
+        y_no_overshoot: true,
+        y_no_overshoot_n2: Some(15),
+        ..GpcConstraints::default()
+    };
+    let mut c = coupled_47_gpc(Some(bound));
+    let (pass, settled) = coupled_run(&mut c);
+    assert!(pass[0] <= 1e-12 && pass[1] <= 1e-12, "passed by {pass:?}");
+    assert!(
+        settled[0] < 1e-3 && settled[1] < 1e-3,
+        "offsets {settled:?}"
+    );
+    assert!(
+        c.qp_solves() > 20,
+        "the bound acted {} times",
+        c.qp_solves()
+    );
+}
+
+#[test]
+fn mimo_constraints_that_never_bind_leave_the_law_bit_identical() {
+    // The coupled loop with the bound at a 1e6 margin (rows built every sample, never
+    // binding) and with limits so wide they never bind: the same commands to the bit as
+    // without constraints, and no sample counted as constrained.
+    let wide = GpcConstraints {
+        u_min: Some(-1e3),
+        u_max: Some(1e3),
+        du_max: Some(1e3),
+        y_min: Some(-1e3),
+        y_max: Some(1e3),
+        ..GpcConstraints::default()
+    };
+    let loose = GpcConstraints {
+        y_no_overshoot: true,
+        y_no_overshoot_margin: 1e6,
+        ..GpcConstraints::default()
+    };
+    for cons in [loose, wide, GpcConstraints::default()] {
+        let mut a = coupled_47_gpc(None);
+        let mut b = coupled_47_gpc(Some(cons));
+        let (mut pa, mut pb) = (coupled_47_plants(), coupled_47_plants());
+        a.start(&[0.0, 0.0], &[0.0, 0.0]);
+        b.start(&[0.0, 0.0], &[0.0, 0.0]);
+        let (mut ua, mut ub) = ([0.0; 2], [0.0; 2]);
+        for t in 0..900 {
+            let w = coupled_window(t, 40);
+            a.step(&[pa[0].y(), pa[1].y()], &w, &mut ua);
+            b.step(&[pb[0].y(), pb[1].y()], &w, &mut ub);
+            for k in 0..2 {
+                assert_eq!(ua[k].to_bits(), ub[k].to_bits(), "t = {t}, u{k}");
+            }
+            for p in &mut pa {
+                p.advance(&ua);
+            }
+            for p in &mut pb {
+                p.advance(&ub);
+            }
+        }
+        assert_eq!(b.qp_solves(), 0, "{cons:?}");
     }
 }
 
@@ -117,6 +279,7 @@ fn mimo_two_by_two_decouples_and_is_offset_free() {
             ..ModelConfig::default()
         },
         pole_radius_max: None,
+        constraints: None,
     };
     let mut c = GpcMimo::new(MimoGpcConfig {
         channels: vec![ch("fx"), ch("y")],
@@ -729,6 +892,7 @@ fn pole_check_run(a1: f64, radius: Option<f64>) -> (Vec<f64>, u64) {
             },
             t_filter_estimation: false,
             pole_radius_max: radius,
+            constraints: None,
         }],
         nu: 1,
         ..MimoGpcConfig::default()
@@ -788,4 +952,27 @@ fn pole_radius_must_be_a_positive_radius() {
         .unwrap_err();
         assert_eq!(setting_name(e), "channels[0].pole_radius_max");
     }
+}
+
+#[test]
+fn mimo_channel_constraints_are_validated_with_the_channel_named() {
+    let e = GpcMimo::new(MimoGpcConfig {
+        channels: vec![
+            MimoChannelConfig::default(),
+            MimoChannelConfig {
+                constraints: Some(GpcConstraints {
+                    y_no_overshoot: true,
+                    y_no_overshoot_margin: -1.0,
+                    ..GpcConstraints::default()
+                }),
+                ..MimoChannelConfig::default()
+            },
+        ],
+        ..MimoGpcConfig::default()
+    })
+    .unwrap_err();
+    assert_eq!(
+        setting_name(e),
+        "channels[1].constraints.y_no_overshoot_margin"
+    );
 }

@@ -51,6 +51,7 @@ fn mimo_of(c: &GpcConfig) -> GpcMimo {
             t_filter_estimation: c.t_filter_estimation,
             model: c.model.clone(),
             pole_radius_max: None,
+            constraints: None,
         }],
         nu: c.nu,
         ..MimoGpcConfig::default()

@@ -1,5 +1,8 @@
-//! Asserts that 1000 steps of each controller (unconstrained path) allocate nothing, with
-//! a counting global allocator that counts only on the thread that asks.
+//! Asserts that 1000 steps of each controller (unconstrained path, and the closed-form
+//! Nu = 1 constrained paths) allocate nothing, with a counting global allocator that
+//! counts only on the thread that asks.
+
+mod common;
 
 use hydrac_control::bench_cases::{gpc_mimo, gpc_siso_n2_60, mvc, BenchLoop};
 use hydrac_control::{Controller, GpcConfig, GpcSiso, ModelConfig, Pid, PidConfig};
@@ -85,4 +88,38 @@ fn controllers_allocate_nothing_per_step() {
     for (name, c) in cases {
         assert_eq!(allocations_in_1000_steps(c), 0, "{name} allocated");
     }
+}
+
+#[test]
+fn mimo_no_overshoot_step_allocates_nothing() {
+    // The two-input closed-form plan (Nu = 1) on the coupled exact-model loop, whose
+    // set-points step in turn so that the bound binds inside the counted samples.
+    let mut c = common::coupled_47_gpc(Some(hydrac_control::GpcConstraints {
+        y_no_overshoot: true,
+        y_no_overshoot_n2: Some(15),
+        ..hydrac_control::GpcConstraints::default()
+    }));
+    let mut pl = common::coupled_47_plants();
+    let windows: Vec<Vec<f64>> = (0..1500).map(|t| common::coupled_window(t, 40)).collect();
+    c.start(&[0.0, 0.0], &[0.0, 0.0]);
+    let mut u = [0.0; 2];
+    let mut run = |c: &mut hydrac_control::GpcMimo, ts: std::ops::Range<usize>| {
+        for t in ts {
+            c.step(&[pl[0].y(), pl[1].y()], &windows[t], &mut u);
+            for p in pl.iter_mut() {
+                p.advance(&u);
+            }
+        }
+    };
+    run(&mut c, 0..300);
+    let solves = c.qp_solves();
+    let before = allocs_here();
+    run(&mut c, 300..1500);
+    let allocated = allocs_here() - before;
+    assert_eq!(allocated, 0, "the constrained MIMO step allocated");
+    assert!(
+        c.qp_solves() - solves > 20,
+        "the bound acted only {} times while counted",
+        c.qp_solves() - solves
+    );
 }

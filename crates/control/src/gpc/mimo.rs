@@ -5,9 +5,11 @@
 use super::design::ChannelDesign;
 use super::feed;
 use super::law::{cholesky_solve, normal_equations, ChannelHorizon};
-use super::siso::clamp_command;
+use super::qp::{self, Limits, Moving, NoOvershoot, PlanarProblem, PlanarRows};
+use super::siso::{check_constraints, clamp_command};
 use crate::config::{
-    check_forgetting, check_horizons, check_limits, check_nonneg, invalid, MimoGpcConfig,
+    check_forgetting, check_horizons, check_limits, check_nonneg, invalid, GpcConstraints,
+    MimoGpcConfig,
 };
 use crate::model::OnlineModel;
 use crate::stability::roots_within;
@@ -32,6 +34,16 @@ use crate::{Controller, ModelView, Result, StepStatus};
 /// holds for the same A, B, so the design is unchanged while the regressors lose the
 /// high-frequency part of the measurement noise (the estimate of h becomes h/C(1); the
 /// design does not use h).
+///
+/// **Constraints** (beyond the thesis; a channel's `constraints`, see
+/// [`crate::MimoChannelConfig::constraints`]): the limits of SISO GPC per channel (its
+/// input's u and Δu, its output's y and the no-overshoot bound, with the rows and set-point
+/// memory of SISO GPC's, predicted with every input). When any channel has them, the plan
+/// H⁻¹r is re-solved under them: with Nu = 1 exactly and allocation-free, by SISO GPC's
+/// interval rule for one channel and by an active-set enumeration of the two-input
+/// problem for two; otherwise (Nu > 1 or more than two channels) as a QP with clarabel,
+/// which allocates, when the plan breaks a limit. Without constraints the law is the
+/// thesis' unchanged.
 pub struct GpcMimo {
     cfg: MimoGpcConfig,
     p: usize,
@@ -50,6 +62,23 @@ pub struct GpcMimo {
     /// Samples at which a channel's estimate was not admissible (`pole_radius_max`) and
     /// the design kept its last admissible model.
     inadmissible_steps: Vec<u64>,
+    /// The relaxing factors λr per input (the channels' `lambda_r`).
+    lambda_r: Vec<f64>,
+    /// Whether any channel has constraints.
+    constrained: bool,
+    /// Every channel's limits (unbounded where it has none).
+    cons: Vec<GpcConstraints>,
+    /// Per channel: the no-overshoot bound's memory and the channel's set-point window
+    /// w_i(t+1..t+N2_i), gathered from the time-major window.
+    no_overshoot: Vec<NoOvershoot>,
+    w_ch: Vec<Vec<f64>>,
+    /// The normal equations before factorization (the constrained problem's cost).
+    h_keep: Vec<f64>,
+    r_keep: Vec<f64>,
+    /// The rows of the two-input Nu = 1 problem.
+    planar: PlanarRows,
+    /// Samples at which a limit moved the plan.
+    qp_solves: u64,
 }
 
 impl std::fmt::Debug for GpcMimo {
@@ -78,6 +107,9 @@ impl GpcMimo {
             check_nonneg(&format!("{pre}lambda_c"), ch.lambda_c)?;
             check_nonneg(&format!("{pre}lambda_r"), ch.lambda_r)?;
             check_forgetting(&format!("{pre}model.lambda_f"), ch.model.lambda_f)?;
+            if let Some(c) = &ch.constraints {
+                check_constraints(&format!("{pre}constraints"), c)?;
+            }
             if let Some(r) = ch.pole_radius_max {
                 if !(r.is_finite() && r > 0.0) {
                     return Err(invalid(
@@ -107,7 +139,21 @@ impl GpcMimo {
             });
         }
         let n = p * cfg.nu;
+        let n2s: Vec<usize> = cfg.channels.iter().map(|c| c.n2).collect();
         Ok(Self {
+            lambda_r: cfg.channels.iter().map(|c| c.lambda_r).collect(),
+            constrained: cfg.channels.iter().any(|c| c.constraints.is_some()),
+            cons: cfg
+                .channels
+                .iter()
+                .map(|c| c.constraints.unwrap_or_default())
+                .collect(),
+            no_overshoot: n2s.iter().map(|&n2| NoOvershoot::new(n2)).collect(),
+            w_ch: n2s.iter().map(|&n2| vec![0.0; n2]).collect(),
+            h_keep: vec![0.0; n * n],
+            r_keep: vec![0.0; n],
+            planar: PlanarRows::new([n2s[0], n2s.get(1).copied().unwrap_or(0)]),
+            qp_solves: 0,
             p,
             n2max: cfg.channels.iter().map(|c| c.n2).max().unwrap_or(1),
             lambda_c: cfg.channels.iter().map(|c| c.lambda_c).collect(),
@@ -123,6 +169,89 @@ impl GpcMimo {
             inadmissible_steps: vec![0; p],
             cfg,
         })
+    }
+
+    /// How many samples a limit moved the plan (Nu = 1) or needed the constrained QP.
+    pub fn qp_solves(&self) -> u64 {
+        self.qp_solves
+    }
+
+    /// Re-solves the plan in `self.r` (H⁻¹r, factored) under the channels' limits, from
+    /// the unfactored `h_keep`/`r_keep` (see the type doc).
+    fn constrain(&mut self) {
+        let (p, nu, sat) = (self.p, self.cfg.nu, self.cfg.u_limits);
+        let moving = |i: usize| {
+            let c = &self.cons[i];
+            c.y_no_overshoot.then(|| Moving {
+                bound: &self.no_overshoot[i],
+                w: &self.w_ch[i],
+                margin: c.y_no_overshoot_margin,
+                lambda_r: &self.lambda_r,
+                n2: c.y_no_overshoot_n2.unwrap_or(self.horizons[i].n2),
+            })
+        };
+        let active = if nu == 1 && p == 1 {
+            let plan = qp::solve_scalar(
+                &self.designs[0],
+                self.horizons[0],
+                self.r[0],
+                self.u_prev[0],
+                &self.cons[0],
+                sat,
+                moving(0),
+            );
+            self.r[0] = plan.du;
+            plan.active
+        } else if nu == 1 && p == 2 {
+            let pb = PlanarProblem {
+                designs: &self.designs,
+                horizons: &self.horizons,
+                h: [self.h_keep[0], self.h_keep[1], self.h_keep[3]],
+                x_free: [self.r[0], self.r[1]],
+                u_prev: [self.u_prev[0], self.u_prev[1]],
+                cons: &self.cons,
+                sat,
+                lambda_r: [self.lambda_r[0], self.lambda_r[1]],
+                moving: [moving(0), moving(1)],
+            };
+            let plan = qp::solve_planar(&pb, &mut self.planar);
+            self.r[..2].copy_from_slice(&plan.x);
+            plan.active
+        } else {
+            // The general path (allocates, as SISO GPC's for Nu > 1).
+            let mv: Vec<Option<Moving<'_>>> = (0..p).map(moving).collect();
+            let lim = Limits {
+                u: &self.cons,
+                y: &self.cons,
+                moving: &mv,
+            };
+            let x = &self.r[..p * nu];
+            let solve = |with_y| {
+                qp::solve_constrained(
+                    &self.designs,
+                    &self.horizons,
+                    nu,
+                    &self.u_prev,
+                    &self.h_keep,
+                    &self.r_keep,
+                    &lim,
+                    with_y,
+                )
+            };
+            let plan = qp::violates(&self.designs, &self.horizons, nu, &self.u_prev, x, &lim)
+                .then(|| solve(true).or_else(|| solve(false)))
+                .flatten();
+            match plan {
+                Some(x) => {
+                    self.r[..p * nu].copy_from_slice(&x);
+                    true
+                }
+                None => false,
+            }
+        };
+        if active {
+            self.qp_solves += 1;
+        }
     }
 
     /// How many samples channel `i`'s estimate was not admissible (a pole on or outside
@@ -186,6 +315,7 @@ impl Controller for GpcMimo {
     fn start(&mut self, y0: &[f64], u0: &[f64]) {
         for i in 0..self.p {
             self.u_prev[i] = u0.get(i).copied().unwrap_or(0.0);
+            self.no_overshoot[i].reset();
         }
         for i in 0..self.p {
             let yi = y0.get(i).copied().unwrap_or(0.0);
@@ -202,6 +332,15 @@ impl Controller for GpcMimo {
 
     fn step(&mut self, y: &[f64], w: &[f64], u: &mut [f64]) -> StepStatus {
         let p = self.p;
+        for i in 0..p {
+            if self.cons[i].y_no_overshoot {
+                // Every sample, held or not: the bound must see each set-point change.
+                for (j, wj) in self.w_ch[i].iter_mut().enumerate() {
+                    *wj = w[j * p + i];
+                }
+                self.no_overshoot[i].update(&self.w_ch[i]);
+            }
+        }
         if y[..p].iter().any(|v| !v.is_finite()) {
             for i in 0..p {
                 self.u_buf[i] = self.designs[i].last_output();
@@ -246,13 +385,25 @@ impl Controller for GpcMimo {
             &mut self.h,
             &mut self.r,
         );
+        if self.constrained {
+            self.h_keep.copy_from_slice(&self.h);
+            self.r_keep.copy_from_slice(&self.r);
+        }
         if !cholesky_solve(&mut self.h, &mut self.r, p * nu) {
             return self.hold(y, u, "normal equations not positive definite");
+        }
+        if self.constrained {
+            self.constrain();
         }
         for k in 0..p {
             let lr = self.cfg.channels[k].lambda_r;
             let target = self.u_prev[k] + lr * self.r[k];
-            let uk = clamp_command(target, self.u_prev[k], self.cfg.u_limits, None);
+            let uk = clamp_command(
+                target,
+                self.u_prev[k],
+                self.cfg.u_limits,
+                self.cfg.channels[k].constraints.as_ref(),
+            );
             if !uk.is_finite() {
                 return self.hold(y, u, "non-finite command");
             }
@@ -312,6 +463,7 @@ impl Controller for GpcMimo {
             }
             Some(("lambda_r", i)) if i < self.p => {
                 check_nonneg(name, value)?;
+                self.lambda_r[i] = value;
                 self.cfg.channels[i].lambda_r = value;
             }
             Some(("lambda_f", i)) if i < self.p => self.models[i].set_forgetting(value)?,

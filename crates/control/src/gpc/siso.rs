@@ -372,7 +372,7 @@ impl Controller for GpcSiso {
                 bound: &self.no_overshoot,
                 w,
                 margin: c.y_no_overshoot_margin,
-                lambda_r: self.cfg.lambda_r,
+                lambda_r: std::slice::from_ref(&self.cfg.lambda_r),
                 n2: c.y_no_overshoot_n2.unwrap_or(self.cfg.n2),
             });
             if nu == 1 {
@@ -393,7 +393,7 @@ impl Controller for GpcSiso {
                 let lim = Limits {
                     u: &[c],
                     y: &[c],
-                    moving,
+                    moving: std::slice::from_ref(&moving),
                 };
                 let needs_qp = qp::violates(
                     std::slice::from_ref(&self.design),
