@@ -285,7 +285,8 @@ fn unknown_figure_is_an_error_listing_the_figures() {
 #[test]
 fn force_claims_hold_in_a_shortened_run() {
     let (v, _dir) = thesis(
-        "fig5-2,fig5-11,fig5-13,fig5-15,fig5-17,fig5-18,fig5-25,fig5-28,fig5-8,fig5-9,best-fig5-23",
+        "fig5-2,fig5-11,fig5-13,fig5-15,fig5-17,fig5-18,fig5-25,best-fig5-25,fig5-28,fig5-8,\
+         fig5-9,best-fig5-23",
     );
     let fig = |f: &str| v["figures"][f].clone();
 
@@ -417,6 +418,46 @@ fn force_claims_hold_in_a_shortened_run() {
     for key in ["fy_max_err_in_x_steps_n", "fx_max_err_in_y_steps_n"] {
         assert!(num(&v, "fig5-25", key) < 10.0, "{}", fig("fig5-25"));
     }
+
+    // best-fig5-25: with the no-overshoot bound on both forces (constraint horizon 8) the
+    // post-learning steps overshoot less than 2 % (0.0078 % measured) without offset, at
+    // fig5-25's caps and at the four neighbours c_i = 0.3, 0.5, 2, 3 of the a's caps (at
+    // most 0.0076 % there; the thesis' tuning 4.8 .. 10.8 %), and at c_i = 1 the coupling
+    // is below the thesis' tuning's both ways (3.73 / 1.41 N against 4.38 / 1.55 N). The
+    // coupling at the neighbours is not asserted: it is not robust (the report's rows).
+    let bf = |k: &str| num(&v, "best-fig5-25", k);
+    for ch in ["fx", "fy"] {
+        assert!(
+            bf(&format!("{ch}_overshoot_pct")) < 2.0,
+            "{}",
+            fig("best-fig5-25")
+        );
+        assert!(
+            bf(&format!("{ch}_sse_pct")) < 0.1,
+            "{}",
+            fig("best-fig5-25")
+        );
+    }
+    for key in ["ca0_3", "ca0_5", "ca2", "ca3"] {
+        assert!(
+            bf(&format!("{key}_overshoot_pct")) < 2.0,
+            "{key}: {}",
+            fig("best-fig5-25")
+        );
+    }
+    for key in ["fy_max_err_in_x_steps_n", "fx_max_err_in_y_steps_n"] {
+        assert!(
+            bf(key) < num(&v, "fig5-25", key),
+            "{key}: {}",
+            fig("best-fig5-25")
+        );
+    }
+    assert_ne!(
+        fig("best-fig5-25")["verdict"],
+        "worse",
+        "{}",
+        fig("best-fig5-25")
+    );
 
     // Fig. 5-28: MIMO GPC follows both force ramps within 1 % of their rise, and both forces
     // are within 5 N from 1 s after the stiffness doubles.

@@ -34,6 +34,19 @@
 //   learning, fx 200 N at 4 s and 100 N at 8 s, fy 50 N at 6 s and 150 N at 10 s: one
 //   channel steps while the other holds, so the coupling shows.
 // - Coulomb friction as fig4-2.rhai.
+// - `--set no_overshoot=1` (beyond the thesis, for hydrac's best-fig5-25; 0, the default,
+//   is the thesis' law): the constraint `y_no_overshoot` on both channels, so no predicted
+//   force t+1 .. t+no_overshoot_n2 (0 = up to N2) may pass its set-point beyond the
+//   set-point's last change, with `no_overshoot_margin_n` N of room (default 0: the model
+//   here has no sensor noise to make room for). The two-input plan is solved exactly
+//   (crates/control/src/gpc/qp.rs). best-fig5-25 uses no_overshoot_n2 = 8, the shortest
+//   of 3, 5, 8, 10, 12, 15, 17 that met its criterion at dcap_a = 1 (measured: worst
+//   overshoot 0.0078 %, coupling fy 3.73 N and fx 1.41 N against the thesis' tuning's 4.38
+//   and 1.55 N; 3 and 5 removed the overshoot too but coupled fy by 5.39 and 5.88 N, and
+//   17 = N2 coupled fy 5.06 N, fx 2.86 N and slowed the steps, step IAE 2.56 against
+//   1.45 N s: with Nu = 1 the prediction holds the command, and on the integrating
+//   spool-to-force path a bound out to N2 holds every approach back). The margin was not
+//   swept for the choice (with no_overshoot_n2 = 17, 0.5 N let 0.50 and 1.0 % through).
 
 let arm = plant("arm");
 arm.initial(#{theta1: 70.0, theta2: -100.0});

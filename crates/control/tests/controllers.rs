@@ -31,72 +31,10 @@ fn siso_cfg() -> GpcConfig {
     }
 }
 
-#[test]
-fn mimo_with_one_channel_equals_siso_step_for_step() {
-    for nu in [1usize, 3] {
-        let scfg = GpcConfig { nu, ..siso_cfg() };
-        let mcfg = MimoGpcConfig {
-            channels: vec![MimoChannelConfig {
-                name: "y".into(),
-                n1: scfg.n1,
-                n2: scfg.n2,
-                lambda_c: scfg.lambda_c,
-                lambda_r: scfg.lambda_r,
-                t_filter: vec![],
-                t_filter_estimation: false,
-                model: scfg.model.clone(),
-                pole_radius_max: None,
-                constraints: None,
-            }],
-            nu,
-            ..MimoGpcConfig::default()
-        };
-        let mut s = GpcSiso::new(scfg).unwrap();
-        let mut m = GpcMimo::new(mcfg).unwrap();
-        let mut ps = ArxPlant::new(&[-1.6, 0.64], &[vec![0.5, 0.3, 0.0]], 0.2, 0.01, 7);
-        let mut pm = ArxPlant::new(&[-1.6, 0.64], &[vec![0.5, 0.3, 0.0]], 0.2, 0.01, 7);
-        s.start(&[0.0], &[0.0]);
-        m.start(&[0.0], &[0.0]);
-        let (mut us, mut um) = ([0.0], [0.0]);
-        for t in 0..800 {
-            let w = square_wave(t, 25, 1.0);
-            let st1 = s.step(&[ps.y()], &w, &mut us);
-            let st2 = m.step(&[pm.y()], &w, &mut um);
-            assert_eq!(st1, st2, "t = {t}");
-            assert!(
-                (us[0] - um[0]).abs() <= 1e-9 * (1.0 + us[0].abs()),
-                "t = {t}: {} vs {}",
-                us[0],
-                um[0]
-            );
-            let ts = s.model(0).unwrap().theta;
-            let tm = m.model(0).unwrap().theta;
-            for (a, b) in ts.iter().zip(tm) {
-                assert!(
-                    (a - b).abs() <= 1e-9 * (1.0 + a.abs()),
-                    "t = {t}: theta {a} vs {b}"
-                );
-            }
-            ps.advance(&us);
-            pm.advance(&um);
-        }
-    }
-}
-
-#[test]
-fn mimo_one_channel_with_the_no_overshoot_bound_equals_siso_step_for_step() {
-    // The adaptive loop of the test above, Nu = 1, with the bound on the output (constraint
-    // horizon 10) and the saturation: the one-channel MIMO law runs SISO GPC's closed form.
-    let bound = GpcConstraints {
-        y_no_overshoot: true,
-        y_no_overshoot_n2: Some(10),
-        ..GpcConstraints::default()
-    };
-    let scfg = GpcConfig {
-        constraints: Some(bound),
-        u_limits: Some([-3.0, 3.0]),
-        ..siso_cfg()
-    };
+/// Runs SISO GPC with `scfg` and the one-channel MIMO GPC with the same settings 800 steps
+/// on the same noisy plant and square wave, asserting the same status, command and
+/// estimate (to 1e-9) at every step; returns both controllers.
+fn same_steps_as_one_channel_mimo(scfg: GpcConfig) -> (GpcSiso, GpcMimo) {
     let mcfg = MimoGpcConfig {
         channels: vec![MimoChannelConfig {
             name: "y".into(),
@@ -104,11 +42,13 @@ fn mimo_one_channel_with_the_no_overshoot_bound_equals_siso_step_for_step() {
             n2: scfg.n2,
             lambda_c: scfg.lambda_c,
             lambda_r: scfg.lambda_r,
+            t_filter: vec![],
+            t_filter_estimation: false,
             model: scfg.model.clone(),
-            constraints: Some(bound),
-            ..MimoChannelConfig::default()
+            pole_radius_max: None,
+            constraints: scfg.constraints,
         }],
-        nu: 1,
+        nu: scfg.nu,
         u_limits: scfg.u_limits,
         ..MimoGpcConfig::default()
     };
@@ -130,9 +70,40 @@ fn mimo_one_channel_with_the_no_overshoot_bound_equals_siso_step_for_step() {
             us[0],
             um[0]
         );
+        let ts = s.model(0).unwrap().theta;
+        let tm = m.model(0).unwrap().theta;
+        for (a, b) in ts.iter().zip(tm) {
+            assert!(
+                (a - b).abs() <= 1e-9 * (1.0 + a.abs()),
+                "t = {t}: theta {a} vs {b}"
+            );
+        }
         ps.advance(&us);
         pm.advance(&um);
     }
+    (s, m)
+}
+
+#[test]
+fn mimo_with_one_channel_equals_siso_step_for_step() {
+    for nu in [1usize, 3] {
+        same_steps_as_one_channel_mimo(GpcConfig { nu, ..siso_cfg() });
+    }
+}
+
+#[test]
+fn mimo_one_channel_with_the_no_overshoot_bound_equals_siso_step_for_step() {
+    // The adaptive loop of the test above, Nu = 1, with the bound on the output (constraint
+    // horizon 10) and the saturation: the one-channel MIMO law runs SISO GPC's closed form.
+    let (s, m) = same_steps_as_one_channel_mimo(GpcConfig {
+        constraints: Some(GpcConstraints {
+            y_no_overshoot: true,
+            y_no_overshoot_n2: Some(10),
+            ..GpcConstraints::default()
+        }),
+        u_limits: Some([-3.0, 3.0]),
+        ..siso_cfg()
+    });
     assert!(
         s.qp_solves() > 20,
         "the bound acted {} times",

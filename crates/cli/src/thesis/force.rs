@@ -10,6 +10,43 @@ use super::{
     decimate, max_err, plot_compare, plot_curves, sig, Ctx, Eval, Figure, LoopView, RunDef, Verdict,
 };
 
+/// best-fig5-25's constraint: the no-overshoot bound on both forces ...
+const NO_OVERSHOOT_5_25: (&str, &str) = ("no_overshoot", "1");
+/// ... over the predicted samples t+1 .. t+8.
+const NC_5_25: (&str, &str) = ("no_overshoot_n2", "8");
+const BEST_5_25_SETS: [(&str, &str); 2] = [NO_OVERSHOOT_5_25, NC_5_25];
+
+/// best-fig5-25's neighbours in the a's (3-22) caps: (label, the bound's run, the thesis'
+/// tuning's run, the bound's sets, the thesis' tuning's sets).
+type CapPoint = (
+    &'static str,
+    &'static str,
+    &'static str,
+    [(&'static str, &'static str); 3],
+    [(&'static str, &'static str); 1],
+);
+static CART_CAP_POINTS: [CapPoint; 4] = [
+    cap_point("c_i = 0.3", "best-fig5-25-ca0.3", "fig5-25-ca0.3", "0.3"),
+    cap_point("c_i = 0.5", "best-fig5-25-ca0.5", "fig5-25-ca0.5", "0.5"),
+    cap_point("c_i = 2", "best-fig5-25-ca2", "fig5-25-ca2", "2"),
+    cap_point("c_i = 3", "best-fig5-25-ca3", "fig5-25-ca3", "3"),
+];
+
+const fn cap_point(
+    label: &'static str,
+    best: &'static str,
+    thesis: &'static str,
+    dcap_a: &'static str,
+) -> CapPoint {
+    (
+        label,
+        best,
+        thesis,
+        [NO_OVERSHOOT_5_25, NC_5_25, ("dcap_a", dcap_a)],
+        [("dcap_a", dcap_a)],
+    )
+}
+
 /// The force runs of the report.
 pub fn force_runs() -> Vec<RunDef> {
     let r = |id, script, sets, quick_s| RunDef {
@@ -18,7 +55,7 @@ pub fn force_runs() -> Vec<RunDef> {
         sets,
         quick_s,
     };
-    vec![
+    let mut runs = vec![
         r("fig5-2", "fig5-2.rhai", &[], 8.0),
         r("fig5-2-onesided", "fig5-2.rhai", &[("contact", "1.0")], 8.0),
         r("fig5-15", "fig5-15.rhai", &[], 11.0),
@@ -58,6 +95,28 @@ pub fn force_runs() -> Vec<RunDef> {
         r("fig5-21", "fig5-21.rhai", &[], 11.0),
         // MIMO GPC Cartesian force control.
         r("fig5-25", "fig5-25.rhai", &[], 12.0),
+        // best-fig5-25: the no-overshoot bound on both forces (constraint horizon 8), at
+        // fig5-25's a's caps and at its neighbours 0.3, 0.5, 2, 3, each against the thesis'
+        // tuning at the same caps; and the constraint horizons the choice was made among.
+        r("best-fig5-25", "fig5-25.rhai", &BEST_5_25_SETS, 12.0),
+        r(
+            "best-fig5-25-nc3",
+            "fig5-25.rhai",
+            &[NO_OVERSHOOT_5_25, ("no_overshoot_n2", "3")],
+            12.0,
+        ),
+        r(
+            "best-fig5-25-nc5",
+            "fig5-25.rhai",
+            &[NO_OVERSHOOT_5_25, ("no_overshoot_n2", "5")],
+            12.0,
+        ),
+        r(
+            "best-fig5-25-nc17",
+            "fig5-25.rhai",
+            &[NO_OVERSHOOT_5_25],
+            12.0,
+        ),
         r("fig5-28", "fig5-28.rhai", &[], 20.0),
         // MVC (5-8) on the same set-ups.
         r("fig5-17", "fig5-17.rhai", &[], 8.0),
@@ -133,7 +192,12 @@ pub fn force_runs() -> Vec<RunDef> {
             &[("k_new_npm", "40000")],
             11.0,
         ),
-    ]
+    ];
+    for p in CART_CAP_POINTS.iter() {
+        runs.push(r(p.1, "fig5-25.rhai", &p.3, 12.0));
+        runs.push(r(p.2, "fig5-25.rhai", &p.4, 12.0));
+    }
+    runs
 }
 
 /// The force figures of the report, in order.
@@ -367,6 +431,50 @@ pub fn force_figures() -> Vec<Figure> {
             runs: &["fig5-25"],
             eval: eval_cart_steps,
             plot: |c, p, _| plot_cart(c, p, "fig5-25", "Fig. 5-25: MIMO GPC force in x and y"),
+        },
+        Figure {
+            id: "best-fig5-25",
+            title: "Cartesian force steps without overshoot: MIMO GPC with the no-overshoot \
+                    bound (beyond Fig. 5-25)",
+            short: "MIMO GPC with the no-overshoot bound: force steps in x and y without \
+                    overshoot",
+            claim: "hydrac's own setting of fig5-25's controller: the same tuning (N2 = 17, \
+                    λc = 1, λr = 0.35, λf = 0.99, no model at the start) with the \
+                    no-overshoot bound on both forces, so that the post-learning steps \
+                    neither overshoot nor couple more than with the thesis' tuning.",
+            setting: "`fig5-25.rhai --set no_overshoot=1 --set no_overshoot_n2=8`: the \
+                      constraint `y_no_overshoot` on both channels (crates/control/src/gpc/\
+                      qp.rs, the two-input Nu = 1 plan solved exactly): no predicted force \
+                      t+1 .. t+8 may pass its set-point beyond the set-point's last change, \
+                      margin 0 N; everything else as fig5-25. Neighbours: the a's (3-22) caps \
+                      c_i = 0.3, 0.5, 2, 3 (`dcap_a`), each against the thesis' tuning at the \
+                      same caps. The constraint horizon 8 was picked from the sweep 3, 5, 8, \
+                      10, 12, 15, 17 at c_i = 1 as the shortest meeting the criterion there (3, \
+                      5 and 17 are shown), before the neighbours were run with it.",
+            runs: &[
+                "best-fig5-25",
+                "fig5-25",
+                "best-fig5-25-ca0.3",
+                "fig5-25-ca0.3",
+                "best-fig5-25-ca0.5",
+                "fig5-25-ca0.5",
+                "best-fig5-25-ca2",
+                "fig5-25-ca2",
+                "best-fig5-25-ca3",
+                "fig5-25-ca3",
+                "best-fig5-25-nc3",
+                "best-fig5-25-nc5",
+                "best-fig5-25-nc17",
+            ],
+            eval: eval_best_cart_steps,
+            plot: |c, p, _| {
+                plot_cart(
+                    c,
+                    p,
+                    "best-fig5-25",
+                    "best-fig5-25: MIMO GPC with the no-overshoot bound, force in x and y",
+                )
+            },
         },
         Figure {
             id: "fig5-28",
@@ -739,18 +847,63 @@ fn plot_cart(c: &Ctx<'_>, dst: &Path, id: &str, title: &str) -> anyhow::Result<b
 const CART_X_STEPS: [&str; 2] = ["x step 4 s", "x step 8 s"];
 const CART_Y_STEPS: [&str; 2] = ["y step 6 s", "y step 10 s"];
 
+/// The post-learning step numbers of a fig5-25.rhai run.
+struct CartSteps {
+    /// Worst overshoot, %, worst |steady-state error| / step, %, and steps seen: fx, fy.
+    os: [f64; 2],
+    sse: [f64; 2],
+    n: [usize; 2],
+    /// The held channel's largest error while the other steps, N: fy while fx steps, fx
+    /// while fy steps.
+    coupling: [f64; 2],
+}
+
+impl CartSteps {
+    fn of(c: &Ctx<'_>, id: &str) -> Option<Self> {
+        let (osx, ssx, nx) = steps_of(c, id, "fx", &CART_X_STEPS)?;
+        let (osy, ssy, ny) = steps_of(c, id, "fy", &CART_Y_STEPS)?;
+        let cross = |sigl: &str, ws: &[&str]| {
+            ws.iter()
+                .filter_map(|w| c.wnum(id, sigl, w, "max_abs_error"))
+                .fold(f64::NAN, f64::max)
+        };
+        Some(Self {
+            os: [osx, osy],
+            sse: [ssx, ssy],
+            n: [nx, ny],
+            coupling: [cross("fy", &CART_X_STEPS), cross("fx", &CART_Y_STEPS)],
+        })
+    }
+
+    /// The worst overshoots and the coupling, for a report row.
+    fn summary(&self) -> String {
+        format!(
+            "overshoot fx / fy {} / {} %, coupling fy / fx {} / {} N",
+            sig(self.os[0]),
+            sig(self.os[1]),
+            sig(self.coupling[0]),
+            sig(self.coupling[1])
+        )
+    }
+
+    /// best-fig5-25's criterion against the thesis' tuning's steps `thesis`: overshoot
+    /// < 2 % and offset < 0.1 % in both channels, and less coupling both ways.
+    fn clean_against(&self, thesis: &CartSteps) -> bool {
+        (0..2)
+            .all(|i| self.os[i] < 2.0 && self.sse[i] < 0.1 && self.coupling[i] < thesis.coupling[i])
+    }
+}
+
 fn eval_cart_steps(c: &Ctx<'_>) -> Eval {
     let id = "fig5-25";
     let crit = "every post-learning step (from 4 s) ends with |steady-state error| < 0.1 % of \
                 the step, in both channels (tracks both), and overshoots less than 10 % (the \
                 thesis places its large overshoot at the beginning only; 10 % is our line \
                 between large and not). Better: below 2 %.";
-    let (Some((osx, ssx, nx)), Some((osy, ssy, ny))) = (
-        steps_of(c, id, "fx", &CART_X_STEPS),
-        steps_of(c, id, "fy", &CART_Y_STEPS),
-    ) else {
+    let Some(st) = CartSteps::of(c, id) else {
         return Eval::missing(crit, &c.why_missing(id));
     };
+    let ([osx, osy], [ssx, ssy], [nx, ny]) = (st.os, st.sse, st.n);
     let mut e = Eval::new(crit);
     for (sigl, os, ss, n) in [("fx", osx, ssx, nx), ("fy", osy, ssy, ny)] {
         e.num(
@@ -775,21 +928,16 @@ fn eval_cart_steps(c: &Ctx<'_>) -> Eval {
         }
     }
     // Coupling: the held channel's largest error while the other one steps.
-    let cross = |sigl: &str, ws: &[&str]| {
-        ws.iter()
-            .filter_map(|w| c.wnum(id, sigl, w, "max_abs_error"))
-            .fold(f64::NAN, f64::max)
-    };
     e.num(
         "fy_max_err_in_x_steps_n",
         "fy max |error| while fx steps",
-        cross("fy", &CART_X_STEPS),
+        st.coupling[0],
         "N",
     );
     e.num(
         "fx_max_err_in_y_steps_n",
         "fx max |error| while fy steps",
-        cross("fx", &CART_Y_STEPS),
+        st.coupling[1],
         "N",
     );
     let claim = ssx < 0.1 && ssy < 0.1 && osx < 10.0 && osy < 10.0;
@@ -837,6 +985,184 @@ fn eval_cart_steps(c: &Ctx<'_>) -> Eval {
             "a post-learning step keeps an offset (fx {} %, fy {} % of the step).",
             sig(ssx),
             sig(ssy)
+        )
+    };
+    e
+}
+
+/// best-fig5-25: the no-overshoot bound on fig5-25's controller, at fig5-25's a's caps
+/// and its four neighbours, each against the thesis' tuning at the same caps.
+fn eval_best_cart_steps(c: &Ctx<'_>) -> Eval {
+    let crit = "at fig5-25's setting (a's caps c_i = 1): every post-learning step (from 4 s) \
+                overshoots less than 2 % and ends with |steady-state error| < 0.1 % of the \
+                step, in both channels (fig5-25's better bound), and the held channel's \
+                largest error while the other steps is below the thesis' tuning's \
+                (fig5-25), both ways. Better: the same at the neighbours c_i = 0.3, 0.5, 2 \
+                and 3, each against the thesis' tuning at the same caps.";
+    let points = std::iter::once(("c_i = 1", "best-fig5-25", "fig5-25"))
+        .chain(CART_CAP_POINTS.iter().map(|p| (p.0, p.1, p.2)));
+    let mut pairs = Vec::with_capacity(1 + CART_CAP_POINTS.len());
+    for (label, b, t) in points {
+        let (Some(sb), Some(st)) = (CartSteps::of(c, b), CartSteps::of(c, t)) else {
+            return Eval::missing(crit, &format!("{}; {}", c.why_missing(b), c.why_missing(t)));
+        };
+        pairs.push((label, b, sb, st));
+    }
+    let mut e = Eval::new(crit);
+    let (_, _, nom, thesis) = &pairs[0];
+    for (i, sigl) in ["fx", "fy"].into_iter().enumerate() {
+        e.num(
+            &format!("{sigl}_overshoot_pct"),
+            &format!("{sigl}: worst overshoot over {} steps", nom.n[i]),
+            nom.os[i],
+            "%",
+        );
+        e.num(
+            &format!("{sigl}_sse_pct"),
+            &format!("{sigl}: worst |steady-state error| / step"),
+            nom.sse[i],
+            "%",
+        );
+    }
+    for (i, (key, label)) in [
+        ("fy_max_err_in_x_steps_n", "fy max |error| while fx steps"),
+        ("fx_max_err_in_y_steps_n", "fx max |error| while fy steps"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        e.num(
+            key,
+            &format!("{label} (thesis' tuning: {} N)", sig(thesis.coupling[i])),
+            nom.coupling[i],
+            "N",
+        );
+    }
+    for sigl in ["fx", "fy"] {
+        if let (Some(l), Some(lt)) = (
+            c.wnum("best-fig5-25", sigl, "learning", "max_abs_error"),
+            c.wnum("fig5-25", sigl, "learning", "max_abs_error"),
+        ) {
+            e.num(
+                &format!("{sigl}_learning_max_err_n"),
+                &format!(
+                    "{sigl}: max |error| while learning (0–3.9 s; thesis' tuning: {} N)",
+                    sig(lt)
+                ),
+                l,
+                "N",
+            );
+        }
+    }
+    let mut failed = Vec::new();
+    for (label, id, sb, st) in &pairs[1..] {
+        let key = id.trim_start_matches("best-fig5-25-").replace('.', "_");
+        e.values
+            .insert(format!("{key}_overshoot_pct"), sb.os[0].max(sb.os[1]));
+        e.values
+            .insert(format!("{key}_fy_coupling_n"), sb.coupling[0]);
+        e.values
+            .insert(format!("{key}_fx_coupling_n"), sb.coupling[1]);
+        let ok = sb.clean_against(st);
+        if !ok {
+            failed.push(*label);
+        }
+        e.row(
+            &format!("{label}, the bound"),
+            format!(
+                "{} (thesis' tuning: {}){}",
+                sb.summary(),
+                st.summary(),
+                if ok { "" } else { "; not met" }
+            ),
+        );
+    }
+    let step_iae = |id: &str| -> f64 {
+        [("fx", &CART_X_STEPS), ("fy", &CART_Y_STEPS)]
+            .iter()
+            .flat_map(|(sigl, ws)| ws.iter().filter_map(|w| c.wnum(id, sigl, w, "iae")))
+            .sum()
+    };
+    let horizon_rows = [
+        ("best-fig5-25-nc3", "constraint horizon 3"),
+        ("best-fig5-25-nc5", "constraint horizon 5"),
+        ("best-fig5-25-nc17", "constraint horizon 17 (= N2)"),
+    ];
+    for (id, label) in horizon_rows {
+        if let Some(s) = CartSteps::of(c, id) {
+            let iae = step_iae(id);
+            e.row(
+                &format!("c_i = 1, {label}"),
+                format!("{}, IAE of the steps {} N·s", s.summary(), sig(iae)),
+            );
+        }
+    }
+    let (iae_b, iae_t) = (step_iae("best-fig5-25"), step_iae("fig5-25"));
+    e.num(
+        "steps_iae_ns",
+        &format!(
+            "IAE of the four post-learning steps, both channels (thesis' tuning: {} N·s)",
+            sig(iae_t)
+        ),
+        iae_b,
+        "N·s",
+    );
+    let claim = nom.clean_against(thesis);
+    let robust = failed.is_empty();
+    e.verdict = Verdict::from(claim, robust);
+    e.headline = format!("{} (thesis' tuning: {})", nom.summary(), thesis.summary());
+    // The range over the caps of a per-point number.
+    let range = |f: &dyn Fn(&CartSteps, &CartSteps) -> f64| {
+        pairs
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), (_, _, b, t)| {
+                let v = f(b, t);
+                (lo.min(v), hi.max(v))
+            })
+    };
+    let thesis_os = range(&|_, t| t.os[0].max(t.os[1]));
+    let thesis_cy = range(&|_, t| t.coupling[0]);
+    let thesis_cx = range(&|_, t| t.coupling[1]);
+    let worst_os = pairs
+        .iter()
+        .map(|(_, _, s, _)| s.os[0].max(s.os[1]))
+        .fold(0.0, f64::max);
+    let lead = format!(
+        "the bound removes the overshoot of the post-learning steps: the worst over both \
+         channels and all five caps is {} % (the thesis' tuning: {} .. {} %), without offset. \
+         The steps are slower (IAE {} against {} N·s): the bound holds the approach back where \
+         the model predicts a pass.",
+        sig(worst_os),
+        sig(thesis_os.0),
+        sig(thesis_os.1),
+        sig(iae_b),
+        sig(iae_t)
+    );
+    e.why = if claim && robust {
+        format!(
+            "{lead} The coupling is below the thesis' tuning's at c_i = 1 and at all four \
+             neighbours."
+        )
+    } else if claim {
+        format!(
+            "{lead} The coupling is below the thesis' tuning's at c_i = 1 but not at {} of \
+             the four neighbours ({}; their rows): the held channel's error while the other \
+             steps is a few newtons either way and moves with how learning leaves the 38 \
+             parameters, as the thesis' tuning's does (fy {} .. {} N, fx {} .. {} N over the \
+             caps), so the overshoot result is robust and the coupling one is not. Not better \
+             for that.",
+            failed.len(),
+            failed.join(", "),
+            sig(thesis_cy.0),
+            sig(thesis_cy.1),
+            sig(thesis_cx.0),
+            sig(thesis_cx.1)
+        )
+    } else {
+        format!(
+            "{lead} At c_i = 1 the criterion is not met ({}; the thesis' tuning: {}).",
+            nom.summary(),
+            thesis.summary()
         )
     };
     e

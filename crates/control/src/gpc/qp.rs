@@ -1,6 +1,6 @@
 //! Constrained GPC: limits on u, Δu and the predicted y, solved as a small convex QP with
-//! clarabel, but only when the closed-form (unconstrained) plan breaks a limit; and, for a
-//! single input with Nu = 1, the same problem solved exactly in closed form.
+//! clarabel, but only when the closed-form (unconstrained) plan breaks a limit; and, for
+//! one or two inputs with Nu = 1, the same problem solved exactly without clarabel.
 //!
 //! The decision vector is the planned increment sequence x = [Δu(t), …, Δu(t+Nu−1)]
 //! (time-major over the m inputs). The cost is the GPC cost (3-7)/(3-12),
@@ -25,10 +25,19 @@
 //! must not trust a reversed gain to push the command); if the rows that remain contradict
 //! each other, the no-overshoot rows are dropped for that sample.
 //!
+//! **Nu = 1, two inputs** ([`solve_planar`], MIMO GPC with two channels): every row is a
+//! half-plane in (Δu_1, Δu_2), so the optimum of the convex quadratic has at most two
+//! active rows; [`planar_min`] finds it among the unconstrained plan, the minimizers on
+//! single rows and the vertices of pairs of rows, exactly and in a fixed-capacity row
+//! buffer. A row of output i predicts with both inputs (λr_k·g^{ik}_j per input); the
+//! rules for leaving rows out are those of the one-input case (see [`solve_scalar`] and
+//! [`solve_planar`]).
+//!
 //! **Allocation:** clarabel builds its own sparse matrices and workspace on every solve, so
-//! the general path (Nu > 1) allocates. That is accepted only here: the unconstrained path
-//! never calls into this module, the limits are checked on the closed-form plan first, and
-//! the Nu = 1 path allocates nothing. On the general path an infeasible problem is retried
+//! the general path (Nu > 1, or more than two inputs) allocates. That is accepted only
+//! here: the unconstrained path never calls into this module, the limits are checked on
+//! the closed-form plan first, and the Nu = 1 paths for one and two inputs allocate
+//! nothing. On the general path an infeasible problem is retried
 //! without output rows (static and no-overshoot alike), and finally clamped.
 
 use clarabel::algebra::CscMatrix;
