@@ -101,7 +101,17 @@ let law = if no_overshoot {
 // directions, inside the joint range [-125, -35] deg and at least 20 deg from its stops.
 let sp = steps([[0.0, -60.0], [0.5, -65.0], [1.0, -55.0], [1.5, -60.0],
                 [2.2, -80.0], [4.0, -60.0], [6.0, -70.0], [8.0, -90.0]]);
-loop_siso("theta2", law, sp, #{input: "u2", scale: PI() / 180.0});
+// Beyond the thesis (best-fig4-2): `--set dither_mm=A` adds a seeded +-A mm PRBS to the
+// law's spool command until `dither_until_s` (default 2 s), a new bit every
+// `dither_clock` samples (default 1), seed `dither_seed` (default 1); the law's estimator
+// regresses on the command with the dither. 0, the default, is the thesis loop.
+let loop_opts = #{input: "u2", scale: PI() / 180.0};
+let dither_mm = param("dither_mm", 0.0);
+if dither_mm > 0.0 {
+    loop_opts.dither = #{amplitude: dither_mm * 1e-3, until_s: param("dither_until_s", 2.0),
+        seed: param("dither_seed", 1), clock_samples: param("dither_clock", 1)};
+}
+loop_siso("theta2", law, sp, loop_opts);
 hold("u1", 0.0);
 
 window("learning", 0.0, 1.9);

@@ -230,6 +230,8 @@ pub struct Outcome {
     pub plant_series: Vec<(String, Vec<f64>)>,
     /// Per model: name, labels, and one series per parameter, for plots.
     pub theta_series: Vec<(String, Vec<String>, Vec<Vec<f64>>)>,
+    /// Per input of a dithered loop (the loop option `dither`), in loop order.
+    pub dither: Vec<DitherSeries>,
     /// Events that fired: (label, time s).
     pub fired: Vec<(String, f64)>,
     /// Held steps per loop.
@@ -239,6 +241,29 @@ pub struct Outcome {
     /// Wall-clock duration of the loop, including finishing the log (draining a writer
     /// thread's queue and closing the file), s.
     pub wall_s: f64,
+}
+
+/// One dithered input's series: what the loop's law asked, and the dither added to it
+/// (the command written, law + dither within the law's limits, is in [`Outcome::inputs`]).
+#[derive(Debug, Clone, Default)]
+pub struct DitherSeries {
+    /// Input name.
+    pub input: String,
+    /// The dither d(t_k), command units (0 from `until_s` on).
+    pub dither: Vec<f64>,
+    /// The law's own command, before the dither.
+    pub law: Vec<f64>,
+}
+
+/// A loop's dither generators: one PRBS per input, stepped once per sample (no allocation).
+struct DitherState {
+    prbs: Vec<hydrac_estim::Prbs>,
+    /// Samples k < until_k are dithered.
+    until_k: u64,
+    /// This sample's dither, per input of the loop.
+    d: Vec<f64>,
+    /// Offset of the loop's first input in [`Outcome::dither`].
+    series: usize,
 }
 
 struct LoopState {
@@ -252,6 +277,7 @@ struct LoopState {
     held_run: u32,
     held_total: u64,
     ns: Vec<u64>,
+    dither: Option<DitherState>,
 }
 
 fn ns_since(t: Instant) -> u64 {
@@ -281,9 +307,41 @@ pub fn run(
     let mut states: Vec<LoopState> = Vec::new();
     let mut estimators = Vec::new();
     let mut theta_len = 0;
+    let mut dither_series: Vec<DitherSeries> = Vec::new();
     for l in &sc.loops {
         let p = l.signals.len();
         let h = l.controller.horizon().max(1);
+        let dither = match &l.dither {
+            None => None,
+            Some(ds) => {
+                let prbs = (0..l.inputs.len())
+                    .map(|j| {
+                        hydrac_estim::Prbs::new(hydrac_estim::PrbsConfig {
+                            register_len: crate::scenario::Dither::REGISTER_LEN,
+                            clock_divider: ds.clock_samples,
+                            amplitude: ds.amplitude,
+                            offset: 0.0,
+                            seed: ds.seed.wrapping_add(j as u64),
+                        })
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+                    .map_err(|e| anyhow::anyhow!("dither of loop {}: {e}", l.signals.join(", ")))?;
+                let series = dither_series.len();
+                for name in &l.inputs {
+                    dither_series.push(DitherSeries {
+                        input: name.clone(),
+                        dither: Vec::with_capacity(n_samples as usize),
+                        law: Vec::with_capacity(n_samples as usize),
+                    });
+                }
+                Some(DitherState {
+                    prbs,
+                    until_k: (ds.until_s / dt - 1e-9).ceil().max(0.0) as u64,
+                    d: vec![0.0; l.inputs.len()],
+                    series,
+                })
+            }
+        };
         states.push(LoopState {
             y: vec![0.0; p],
             w: vec![0.0; h * p],
@@ -295,6 +353,7 @@ pub fn run(
             held_run: 0,
             held_total: 0,
             ns: Vec::with_capacity(n_samples as usize),
+            dither,
         });
         loop_rows.extend(std::iter::repeat_n([0.0; 3], p));
         for m in 0..l.controller.model_count() {
@@ -498,6 +557,19 @@ pub fn run(
                     st.estimating = want;
                 }
             }
+            if let Some(ds) = &mut st.dither {
+                // Drawn before the step, so the law adds it and its estimator sees it;
+                // switched off once, at until_s.
+                if k < ds.until_k {
+                    for (d, g) in ds.d.iter_mut().zip(&mut ds.prbs) {
+                        *d = g.next_value();
+                    }
+                    l.controller.set_excitation(&ds.d);
+                } else if k == ds.until_k {
+                    ds.d.fill(0.0);
+                    l.controller.set_excitation(&ds.d);
+                }
+            }
             let tc = Instant::now();
             let status = l.controller.step(&st.y, &st.w, &mut st.u);
             let step_ns = ns_since(tc);
@@ -573,6 +645,16 @@ pub fn run(
         }
         for (ps, &v) in plant_series.iter_mut().zip(&y) {
             ps.1.push(v);
+        }
+        for (l, st) in sc.loops.iter().zip(&states) {
+            if let Some(ds) = &st.dither {
+                let law = l.controller.law_commands().unwrap_or(&st.u);
+                let rows = &mut dither_series[ds.series..ds.series + ds.d.len()];
+                for ((sr, &d), &lu) in rows.iter_mut().zip(&ds.d).zip(law) {
+                    sr.dither.push(d);
+                    sr.law.push(lu);
+                }
+            }
         }
         for (ts, e) in theta_series.iter_mut().zip(&estimators) {
             for (i, col) in ts.2.iter_mut().enumerate() {
@@ -680,6 +762,7 @@ pub fn run(
         estimates,
         plant_series,
         theta_series,
+        dither: dither_series,
         fired,
         held_steps,
         profile: prof,

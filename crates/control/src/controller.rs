@@ -41,6 +41,26 @@ pub trait Controller: Send {
     fn estimation_gate_band(&self) -> Option<f64> {
         None
     }
+    /// Whether the law takes an excitation ([`Controller::set_excitation`]). Default:
+    /// `false`; a runner refuses to dither a loop whose law does not.
+    fn accepts_excitation(&self) -> bool {
+        false
+    }
+    /// Sets the excitation d (one value per command, command units) that the following
+    /// steps add to their law's commands, until it is set again (zeros switch it off).
+    ///
+    /// A law that accepts it writes u = law + d, limited to its own command limits, and
+    /// its estimator regresses on that written u (the command the plant gets); its own
+    /// state (the last law command u(t−1) of Δu, the predictor's past increments) keeps
+    /// the law's command, so d is not integrated and the law treats its effect on y as a
+    /// disturbance. A held step writes its last law command without d. Not called
+    /// unless [`Controller::accepts_excitation`]; allocation-free. Default: ignored.
+    fn set_excitation(&mut self, _d: &[f64]) {}
+    /// The law's own commands of the last step, before the excitation was added
+    /// (length m), if the law accepts one; `None` otherwise (the default).
+    fn law_commands(&self) -> Option<&[f64]> {
+        None
+    }
     /// Number of on-line models exposed by [`Controller::model`].
     fn model_count(&self) -> usize {
         0

@@ -136,6 +136,7 @@ struct LoopReq {
     inputs: Option<Vec<String>>,
     scales: Option<Vec<f64>>,
     dead_band: Option<hydrac_control::deadband::DeadBandInverse>,
+    dither: Option<super::Dither>,
     pos: Position,
 }
 
@@ -615,6 +616,7 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
             inputs,
             scales,
             dead_band,
+            dither,
         } = loop_options(&opts, 1)?;
         lock(&bb).loops.push(LoopReq {
             signals: vec![signal.to_string()],
@@ -623,6 +625,7 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
             inputs,
             scales,
             dead_band,
+            dither,
             pos: ctx.call_position(),
         });
         Ok(())
@@ -661,6 +664,7 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
             inputs,
             scales,
             dead_band,
+            dither,
         } = loop_options(&opts, signals.len())?;
         lock(&bb).loops.push(LoopReq {
             signals,
@@ -669,6 +673,7 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
             inputs,
             scales,
             dead_band,
+            dither,
             pos: ctx.call_position(),
         });
         Ok(())
@@ -927,7 +932,10 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
     });
 }
 
-const LOOP_OPTIONS: &str = "input, inputs, scale, dead_band_comp, dead_band_smooth";
+const LOOP_OPTIONS: &str = "input, inputs, scale, dead_band_comp, dead_band_smooth, dither";
+
+/// The keys of the `dither` loop option.
+const DITHER_KEYS: &str = "amplitude, until_s, seed, clock_samples";
 
 /// The options of a loop, each if given.
 struct LoopOptions {
@@ -937,6 +945,64 @@ struct LoopOptions {
     scales: Option<Vec<f64>>,
     /// `dead_band_comp` (with `dead_band_smooth`): the inverse dead-band on the commands.
     dead_band: Option<hydrac_control::deadband::DeadBandInverse>,
+    /// `dither`: the PRBS added to the law's commands.
+    dither: Option<super::Dither>,
+}
+
+/// `dither: #{amplitude: A, until_s: T, seed: S [, clock_samples: C]}`.
+fn dither_option(v: &Dynamic) -> RResult<super::Dither> {
+    let Some(m) = v.clone().try_cast::<Map>() else {
+        return fail(format!(
+            "dither must be a map #{{amplitude: A, until_s: T, seed: S}}; keys: {DITHER_KEYS}"
+        ));
+    };
+    let (mut amplitude, mut until_s, mut seed, mut clock) = (None, None, None, 1i64);
+    for (k, x) in m.iter() {
+        match k.as_str() {
+            "amplitude" => amplitude = Some(finite(x, "dither.amplitude")?),
+            "until_s" => until_s = Some(finite(x, "dither.until_s")?),
+            "seed" | "clock_samples" => {
+                let Some(n) = x.as_int().ok() else {
+                    return fail(format!("dither.{k} must be an integer"));
+                };
+                if k.as_str() == "seed" {
+                    seed = Some(n);
+                } else {
+                    clock = n;
+                }
+            }
+            other => {
+                return fail(format!(
+                    "unknown dither key `{other}`\nvalid keys: {DITHER_KEYS}"
+                ))
+            }
+        }
+    }
+    let (Some(amplitude), Some(until_s), Some(seed)) = (amplitude, until_s, seed) else {
+        return fail(format!(
+            "dither needs amplitude, until_s and seed; keys: {DITHER_KEYS}"
+        ));
+    };
+    if amplitude <= 0.0 {
+        return fail(format!(
+            "dither.amplitude = {amplitude}: must be > 0 (command units; leave the option out for no dither)"
+        ));
+    }
+    if until_s <= 0.0 {
+        return fail(format!("dither.until_s = {until_s}: must be > 0 s"));
+    }
+    if seed < 0 {
+        return fail(format!("dither.seed = {seed}: must be ≥ 0"));
+    }
+    if !(1..=i64::from(u32::MAX)).contains(&clock) {
+        return fail(format!("dither.clock_samples = {clock}: must be ≥ 1"));
+    }
+    Ok(super::Dither {
+        amplitude,
+        until_s,
+        seed: seed as u64,
+        clock_samples: clock as u32,
+    })
 }
 
 /// The registry kind of plugin controllers.
@@ -994,8 +1060,10 @@ fn loop_options(opts: &Map, n: usize) -> RResult<LoopOptions> {
     let mut inputs = None;
     let mut scales = None;
     let (mut band, mut smooth) = (None, None);
+    let mut dither = None;
     for (k, v) in opts.iter() {
         match k.as_str() {
+            "dither" => dither = Some(dither_option(v)?),
             "dead_band_comp" => band = Some(finite(v, "dead_band_comp")?),
             "dead_band_smooth" => smooth = Some(finite(v, "dead_band_smooth")?),
             "input" => inputs = Some(vec![string(v, "input")?]),
@@ -1045,6 +1113,7 @@ fn loop_options(opts: &Map, n: usize) -> RResult<LoopOptions> {
         inputs,
         scales,
         dead_band,
+        dither,
     })
 }
 
@@ -1325,6 +1394,15 @@ pub(super) fn load(
                 ),
             ));
         }
+        if lr.dither.is_some() && !controller.accepts_excitation() {
+            return Err(at(
+                lr.pos,
+                format!(
+                    "dither: the {} law takes no excitation (mimo_gpc does)",
+                    lr.ctrl.kind
+                ),
+            ));
+        }
         let scale = lr
             .scales
             .unwrap_or_else(|| lr.signals.iter().map(|s| super::default_scale(s)).collect());
@@ -1335,6 +1413,7 @@ pub(super) fn load(
             input_idx,
             scale,
             dead_band: lr.dead_band,
+            dither: lr.dither,
             trajs: lr.trajs,
             kind: lr.ctrl.kind,
             controller,

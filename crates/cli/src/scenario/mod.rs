@@ -174,10 +174,33 @@ pub struct LoopSpec {
     /// Inverse dead-band applied to every command of the loop before the plant (the loop
     /// option `dead_band_comp`; `None` = the command goes as the law computed it).
     pub dead_band: Option<hydrac_control::deadband::DeadBandInverse>,
+    /// Excitation added to the law's commands (the loop option `dither`; `None` = off).
+    pub dither: Option<Dither>,
     /// The controller's kind, e.g. `gpc`.
     pub kind: String,
     /// The controller.
     pub controller: Box<dyn Controller>,
+}
+
+/// A loop's dither (beyond the thesis): a seeded PRBS of ±`amplitude` added to every
+/// command of the loop's law on the samples t_k < `until_s` (see
+/// [`hydrac_control::Controller::set_excitation`]: the law's estimator regresses on the
+/// command with the dither).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dither {
+    /// Half the peak-to-peak of the PRBS, command units (spool m for the arm), > 0.
+    pub amplitude: f64,
+    /// The dither is on for t_k < until_s, s.
+    pub until_s: f64,
+    /// Seed of the PRBS register; input j of the loop uses `seed + j`.
+    pub seed: u64,
+    /// Samples per PRBS bit (≥ 1; 1 = a new bit every sample).
+    pub clock_samples: u32,
+}
+
+impl Dither {
+    /// LFSR register length of the PRBS: period 2^20 − 1 bits, longer than any run.
+    pub const REGISTER_LEN: u32 = 20;
 }
 
 /// A named metric window `[t0_s, t1_s)`.

@@ -26,6 +26,21 @@ const BEST_CHANGE: &[(&str, &str)] = &[
     ("no_overshoot_n2", "15"),
 ];
 
+/// best-fig4-2's --set list: the thesis tuning (4-8b) as fig4-2.rhai gives it, plus a
+/// ±`mm` mm PRBS on the spool command, a new bit every sample, until 2 s, seed `seed`,
+/// and any further settings (a neighbour's tuning).
+macro_rules! dither_4_2 {
+    ($mm:literal, $seed:literal $(, ($k:literal, $v:literal))*) => {
+        &[
+            ("dither_mm", $mm),
+            ("dither_until_s", "2.0"),
+            ("dither_clock", "1"),
+            ("dither_seed", $seed)
+            $(, ($k, $v))*
+        ]
+    };
+}
+
 /// The runs of the report.
 pub fn runs() -> Vec<RunDef> {
     let r = |id, script, sets, quick_s| RunDef {
@@ -90,11 +105,73 @@ pub fn runs() -> Vec<RunDef> {
             &[("lambda_f", "0.95"), ("noise_theta_deg", "0.01")],
             10.0,
         ),
-        // Beyond the thesis: hydrac's best joint tuning on link 2, N2 = 60 (the thesis' own
-        // link-1 horizon (4-9b)) and λc = 500 (the best of a sweep of 8 settings around it
-        // on fig4-2).
+        // Beyond the thesis: the thesis tuning (4-8b) with a 0.3 mm PRBS dither on the
+        // spool command until 2 s (persistent excitation for the b's), and the same on
+        // dither seeds 2..5, neighbouring tunings and amplitudes; then the earlier best,
+        // N2 = 60 (the thesis' own link-1 horizon (4-9b)) and λc = 500 without dither.
+        r("best-fig4-2", "fig4-2.rhai", dither_4_2!("0.3", "1"), 4.0),
         r(
-            "best-fig4-2",
+            "best-fig4-2-seed2",
+            "fig4-2.rhai",
+            dither_4_2!("0.3", "2"),
+            4.0,
+        ),
+        r(
+            "best-fig4-2-seed3",
+            "fig4-2.rhai",
+            dither_4_2!("0.3", "3"),
+            4.0,
+        ),
+        r(
+            "best-fig4-2-seed4",
+            "fig4-2.rhai",
+            dither_4_2!("0.3", "4"),
+            4.0,
+        ),
+        r(
+            "best-fig4-2-seed5",
+            "fig4-2.rhai",
+            dither_4_2!("0.3", "5"),
+            4.0,
+        ),
+        r(
+            "best-fig4-2-n2-35",
+            "fig4-2.rhai",
+            dither_4_2!("0.3", "1", ("n2", "35")),
+            4.0,
+        ),
+        r(
+            "best-fig4-2-n2-45",
+            "fig4-2.rhai",
+            dither_4_2!("0.3", "1", ("n2", "45")),
+            4.0,
+        ),
+        r(
+            "best-fig4-2-lc-800",
+            "fig4-2.rhai",
+            dither_4_2!("0.3", "1", ("lambda_c", "800.0")),
+            4.0,
+        ),
+        r(
+            "best-fig4-2-lc-1200",
+            "fig4-2.rhai",
+            dither_4_2!("0.3", "1", ("lambda_c", "1200.0")),
+            4.0,
+        ),
+        r(
+            "best-fig4-2-a-0.2",
+            "fig4-2.rhai",
+            dither_4_2!("0.2", "1"),
+            4.0,
+        ),
+        r(
+            "best-fig4-2-a-0.4",
+            "fig4-2.rhai",
+            dither_4_2!("0.4", "1"),
+            4.0,
+        ),
+        r(
+            "best-fig4-2-n2-60",
             "fig4-2.rhai",
             &[("n2", "60"), ("lambda_c", "500.0")],
             4.0,
@@ -407,16 +484,54 @@ pub fn figures() -> Vec<Figure> {
         ),
         Figure {
             id: "best-fig4-2",
-            title: "Beyond the thesis: fig4-2 with N2 = 60, λc = 500",
-            short: "as fig4-2, hydrac's tuning",
-            claim: "Not a thesis claim: Fig. 4-2's criteria with N2 = 60 and λc = 500 instead of \
-                    40 and 1000. The margin on the b-estimates is narrow: they are weakly \
-                    determined at 2 s (see fig4-2); neighbouring tunings measured at 2 s: \
-                    λc = 400 → 6.6 %, 600 → 11 %, N2 = 55 → 17 %, N2 = 65 → 38 % worst.",
-            setting: "`fig4-2.rhai --set n2=60 --set lambda_c=500`.",
-            runs: &["best-fig4-2"],
-            eval: |c| eval_4_2_of(c, "best-fig4-2"),
-            plot: |c, p, _| plot_compare(c, p, "fig4-2 with N2 = 60, lambda_c = 500", &[("best-fig4-2", "theta2", "GPC N2=60")]),
+            title: "Beyond the thesis: fig4-2 with the thesis tuning and a PRBS dither",
+            short: "as fig4-2, (4-8b) + dither",
+            claim: "Not a thesis claim: Fig. 4-2's criteria with the thesis' own tuning (4-8b) \
+                    (N2 = 40, λc = 1000, λr = 0.4, λf = 0.99, start (4-8a)) plus persistent \
+                    excitation: a seeded PRBS of ±0.3 mm (6 % of the spool range, a new bit \
+                    every 1 ms sample) added to the law's spool command until t = 2 s, the \
+                    estimator regressing on the command with the dither (the loop option \
+                    `dither`). Without it the b's are weakly determined at 2 s (see fig4-2: \
+                    43.96 %), and the earlier best-fig4-2, N2 = 60 and λc = 500 without \
+                    dither (kept below as best-fig4-2-n2-60), met the bound on one tuning only \
+                    (λc = 400 → 6.6 %, 600 → 11 %, N2 = 55 → 17 %, N2 = 65 → 38 % worst). \
+                    Chosen from 25 dithers on the thesis tuning, each on seeds 1–5 (`--set \
+                    dither_mm=A,dither_clock=C,dither_seed=S`; worst estimate at 2 s over the \
+                    seeds): with a new bit every sample 0.05 mm → 31 %, 0.1 → 15.6 %, 0.2 → 6.7 %, \
+                    0.3 → 4.3 %, 0.5 → 4.5 %; bits held 2, 5, 10 or 20 samples do worse at every \
+                    amplitude (their best 8.5 %, 9.7 %, 18.5 %, 29.4 %; a held bit puts less of \
+                    its power at the high frequencies where b0, b1 and b2 act differently). 0.3 mm is the smallest amplitude with margin \
+                    on all seeds; the steps after 2 s are untouched (the dither has stopped).",
+            setting: "`fig4-2.rhai --set dither_mm=0.3 --set dither_until_s=2.0 --set \
+                      dither_clock=1 --set dither_seed=1` (N2, λc, λr, λf and the set-points \
+                      as fig4-2); the robustness runs change one setting each (below).",
+            runs: &[
+                "best-fig4-2",
+                "fig4-2",
+                "best-fig4-2-seed2",
+                "best-fig4-2-seed3",
+                "best-fig4-2-seed4",
+                "best-fig4-2-seed5",
+                "best-fig4-2-n2-35",
+                "best-fig4-2-n2-45",
+                "best-fig4-2-lc-800",
+                "best-fig4-2-lc-1200",
+                "best-fig4-2-a-0.2",
+                "best-fig4-2-a-0.4",
+                "best-fig4-2-n2-60",
+            ],
+            eval: eval_best_4_2,
+            plot: |c, p, _| {
+                plot_compare(
+                    c,
+                    p,
+                    "fig4-2, thesis tuning + 0.3 mm PRBS dither until 2 s",
+                    &[
+                        ("best-fig4-2", "theta2", "GPC (4-8b) + dither"),
+                        ("best-fig4-2-n2-60", "theta2", "GPC N2=60, no dither"),
+                    ],
+                )
+            },
         },
         Figure {
             id: "best-fig4-9",
@@ -1311,6 +1426,182 @@ fn eval_4_2_of(c: &Ctx<'_>, id: &str) -> Eval {
             twin_at("arm", 1e6).map_or("?".into(), sig),
         ),
     };
+    e
+}
+
+/// best-fig4-2's robustness runs: (run id, what differs from best-fig4-2, whether it is
+/// a dither seed of the chosen setting).
+const BEST_4_2_VARIANTS: [(&str, &str, bool); 11] = [
+    ("best-fig4-2-seed2", "dither seed 2", true),
+    ("best-fig4-2-seed3", "dither seed 3", true),
+    ("best-fig4-2-seed4", "dither seed 4", true),
+    ("best-fig4-2-seed5", "dither seed 5", true),
+    ("best-fig4-2-n2-35", "N2 = 35", false),
+    ("best-fig4-2-n2-45", "N2 = 45", false),
+    ("best-fig4-2-lc-800", "λc = 800", false),
+    ("best-fig4-2-lc-1200", "λc = 1200", false),
+    ("best-fig4-2-a-0.2", "dither ±0.2 mm", false),
+    ("best-fig4-2-a-0.4", "dither ±0.4 mm", false),
+    (
+        "best-fig4-2-n2-60",
+        "no dither, N2 = 60, λc = 500 (the earlier best-fig4-2)",
+        false,
+    ),
+];
+
+/// One fig4-2-like run against fig4-2's criterion: (worst overshoot %, worst |offset| / step
+/// %, worst estimate error at 2 s %, the same estimator on (4-7)'s own response to the
+/// run's commands with the script's P0 %, whether the criterion holds).
+fn check_4_2(c: &Ctx<'_>, id: &str) -> Option<(f64, f64, f64, Option<f64>, bool)> {
+    let (os, sse, _) = step_quality(c, id)?;
+    let th: Vec<f64> = c
+        .theta_at(id, "theta2", 2.0)?
+        .into_iter()
+        .map(|(_, v)| v)
+        .collect();
+    let worst = 100.0 * worst_vs_4_7(&th);
+    let twin =
+        twin_4_2(c, id, 2.0).and_then(|t| t.iter().find(|r| r.0 == "twin").map(|r| 100.0 * r.2));
+    Some((os, sse, worst, twin, os < 2.0 && sse < 0.1 && worst <= 10.0))
+}
+
+/// best-fig4-2: fig4-2's evaluation of the chosen setting, then the same criterion on
+/// dither seeds 2..5 and the neighbouring settings, and the earlier best without dither.
+fn eval_best_4_2(c: &Ctx<'_>) -> Eval {
+    let mut e = eval_4_2_of(c, "best-fig4-2");
+    if e.headline == "not measured" {
+        return e;
+    }
+    let Some(main) = check_4_2(c, "best-fig4-2") else {
+        return e;
+    };
+    let (mut seeds, mut seeds_ok) = (vec![main.2], main.4);
+    let (mut pass, mut fail) = (Vec::new(), Vec::new());
+    let mut fail_twin = 0.0f64;
+    for (id, what, is_seed) in BEST_4_2_VARIANTS {
+        let Some((os, sse, worst, twin, ok)) = check_4_2(c, id) else {
+            e.row(&format!("{what} (`{id}`)"), c.why_missing(id));
+            fail.push(format!("{what} (not measured)"));
+            continue;
+        };
+        e.values.insert(format!("{id}_est_worst_rel_2s"), worst);
+        e.values.insert(format!("{id}_overshoot_pct"), os);
+        e.row(
+            &format!("{what}: worst estimate at 2 s / overshoot / offset; on (4-7)'s response"),
+            format!(
+                "{} % / {} % / {} %; {} ({})",
+                sig(worst),
+                sig(os),
+                sig(sse),
+                twin.map_or("–".into(), |t| format!("{} %", sig(t))),
+                if ok { "meets" } else { "fails" }
+            ),
+        );
+        if is_seed {
+            seeds.push(worst);
+            seeds_ok &= ok;
+        } else if !id.ends_with("n2-60") {
+            if ok {
+                pass.push(what.to_string());
+            } else {
+                fail.push(format!(
+                    "{what} ({} %, overshoot {} %)",
+                    sig(worst),
+                    sig(os)
+                ));
+                fail_twin = fail_twin.max(twin.unwrap_or(f64::NAN));
+            }
+        }
+    }
+    // What the dither costs: the angle's deviation once the last learning step has
+    // settled, with the dither and without it (fig4-2).
+    for (id, what) in [
+        ("best-fig4-2", "with the dither"),
+        ("fig4-2", "without (fig4-2)"),
+    ] {
+        if let Some(m) = c
+            .loop_view(id, "theta2")
+            .and_then(|v| super::max_err(&v, 1.8, 2.0))
+        {
+            e.num(
+                &format!("settled_max_err_{id}"),
+                &format!("max |error| on the settled last learning step [1.8, 2) s, {what}"),
+                m,
+                "deg",
+            );
+        }
+    }
+    let lo = seeds.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = seeds.iter().copied().fold(0.0, f64::max);
+    e.num(
+        "seeds_est_worst_rel_2s",
+        "worst estimate at 2 s over dither seeds 1–5",
+        hi,
+        "%",
+    );
+    if !seeds_ok {
+        e.verdict = Verdict::Worse;
+    }
+    let twin = main.3.map_or("?".into(), sig);
+    let val = |k: &str| e.values.get(k).map_or("?".into(), |v| sig(*v));
+    let (p_lo, p_hi, batch) = (
+        val("replay_arm_p10000"),
+        val("replay_arm_p1.000e6"),
+        val("batch_lf_worst_rel"),
+    );
+    let without = check_4_2(c, "fig4-2").map_or("?".into(), |r| sig(r.2));
+    e.why = format!(
+        "{} The thesis' own tuning with the dither {} on every dither seed 1–5 (worst \
+         estimate at 2 s {}–{} %, against fig4-2's {} % without it). The data now determine \
+         the split of the b's: the same estimator on (4-7)'s own response to the run's \
+         commands is {} % off; on the arm's log a larger P0 no longer moves the estimate \
+         (1e4: {} %, 1e6: {} %), and batch least squares with the same λf weights on the \
+         same data agrees ({} %). Without the dither the earlier best met the bound by a \
+         cancellation ({} % on its twin). Neighbours that meet it too: {}.{}",
+        if main.4 {
+            "every bound holds."
+        } else {
+            "the chosen setting fails."
+        },
+        if seeds_ok {
+            "meets the claim"
+        } else {
+            "does not meet the claim"
+        },
+        sig(lo),
+        sig(hi),
+        without,
+        twin,
+        p_lo,
+        p_hi,
+        batch,
+        check_4_2(c, "best-fig4-2-n2-60")
+            .and_then(|r| r.3)
+            .map_or("?".into(), sig),
+        if pass.is_empty() {
+            "none".into()
+        } else {
+            pass.join(", ")
+        },
+        if fail.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " Neighbours that fail: {} — on their twins the estimator is within {} %, so \
+                 what remains is the arm's departure from the linear (4-7) along those runs, \
+                 not a lack of excitation.",
+                fail.join(", "),
+                sig(fail_twin)
+            )
+        }
+    );
+    e.headline = format!(
+        "(4-8b) + 0.3 mm dither: estimates within {}% at 2 s (seeds 1–5: {}–{}%), overshoot {}%",
+        sig(main.2),
+        sig(lo),
+        sig(hi),
+        sig(main.0)
+    );
     e
 }
 

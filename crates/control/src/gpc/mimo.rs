@@ -50,6 +50,11 @@ pub struct GpcMimo {
     /// Samples at which a channel's estimate was not admissible (`pole_radius_max`) and
     /// the design kept its last admissible model.
     inadmissible_steps: Vec<u64>,
+    /// The excitation added to the law's commands ([`Controller::set_excitation`]),
+    /// whether any of it is non-zero, and the written commands law + d when it is.
+    excitation: Vec<f64>,
+    excited: bool,
+    u_applied: Vec<f64>,
 }
 
 impl std::fmt::Debug for GpcMimo {
@@ -121,6 +126,9 @@ impl GpcMimo {
             r: vec![0.0; n],
             pole_scratch: vec![0.0; cfg.channels.iter().map(|c| c.model.na).max().unwrap_or(0) + 1],
             inadmissible_steps: vec![0; p],
+            excitation: vec![0.0; p],
+            excited: false,
+            u_applied: vec![0.0; p],
             cfg,
         })
     }
@@ -158,7 +166,13 @@ impl GpcMimo {
     /// the applied commands (`u_buf`, or `u_prev` when the command was `held`) into its
     /// design and model.
     fn record_sample(&mut self, y: &[f64], held: bool) {
-        let applied = if held { &self.u_prev } else { &self.u_buf };
+        let applied = if held {
+            &self.u_prev
+        } else if self.excited {
+            &self.u_applied
+        } else {
+            &self.u_buf
+        };
         for i in 0..self.p {
             self.designs[i].record_increments(&self.du_buf);
             let filtered = self.cfg.channels[i].t_filter_estimation;
@@ -261,10 +275,36 @@ impl Controller for GpcMimo {
         for k in 0..p {
             self.du_buf[k] = self.u_buf[k] - self.u_prev[k];
         }
+        if self.excited {
+            for k in 0..p {
+                let v = self.u_buf[k] + self.excitation[k];
+                self.u_applied[k] = clamp_command(v, v, self.cfg.u_limits, None);
+            }
+        }
         self.record_sample(y, false);
         self.u_prev.copy_from_slice(&self.u_buf);
-        u[..p].copy_from_slice(&self.u_buf);
+        let written = if self.excited {
+            &self.u_applied
+        } else {
+            &self.u_buf
+        };
+        u[..p].copy_from_slice(written);
         StepStatus::Ok
+    }
+
+    fn accepts_excitation(&self) -> bool {
+        true
+    }
+    fn set_excitation(&mut self, d: &[f64]) {
+        for (e, &v) in self.excitation.iter_mut().zip(d) {
+            *e = v;
+        }
+        self.excited = self.excitation.iter().any(|&v| v != 0.0);
+    }
+    fn law_commands(&self) -> Option<&[f64]> {
+        // After a normal step u_prev is that step's law command; after a held one, the
+        // command held.
+        Some(&self.u_prev)
     }
 
     fn set_estimation_enabled(&mut self, enabled: bool) {
