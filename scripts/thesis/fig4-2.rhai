@@ -35,6 +35,12 @@
 //   angle over N1..N2 may pass the set-point beyond its last change, within
 //   `no_overshoot_margin_deg` (room for sensor noise). The bound moves with the set-point
 //   (crates/control/src/gpc/qp.rs): Fig. 4-2's "no overshoot" made a constraint.
+// - `--set dither_mm=A` (beyond the thesis, for best-fig4-2; 0, the default, is the thesis
+//   loop): persistent excitation, a seeded +-A mm PRBS added to the law's spool command
+//   until `dither_until_s`, the estimator regressing on the command with it (the loop
+//   option `dither`, docs/scenarios.md). The thesis' closed-loop steps alone leave the split
+//   of the b's weakly determined at 2 s (see the report's fig4-2); the textbook cure is to
+//   excite the loop.
 
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});

@@ -34,6 +34,7 @@ fn layout() -> Layout {
             })
             .collect(),
         dt_s: 1e-3,
+        dither_inputs: Vec::new(),
     }
 }
 
@@ -78,6 +79,7 @@ impl Gen {
             u: &self.u,
             theta: &self.theta,
             controller_ns: 4000 + self.k % 977,
+            dither: &[],
         })
         .expect("record");
         self.k += 1;

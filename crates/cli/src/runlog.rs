@@ -3,7 +3,10 @@
 //! Topics (all `message_encoding = "json"`, `schema_encoding = "jsonschema"`,
 //! `log_time` = scenario time in ns): `/loop/<signal>` `{"setpoint","measured","error"}`,
 //! `/actuator` `{"u": [...]}`, `/plant` `{<signal>: value, ...}`, `/estimator/<name>`
-//! `{"theta": [...], "labels": [...]}`, `/timing` `{"controller_ns": u64}`.
+//! `{"theta": [...], "labels": [...]}`, `/timing` `{"controller_ns": u64}`, and only when
+//! a loop is dithered (the loop option `dither`) `/dither` `{"d": [...], "law": [...]}`
+//! (per dithered input: the dither added, and the law's own command; `/actuator` has the
+//! sum the plant got).
 //!
 //! Per-message cost is kept small: each message is formatted by hand into one reused
 //! `String` (no `serde_json::Value` per message). Constants go in the schemas (the input
@@ -113,6 +116,8 @@ struct Dims {
     loops: usize,
     u: usize,
     theta: usize,
+    /// Dithered inputs (two values each: the dither and the law's command).
+    dither: usize,
 }
 
 impl Dims {
@@ -127,12 +132,13 @@ impl Dims {
                 .map(|e| e.offset + e.labels.len())
                 .max()
                 .unwrap_or(0),
+            dither: layout.dither_inputs.len(),
         }
     }
 
     /// f64 values per sample in a [`Block`].
     fn stride(&self) -> usize {
-        self.plant + 3 * self.loops + self.u + self.theta
+        self.plant + 3 * self.loops + self.u + self.theta + 2 * self.dither
     }
 
     fn check(&self, s: &Sample<'_>) -> anyhow::Result<()> {
@@ -141,6 +147,7 @@ impl Dims {
             loops: s.loops.len(),
             u: s.u.len(),
             theta: s.theta.len(),
+            dither: s.dither.len(),
         };
         if got != *self {
             anyhow::bail!(
@@ -162,6 +169,8 @@ struct Row<'a> {
     loops: &'a [f64],
     u: &'a [f64],
     theta: &'a [f64],
+    /// (dither, law command) per dithered input, flattened.
+    dither: &'a [f64],
 }
 
 impl<'a> Row<'a> {
@@ -174,12 +183,13 @@ impl<'a> Row<'a> {
             loops: s.loops.as_flattened(),
             u: s.u,
             theta: s.theta,
+            dither: s.dither.as_flattened(),
         }
     }
 }
 
 /// Samples copied for the writer thread: per sample `[k, t_ns, controller_ns]` and one
-/// row of [`Dims::stride`] values (plant, loops, u, theta).
+/// row of [`Dims::stride`] values (plant, loops, u, theta, dither).
 struct Block {
     meta: Vec<[u64; 3]>,
     values: Vec<f64>,
@@ -200,6 +210,7 @@ impl Block {
         self.values.extend_from_slice(s.loops.as_flattened());
         self.values.extend_from_slice(s.u);
         self.values.extend_from_slice(s.theta);
+        self.values.extend_from_slice(s.dither.as_flattened());
     }
 
     fn len(&self) -> usize {
@@ -216,7 +227,8 @@ impl Block {
         let v = &self.values[i * d.stride()..(i + 1) * d.stride()];
         let (plant, v) = v.split_at(d.plant);
         let (loops, v) = v.split_at(3 * d.loops);
-        let (u, theta) = v.split_at(d.u);
+        let (u, v) = v.split_at(d.u);
+        let (theta, dither) = v.split_at(d.theta);
         Row {
             k,
             t_ns,
@@ -225,6 +237,7 @@ impl Block {
             loops,
             u,
             theta,
+            dither,
         }
     }
 }
@@ -246,6 +259,8 @@ struct MessageWriter {
     ch_actuator: ChannelId,
     ch_plant: ChannelId,
     ch_timing: ChannelId,
+    /// `/dither`, when a loop is dithered.
+    ch_dither: Option<ChannelId>,
     /// Per estimator: channel, offset in theta, length, labels as a JSON array.
     estimators: Vec<(ChannelId, usize, usize, String)>,
     /// Per logged plant signal: its index in the plant slice and its `"name":` key.
@@ -346,6 +361,23 @@ impl MessageWriter {
         }
         let schema = r#"{"type":"object","title":"timing","description":"wall-clock compute time of the control steps of this sample, ns (the only non-deterministic topic)","properties":{"controller_ns":{"type":"integer","minimum":0}},"required":["controller_ns"]}"#;
         let ch_timing = channel(&mut out, "/timing", "hydrac.Timing", schema)?;
+        let ch_dither = if layout.dither_inputs.is_empty() {
+            None
+        } else {
+            let mut names = String::new();
+            for (i, n) in layout.dither_inputs.iter().enumerate() {
+                if i > 0 {
+                    names.push(',');
+                }
+                json_str(&mut names, n);
+            }
+            let schema = format!(
+                r#"{{"type":"object","title":"dither","description":"the loop option dither: per dithered input (x-inputs[i]), the PRBS d[i] added to the law's command law[i], in {unit}; /actuator has the command written (law + d within the law's limits, then saturated)","x-inputs":[{names}],"x-unit":"{unit}","properties":{{"d":{{"type":"array","items":{num},"minItems":{n},"maxItems":{n}}},"law":{{"type":"array","items":{num},"minItems":{n},"maxItems":{n}}}}},"required":["d","law"]}}"#,
+                unit = layout.input_unit,
+                n = layout.dither_inputs.len()
+            );
+            Some(channel(&mut out, "/dither", "hydrac.Dither", &schema)?)
+        };
         Ok(MessageWriter {
             out,
             buf: String::with_capacity(4096),
@@ -353,6 +385,7 @@ impl MessageWriter {
             ch_actuator,
             ch_plant,
             ch_timing,
+            ch_dither,
             estimators,
             plant_keys,
         })
@@ -410,6 +443,22 @@ impl MessageWriter {
                 self.buf.push_str(&self.estimators[ei].3);
             }
             self.buf.push('}');
+            self.put(c, r.t_ns)?;
+        }
+        if let Some(c) = self.ch_dither {
+            for (field, part) in [("{\"d\":[", 0), ("],\"law\":[", 1)] {
+                if part == 0 {
+                    self.buf.clear();
+                }
+                self.buf.push_str(field);
+                for (i, pair) in r.dither.chunks_exact(2).enumerate() {
+                    if i > 0 {
+                        self.buf.push(',');
+                    }
+                    json_num(&mut self.buf, pair[part]);
+                }
+            }
+            self.buf.push_str("]}");
             self.put(c, r.t_ns)?;
         }
         self.buf.clear();
@@ -729,6 +778,7 @@ mod tests {
                 },
             ],
             dt_s: 0.001,
+            dither_inputs: vec!["u2".into()],
         }
     }
 
@@ -750,6 +800,7 @@ mod tests {
                 u: &u,
                 theta: &theta,
                 controller_ns: 1000 + k % 7,
+                dither: &[[if k % 3 == 0 { 3e-4 } else { -3e-4 }, u[0]]],
             })?;
         }
         rec.finish()
@@ -782,10 +833,18 @@ mod tests {
             bytes.push(std::fs::read(&p).unwrap());
         }
         assert!(bytes[0] == bytes[1] && bytes[1] == bytes[2]);
-        // And the content is what was fed: 7 messages per sample, labels only at k = 0,
-        // non-finite numbers as null.
+        // And the content is what was fed: 8 messages per sample (with `/dither`), labels
+        // only at k = 0, non-finite numbers as null.
         let msgs = read_json_messages(&dir.path().join("thread.mcap")).unwrap();
-        assert_eq!(msgs.len(), 7 * 2500);
+        assert_eq!(msgs.len(), 8 * 2500);
+        let dither: Vec<_> = msgs.iter().filter(|m| m.topic == "/dither").collect();
+        assert_eq!(dither.len(), 2500);
+        assert_eq!(dither[3].data["d"], serde_json::json!([3e-4]));
+        assert_eq!(dither[4].data["d"], serde_json::json!([-3e-4]));
+        assert_eq!(
+            dither[4].data["law"],
+            serde_json::json!([1e-4 * (3.0 * (4.0 * 1e-3_f64)).sin()])
+        );
         let est: Vec<_> = msgs.iter().filter(|m| m.topic == "/estimator/x").collect();
         assert_eq!(est[0].data["labels"], serde_json::json!(["a1", "b0", "b1"]));
         assert!(est[1].data.get("labels").is_none());
@@ -820,7 +879,7 @@ mod tests {
                 .collect();
             all.push(m);
         }
-        assert_eq!(all[0].len(), 7 * 1200);
+        assert_eq!(all[0].len(), 8 * 1200);
         assert!(all[0] == all[1] && all[1] == all[2]);
     }
 
@@ -871,6 +930,7 @@ mod tests {
                 u: &[0.0, 0.0],
                 theta: &theta,
                 controller_ns: 0,
+                dither: &[[0.0; 2]],
             };
             if let Err(e) = bg.record(&s) {
                 let msg = format!("{e:#}");
@@ -903,6 +963,7 @@ mod tests {
                 u: &[0.0; 2],
                 theta: &[0.0; 5],
                 controller_ns: 0,
+                dither: &[[0.0; 2]],
             })
             .unwrap_err();
         assert!(e.to_string().contains("log layout expects"), "{e}");

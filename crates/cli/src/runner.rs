@@ -10,10 +10,14 @@
 //! 3. **set-points**: each loop's trajectories give w(t_k) (logged) and the window
 //!    w(t_k+1) .. w(t_k+N) (given to the controller), scaled to controller units;
 //! 4. **control**: the dead-band gate switches estimation off when every command of the
-//!    loop's previous sample lay inside `estimation_gate_band()`; then `controller.step`,
-//!    timed alone with `Instant`;
+//!    loop's previous sample lay inside `estimation_gate_band()`; a dithered loop (the loop
+//!    option `dither`) draws its PRBS sample and hands it to the law
+//!    (`Controller::set_excitation`: the law writes its command plus the dither and its
+//!    estimator regresses on that), until `until_s`; then `controller.step`, timed alone
+//!    with `Instant`;
 //! 5. **record**: the log gets y, the loops' set-point/measured/error, the commands, the
-//!    estimates and the compute time, all stamped t_k;
+//!    estimates, the dither with the law's own command, and the compute time, all stamped
+//!    t_k;
 //! 6. **write**: the commands, saturated to the plant's limits, are held over one period
 //!    (`plant.advance`).
 //!
@@ -51,6 +55,8 @@ pub struct Layout {
     pub estimators: Vec<EstimatorLayout>,
     /// Sample time, s.
     pub dt_s: f64,
+    /// The inputs of dithered loops (order of [`Sample::dither`]); empty without dither.
+    pub dither_inputs: Vec<String>,
 }
 
 /// One on-line model in the log.
@@ -81,6 +87,8 @@ pub struct Sample<'a> {
     pub theta: &'a [f64],
     /// Total compute time of the control steps of this sample, ns.
     pub controller_ns: u64,
+    /// Per dithered input (see [`Layout::dither_inputs`]): (dither, the law's command).
+    pub dither: &'a [[f64; 2]],
 }
 
 /// Receives the run, sample by sample. Implementations keep per-sample cost small.
@@ -381,7 +389,9 @@ pub fn run(
         loop_signals: sc.loops.iter().flat_map(|l| l.signals.clone()).collect(),
         estimators: estimators.clone(),
         dt_s: dt,
+        dither_inputs: dither_series.iter().map(|d| d.input.clone()).collect(),
     };
+    let mut dither_rows = vec![[0.0; 2]; dither_series.len()];
     let mut t_series = Vec::with_capacity(n_samples as usize);
     let mut series: Vec<LoopSeries> = layout
         .loop_signals
@@ -650,9 +660,11 @@ pub fn run(
             if let Some(ds) = &st.dither {
                 let law = l.controller.law_commands().unwrap_or(&st.u);
                 let rows = &mut dither_series[ds.series..ds.series + ds.d.len()];
-                for ((sr, &d), &lu) in rows.iter_mut().zip(&ds.d).zip(law) {
+                let out = &mut dither_rows[ds.series..ds.series + ds.d.len()];
+                for (((sr, o), &d), &lu) in rows.iter_mut().zip(out).zip(&ds.d).zip(law) {
                     sr.dither.push(d);
                     sr.law.push(lu);
+                    *o = [d, lu];
                 }
             }
         }
@@ -670,6 +682,7 @@ pub fn run(
                 u: &u,
                 theta: &theta,
                 controller_ns: step_ns_total,
+                dither: &dither_rows,
             })?;
         }
         if let Some(tl) = tl {
@@ -709,6 +722,7 @@ pub fn run(
             u: &u,
             theta: &theta,
             controller_ns: 0,
+            dither: &dither_rows,
         })?;
     }
     for l in sc.loops.iter_mut() {

@@ -28,6 +28,7 @@ fn recording_a_sample_does_not_allocate_on_the_control_thread() {
             offset: 0,
         }],
         dt_s: 0.001,
+        dither_inputs: vec!["u2".into()],
     };
     let dir = tempfile::tempdir().unwrap();
     // A small queue so that the control thread waits for free blocks (the blocking path)
@@ -59,6 +60,7 @@ fn recording_a_sample_does_not_allocate_on_the_control_thread() {
             u: &[t.cos(), t.sin()],
             theta: &theta,
             controller_ns: k % 100,
+            dither: &[[1e-4 * t.sin(), t.cos()]],
         })
         .unwrap();
     };

@@ -1,5 +1,6 @@
-//! Asserts that 1000 steps of each controller (unconstrained path) allocate nothing, with
-//! a counting global allocator that counts only on the thread that asks.
+//! Asserts that 1000 steps of each controller (unconstrained path; the second 500 with an
+//! excitation where the law takes one) allocate nothing, with a counting global allocator
+//! that counts only on the thread that asks.
 
 use hydrac_control::bench_cases::{gpc_mimo, gpc_siso_n2_60, mvc, BenchLoop};
 use hydrac_control::{Controller, GpcConfig, GpcSiso, ModelConfig, Pid, PidConfig};
@@ -15,6 +16,11 @@ fn allocations_in_1000_steps(c: Box<dyn Controller>) -> u64 {
     let mut lp = BenchLoop::open(c);
     let before = allocs_here();
     for t in 0..1000u64 {
+        // The second half excited (the runner's dither), where the law takes it.
+        if t >= 500 && lp.controller_mut().accepts_excitation() {
+            let d = if t % 3 == 0 { 1e-4 } else { -1e-4 };
+            lp.controller_mut().set_excitation(&[d, -d]);
+        }
         lp.step();
         if t % 100 == 0 {
             lp.controller_mut().set_estimation_enabled(t % 200 == 0);

@@ -647,3 +647,184 @@ fn dead_band_compensation_shapes_every_command_the_plant_gets() {
         &["-0.4", ">= 0"],
     );
 }
+
+/// The test registry with the real `mimo_gpc` (the law that takes a dither).
+fn registry_with_gpc() -> Registry {
+    let mut r = registry();
+    let builtin = Registry::builtin();
+    r.controllers.push(Entry {
+        name: "mimo_gpc",
+        about: "the real MIMO GPC",
+        factory: builtin.controller("mimo_gpc").unwrap(),
+    });
+    r
+}
+
+/// An adaptive one-channel GPC on the lag's theta2 (model na = 1, nb = 1, h), set-point
+/// steps, and `DITHER` as the loop's options.
+const GPC_DITHER: &str = r#"
+let p = plant("lag");
+p.initial(#{theta2: 0.0});
+sample_time(0.01);
+duration(2.0);
+let m = #{na: 1, nb: 1, lambda_f: 0.98, p0_diag: 100.0};
+let law = mimo_gpc(#{nu: 1, u_limits: [-50.0, 50.0],
+    channels: [#{n1: 1, n2: 10, lambda_c: 0.1, lambda_r: 0.5, model: m}]});
+loop_siso("theta2", law, steps([[0.0, 0.0], [0.3, 5.0], [1.2, -5.0]]), DITHER);
+"#;
+
+#[test]
+fn a_dither_is_added_to_the_law_bit_for_bit_and_the_estimator_sees_it() {
+    let src = GPC_DITHER.replace(
+        "DITHER",
+        "#{dither: #{amplitude: 0.25, until_s: 1.0, seed: 7, clock_samples: 2}}",
+    );
+    let sc = load(
+        "test.rhai",
+        &src,
+        &[],
+        &registry_with_gpc(),
+        Limits::default(),
+    )
+    .unwrap();
+    assert_eq!(
+        sc.loops[0].dither,
+        Some(Dither {
+            amplitude: 0.25,
+            until_s: 1.0,
+            seed: 7,
+            clock_samples: 2
+        })
+    );
+    let mut rec = MemRec::default();
+    let out = runner::run(sc, &mut rec, &RunConfig::default(), &mut |_, _| {}).unwrap();
+    assert_eq!(out.end, runner::EndReason::Completed);
+    let n = rec.samples.len();
+    assert_eq!(n, 200);
+    let ds = &out.dither;
+    assert_eq!(ds.len(), 1);
+    assert_eq!(ds[0].input, "u2");
+    assert_eq!((ds[0].dither.len(), ds[0].law.len()), (n, n));
+    // The dither is the seeded PRBS of the documented register, on t_k < 1 s only.
+    let mut prbs = hydrac_estim::Prbs::new(hydrac_estim::PrbsConfig {
+        register_len: Dither::REGISTER_LEN,
+        clock_divider: 2,
+        amplitude: 0.25,
+        offset: 0.0,
+        seed: 7,
+    })
+    .unwrap();
+    for k in 0..n {
+        let want = if k < 100 { prbs.next_value() } else { 0.0 };
+        assert_eq!(ds[0].dither[k].to_bits(), want.to_bits(), "k = {k}");
+    }
+    // Applied (logged, and what the plant got) = law + dither, bit for bit; the law's
+    // command alone once the dither has stopped.
+    let applied = &out.inputs.iter().find(|(n, _)| n == "u2").unwrap().1;
+    for k in 0..n {
+        let want = ds[0].law[k] + ds[0].dither[k];
+        let want = if k < 100 { want } else { ds[0].law[k] };
+        assert_eq!(applied[k].to_bits(), want.to_bits(), "k = {k}");
+        assert_eq!(rec.samples[k].3[1].to_bits(), want.to_bits(), "k = {k}");
+    }
+    assert!(
+        applied[..100].iter().any(|u| u.abs() > 1.0),
+        "the law moves"
+    );
+    // The estimator regressed on the applied command: the same model replayed on the
+    // logged y and applied u is the logged estimate bit for bit; on the law's own
+    // commands it is not.
+    let cfg = hydrac_control::ModelConfig {
+        na: 1,
+        nb: 1,
+        lambda_f: 0.98,
+        p0_diag: 100.0,
+        ..hydrac_control::ModelConfig::default()
+    };
+    let (_, _, theta) = &out.theta_series[0];
+    for (u, same) in [(applied, true), (&ds[0].law, false)] {
+        let mut m = hydrac_control::OnlineModel::new("theta2", &cfg, 1, "").unwrap();
+        m.start(rec.samples[0].1[1], &[0.0]);
+        let mut equal = 0;
+        for k in 0..n {
+            let y = rec.samples[k].1[1];
+            m.update(y);
+            m.push(y, &[u[k]]);
+            if m.theta()
+                .iter()
+                .zip(theta)
+                .all(|(a, s)| a.to_bits() == s[k].to_bits())
+            {
+                equal += 1;
+            }
+        }
+        if same {
+            assert_eq!(equal, n, "replay on the applied commands");
+        } else {
+            assert!(
+                equal < 10,
+                "replay on the law's commands matched {equal} samples"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_loop_without_dither_logs_none_and_bad_dithers_are_located_errors() {
+    let src = GPC_DITHER.replace("DITHER", "#{}");
+    let sc = load(
+        "test.rhai",
+        &src,
+        &[],
+        &registry_with_gpc(),
+        Limits::default(),
+    )
+    .unwrap();
+    assert_eq!(sc.loops[0].dither, None);
+    let mut rec = MemRec::default();
+    let out = runner::run(sc, &mut rec, &RunConfig::default(), &mut |_, _| {}).unwrap();
+    assert!(out.dither.is_empty());
+
+    let err = |opts: &str| {
+        let src = GPC_DITHER.replace("DITHER", opts);
+        match load(
+            "test.rhai",
+            &src,
+            &[],
+            &registry_with_gpc(),
+            Limits::default(),
+        ) {
+            Ok(_) => panic!("expected an error for {opts}"),
+            Err(e) => e,
+        }
+    };
+    assert_at(
+        &err("#{dither: #{amplitude: 0.1, until_s: 1.0}}"),
+        9,
+        &["needs", "seed"],
+    );
+    assert_at(
+        &err("#{dither: #{amplitude: 0.0, until_s: 1.0, seed: 1}}"),
+        9,
+        &["amplitude", "> 0"],
+    );
+    assert_at(
+        &err("#{dither: #{amplitude: 0.1, until_s: 1.0, seed: 1, clock: 2}}"),
+        9,
+        &["unknown dither key `clock`", "clock_samples"],
+    );
+    assert_at(
+        &err("#{dither: #{amplitude: 0.1, until_s: 1.0, seed: 1, clock_samples: 0}}"),
+        9,
+        &["clock_samples", "≥ 1"],
+    );
+    assert_at(&err("#{dither: 0.1}"), 9, &["must be a map"]);
+    // A law that takes no excitation: the error names it.
+    assert_at(
+        &load_err(&format!(
+            "{BASE}loop_siso(\"theta2\", prop(#{{}}), 0.0, #{{dither: #{{amplitude: 0.1, until_s: 1.0, seed: 1}}}});"
+        )),
+        6,
+        &["the prop law takes no excitation"],
+    );
+}
