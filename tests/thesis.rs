@@ -80,15 +80,21 @@ fn key_claims_hold_in_a_shortened_run() {
         v["figures"]["fig4-2"]
     );
 
-    // Beyond the thesis (N2 = 60, lambda_c = 500): every estimate a1..b2 within 10 % of
-    // (4-7) at 2 s (7.0 % measured), and the fig4-2 step bounds.
+    // Beyond the thesis (the thesis tuning + a 0.3 mm PRBS dither until 2 s): every
+    // estimate a1..b2 within 10 % of (4-7) at 2 s (3.1 % measured) on dither seeds 1-5
+    // (4.3 % the worst), and the fig4-2 step bounds; the same estimator on (4-7)'s own
+    // response to the run's commands within 1 % (0.27 % measured; without the dither the
+    // earlier best, N2 = 60 and lambda_c = 500, is 81 % off there).
     assert!(
         num(&v, "best-fig4-2", "est_worst_rel_2s") < 10.0,
         "{}",
         v["figures"]["best-fig4-2"]
     );
+    assert!(num(&v, "best-fig4-2", "seeds_est_worst_rel_2s") < 10.0);
+    assert!(num(&v, "best-fig4-2", "replay_twin_p1000") < 1.0);
     assert!(num(&v, "best-fig4-2", "overshoot_pct") < 2.0);
     assert!(num(&v, "best-fig4-2", "sse_pct") < 0.1);
+    assert_eq!(v["figures"]["best-fig4-2"]["verdict"], "reproduced");
 
     // Fig. 4-19: MVC steps without overshoot and settles more slowly than GPC.
     assert!(num(&v, "fig4-19", "mvc_overshoot_pct") < 2.0);

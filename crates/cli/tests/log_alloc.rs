@@ -122,3 +122,48 @@ fn the_square_scenario_runs_without_allocating_on_the_control_thread() {
         "allocations on the control thread, samples 13000..14000"
     );
 }
+
+#[test]
+fn a_dithered_loop_runs_without_allocating_on_the_control_thread() {
+    // fig4-2 with the loop option `dither` on to 5 s: the PRBS draws, the law's excited
+    // step and the `/dither` series and log rows allocate nothing, before or after the
+    // dither stops.
+    use hydrac::runner::{self, RunConfig};
+    use hydrac::scenario::{self, Limits, Registry};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let file = root.join("scripts/thesis/fig4-2.rhai");
+    let src = std::fs::read_to_string(&file).unwrap();
+    let sets = [
+        ("dither_mm", "0.3"),
+        ("dither_until_s", "5.0"),
+        ("duration_s", "8.0"),
+    ]
+    .map(|(k, v)| (k.to_string(), v.to_string()));
+    let sc = scenario::load(
+        "fig4-2.rhai",
+        &src,
+        &sets,
+        &Registry::builtin(),
+        Limits::default(),
+    )
+    .unwrap();
+    assert!(sc.loops[0].dither.is_some());
+    let dir = tempfile::tempdir().unwrap();
+    let mut rec = McapRecorder::create(&dir.path().join("run.mcap")).unwrap();
+    let mut at = Vec::with_capacity(64);
+    let out = runner::run(sc, &mut rec, &RunConfig::default(), &mut |k, _| {
+        at.push((k, allocs_here()))
+    })
+    .unwrap();
+    assert_eq!(out.samples, 8000);
+    assert_eq!(
+        out.dither[0].dither.iter().filter(|d| **d != 0.0).count(),
+        5000
+    );
+    let count = |k: u64| at.iter().find(|a| a.0 == k).unwrap().1;
+    assert_eq!(
+        count(8000) - count(1000),
+        0,
+        "allocations on the control thread, samples 1000..8000"
+    );
+}
