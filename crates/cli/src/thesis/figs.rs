@@ -500,8 +500,12 @@ pub fn figures() -> Vec<Figure> {
                     seeds): with a new bit every sample 0.05 mm → 31 %, 0.1 → 15.6 %, 0.2 → 6.7 %, \
                     0.3 → 4.3 %, 0.5 → 4.5 %; bits held 2, 5, 10 or 20 samples do worse at every \
                     amplitude (their best 8.5 %, 9.7 %, 18.5 %, 29.4 %; a held bit puts less of \
-                    its power at the high frequencies where b0, b1 and b2 act differently). 0.3 mm is the smallest amplitude with margin \
-                    on all seeds; the steps after 2 s are untouched (the dither has stopped).",
+                    its power at the high frequencies where b0, b1 and b2 act differently). 0.2 mm already meets the bound on all five \
+                    seeds (6.7 % worst); 0.3 mm, the choice, brings the worst to 4.3 % \
+                    and more buys nothing (0.5 mm: 4.5 %). The steps after 2 s are not \
+                    dithered (the dither has stopped). Tried and worse: the same dither on \
+                    the earlier best, N2 = 60 and λc = 500, gives 2.3–4.1 % at 2 s on seeds \
+                    1–5 but on seed 3 the step at 2.2 s overshoots 17.3 %.",
             setting: "`fig4-2.rhai --set dither_mm=0.3 --set dither_until_s=2.0 --set \
                       dither_clock=1 --set dither_seed=1` (N2, λc, λr, λf and the set-points \
                       as fig4-2); the robustness runs change one setting each (below).",
