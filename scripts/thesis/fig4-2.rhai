@@ -43,6 +43,12 @@
 //   that only lets the sensor noise of the latest ~1/(1 - lambda_f) samples move the
 //   model, and with L = 1 the covariance cannot wind up while the arm rests. The price is
 //   that the model no longer tracks a plant change (a plant-change run would keep L < 1).
+// - `--set dither_mm=A` (beyond the thesis, for best-fig4-2; 0, the default, is the thesis
+//   loop): persistent excitation, a seeded +-A mm PRBS added to the law's spool command
+//   until `dither_until_s`, the estimator regressing on the command with it (the loop
+//   option `dither`, docs/scenarios.md). The thesis' closed-loop steps alone leave the split
+//   of the b's weakly determined at 2 s (see the report's fig4-2); the textbook cure is to
+//   excite the loop.
 
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});
@@ -109,7 +115,17 @@ let law = if no_overshoot {
 // directions, inside the joint range [-125, -35] deg and at least 20 deg from its stops.
 let sp = steps([[0.0, -60.0], [0.5, -65.0], [1.0, -55.0], [1.5, -60.0],
                 [2.2, -80.0], [4.0, -60.0], [6.0, -70.0], [8.0, -90.0]]);
-loop_siso("theta2", law, sp, #{input: "u2", scale: PI() / 180.0});
+// Beyond the thesis (best-fig4-2): `--set dither_mm=A` adds a seeded +-A mm PRBS to the
+// law's spool command until `dither_until_s` (default 2 s), a new bit every
+// `dither_clock` samples (default 1), seed `dither_seed` (default 1); the law's estimator
+// regresses on the command with the dither. 0, the default, is the thesis loop.
+let loop_opts = #{input: "u2", scale: PI() / 180.0};
+let dither_mm = param("dither_mm", 0.0);
+if dither_mm > 0.0 {
+    loop_opts.dither = #{amplitude: dither_mm * 1e-3, until_s: param("dither_until_s", 2.0),
+        seed: param("dither_seed", 1), clock_samples: param("dither_clock", 1)};
+}
+loop_siso("theta2", law, sp, loop_opts);
 // Beyond the thesis: the forgetting factor after learning (see the header).
 let lambda_f_after = param("lambda_f_after", 0.0);
 let lambda_f_after_s = param("lambda_f_after_s", 1.0);

@@ -10,10 +10,14 @@
 //! 3. **set-points**: each loop's trajectories give w(t_k) (logged) and the window
 //!    w(t_k+1) .. w(t_k+N) (given to the controller), scaled to controller units;
 //! 4. **control**: the dead-band gate switches estimation off when every command of the
-//!    loop's previous sample lay inside `estimation_gate_band()`; then `controller.step`,
-//!    timed alone with `Instant`;
+//!    loop's previous sample lay inside `estimation_gate_band()`; a dithered loop (the loop
+//!    option `dither`) draws its PRBS sample and hands it to the law
+//!    (`Controller::set_excitation`: the law writes its command plus the dither and its
+//!    estimator regresses on that), until `until_s`; then `controller.step`, timed alone
+//!    with `Instant`;
 //! 5. **record**: the log gets y, the loops' set-point/measured/error, the commands, the
-//!    estimates and the compute time, all stamped t_k;
+//!    estimates, the dither with the law's own command, and the compute time, all stamped
+//!    t_k;
 //! 6. **write**: the commands, saturated to the plant's limits, are held over one period
 //!    (`plant.advance`).
 //!
@@ -51,6 +55,8 @@ pub struct Layout {
     pub estimators: Vec<EstimatorLayout>,
     /// Sample time, s.
     pub dt_s: f64,
+    /// The inputs of dithered loops (order of [`Sample::dither`]); empty without dither.
+    pub dither_inputs: Vec<String>,
 }
 
 /// One on-line model in the log.
@@ -81,6 +87,8 @@ pub struct Sample<'a> {
     pub theta: &'a [f64],
     /// Total compute time of the control steps of this sample, ns.
     pub controller_ns: u64,
+    /// Per dithered input (see [`Layout::dither_inputs`]): (dither, the law's command).
+    pub dither: &'a [[f64; 2]],
 }
 
 /// Receives the run, sample by sample. Implementations keep per-sample cost small.
@@ -230,6 +238,8 @@ pub struct Outcome {
     pub plant_series: Vec<(String, Vec<f64>)>,
     /// Per model: name, labels, and one series per parameter, for plots.
     pub theta_series: Vec<(String, Vec<String>, Vec<Vec<f64>>)>,
+    /// Per input of a dithered loop (the loop option `dither`), in loop order.
+    pub dither: Vec<DitherSeries>,
     /// Events that fired: (label, time s).
     pub fired: Vec<(String, f64)>,
     /// Held steps per loop.
@@ -239,6 +249,29 @@ pub struct Outcome {
     /// Wall-clock duration of the loop, including finishing the log (draining a writer
     /// thread's queue and closing the file), s.
     pub wall_s: f64,
+}
+
+/// One dithered input's series: what the loop's law asked, and the dither added to it
+/// (the command written, law + dither within the law's limits, is in [`Outcome::inputs`]).
+#[derive(Debug, Clone, Default)]
+pub struct DitherSeries {
+    /// Input name.
+    pub input: String,
+    /// The dither d(t_k), command units (0 from `until_s` on).
+    pub dither: Vec<f64>,
+    /// The law's own command, before the dither.
+    pub law: Vec<f64>,
+}
+
+/// A loop's dither generators: one PRBS per input, stepped once per sample (no allocation).
+struct DitherState {
+    prbs: Vec<hydrac_estim::Prbs>,
+    /// Samples k < until_k are dithered.
+    until_k: u64,
+    /// This sample's dither, per input of the loop.
+    d: Vec<f64>,
+    /// Offset of the loop's first input in [`Outcome::dither`].
+    series: usize,
 }
 
 struct LoopState {
@@ -252,6 +285,7 @@ struct LoopState {
     held_run: u32,
     held_total: u64,
     ns: Vec<u64>,
+    dither: Option<DitherState>,
 }
 
 fn ns_since(t: Instant) -> u64 {
@@ -281,9 +315,41 @@ pub fn run(
     let mut states: Vec<LoopState> = Vec::new();
     let mut estimators = Vec::new();
     let mut theta_len = 0;
+    let mut dither_series: Vec<DitherSeries> = Vec::new();
     for l in &sc.loops {
         let p = l.signals.len();
         let h = l.controller.horizon().max(1);
+        let dither = match &l.dither {
+            None => None,
+            Some(ds) => {
+                let prbs = (0..l.inputs.len())
+                    .map(|j| {
+                        hydrac_estim::Prbs::new(hydrac_estim::PrbsConfig {
+                            register_len: crate::scenario::Dither::REGISTER_LEN,
+                            clock_divider: ds.clock_samples,
+                            amplitude: ds.amplitude,
+                            offset: 0.0,
+                            seed: ds.seed.wrapping_add(j as u64),
+                        })
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+                    .map_err(|e| anyhow::anyhow!("dither of loop {}: {e}", l.signals.join(", ")))?;
+                let series = dither_series.len();
+                for name in &l.inputs {
+                    dither_series.push(DitherSeries {
+                        input: name.clone(),
+                        dither: Vec::with_capacity(n_samples as usize),
+                        law: Vec::with_capacity(n_samples as usize),
+                    });
+                }
+                Some(DitherState {
+                    prbs,
+                    until_k: (ds.until_s / dt - 1e-9).ceil().max(0.0) as u64,
+                    d: vec![0.0; l.inputs.len()],
+                    series,
+                })
+            }
+        };
         states.push(LoopState {
             y: vec![0.0; p],
             w: vec![0.0; h * p],
@@ -295,6 +361,7 @@ pub fn run(
             held_run: 0,
             held_total: 0,
             ns: Vec::with_capacity(n_samples as usize),
+            dither,
         });
         loop_rows.extend(std::iter::repeat_n([0.0; 3], p));
         for m in 0..l.controller.model_count() {
@@ -322,7 +389,9 @@ pub fn run(
         loop_signals: sc.loops.iter().flat_map(|l| l.signals.clone()).collect(),
         estimators: estimators.clone(),
         dt_s: dt,
+        dither_inputs: dither_series.iter().map(|d| d.input.clone()).collect(),
     };
+    let mut dither_rows = vec![[0.0; 2]; dither_series.len()];
     let mut t_series = Vec::with_capacity(n_samples as usize);
     let mut series: Vec<LoopSeries> = layout
         .loop_signals
@@ -498,6 +567,19 @@ pub fn run(
                     st.estimating = want;
                 }
             }
+            if let Some(ds) = &mut st.dither {
+                // Drawn before the step, so the law adds it and its estimator sees it;
+                // switched off once, at until_s.
+                if k < ds.until_k {
+                    for (d, g) in ds.d.iter_mut().zip(&mut ds.prbs) {
+                        *d = g.next_value();
+                    }
+                    l.controller.set_excitation(&ds.d);
+                } else if k == ds.until_k {
+                    ds.d.fill(0.0);
+                    l.controller.set_excitation(&ds.d);
+                }
+            }
             let tc = Instant::now();
             let status = l.controller.step(&st.y, &st.w, &mut st.u);
             let step_ns = ns_since(tc);
@@ -574,6 +656,18 @@ pub fn run(
         for (ps, &v) in plant_series.iter_mut().zip(&y) {
             ps.1.push(v);
         }
+        for (l, st) in sc.loops.iter().zip(&states) {
+            if let Some(ds) = &st.dither {
+                let law = l.controller.law_commands().unwrap_or(&st.u);
+                let rows = &mut dither_series[ds.series..ds.series + ds.d.len()];
+                let out = &mut dither_rows[ds.series..ds.series + ds.d.len()];
+                for (((sr, o), &d), &lu) in rows.iter_mut().zip(out).zip(&ds.d).zip(law) {
+                    sr.dither.push(d);
+                    sr.law.push(lu);
+                    *o = [d, lu];
+                }
+            }
+        }
         for (ts, e) in theta_series.iter_mut().zip(&estimators) {
             for (i, col) in ts.2.iter_mut().enumerate() {
                 col.push(theta.get(e.offset + i).copied().unwrap_or(f64::NAN));
@@ -588,6 +682,7 @@ pub fn run(
                 u: &u,
                 theta: &theta,
                 controller_ns: step_ns_total,
+                dither: &dither_rows,
             })?;
         }
         if let Some(tl) = tl {
@@ -627,6 +722,7 @@ pub fn run(
             u: &u,
             theta: &theta,
             controller_ns: 0,
+            dither: &dither_rows,
         })?;
     }
     for l in sc.loops.iter_mut() {
@@ -680,6 +776,7 @@ pub fn run(
         estimates,
         plant_series,
         theta_series,
+        dither: dither_series,
         fired,
         held_steps,
         profile: prof,

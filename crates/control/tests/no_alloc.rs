@@ -1,6 +1,7 @@
 //! Asserts that 1000 steps of each controller (unconstrained path, and the closed-form
-//! Nu = 1 constrained paths) allocate nothing, with a counting global allocator that
-//! counts only on the thread that asks.
+//! Nu = 1 constrained paths; the second 500 with an excitation where the law takes one)
+//! allocate nothing, with a counting global allocator that counts only on the thread that
+//! asks.
 
 mod common;
 
@@ -18,6 +19,11 @@ fn allocations_in_1000_steps(c: Box<dyn Controller>) -> u64 {
     let mut lp = BenchLoop::open(c);
     let before = allocs_here();
     for t in 0..1000u64 {
+        // The second half excited (the runner's dither), where the law takes it.
+        if t >= 500 && lp.controller_mut().accepts_excitation() {
+            let d = if t % 3 == 0 { 1e-4 } else { -1e-4 };
+            lp.controller_mut().set_excitation(&[d, -d]);
+        }
         lp.step();
         if t % 100 == 0 {
             lp.controller_mut().set_estimation_enabled(t % 200 == 0);
