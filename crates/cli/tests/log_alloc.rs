@@ -86,7 +86,6 @@ fn the_square_scenario_runs_without_allocating_on_the_control_thread() {
     // The whole control path of issue 5's benchmark scenario (events, plant, set-points,
     // MIMO GPC, the runner's series and the run log's hand-off), sampled through the
     // progress callback, which the runner calls on its thread every 1000 samples.
-    use hydrac::runner::{self, RunConfig};
     use hydrac::scenario::{self, Limits, Registry};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let file = root.join("scripts/examples/cartesian_square.rhai");
@@ -100,12 +99,7 @@ fn the_square_scenario_runs_without_allocating_on_the_control_thread() {
     )
     .unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let mut rec = McapRecorder::create(&dir.path().join("run.mcap")).unwrap();
-    let mut at = Vec::with_capacity(64);
-    let out = runner::run(sc, &mut rec, &RunConfig::default(), &mut |k, _| {
-        at.push((k, allocs_here()))
-    })
-    .unwrap();
+    let (out, at) = run_counting(sc, &dir.path().join("run.mcap"));
     assert_eq!(out.samples, 14_000);
     let count = |k: u64| at.iter().find(|a| a.0 == k).unwrap().1;
     // From 2 s (past the start-up) to the end, except the second in which the 12 s payload
@@ -128,7 +122,6 @@ fn a_dithered_loop_runs_without_allocating_on_the_control_thread() {
     // fig4-2 with the loop option `dither` on to 5 s: the PRBS draws, the law's excited
     // step and the `/dither` series and log rows allocate nothing, before or after the
     // dither stops.
-    use hydrac::runner::{self, RunConfig};
     use hydrac::scenario::{self, Limits, Registry};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let file = root.join("scripts/thesis/fig4-2.rhai");
@@ -149,12 +142,7 @@ fn a_dithered_loop_runs_without_allocating_on_the_control_thread() {
     .unwrap();
     assert!(sc.loops[0].dither.is_some());
     let dir = tempfile::tempdir().unwrap();
-    let mut rec = McapRecorder::create(&dir.path().join("run.mcap")).unwrap();
-    let mut at = Vec::with_capacity(64);
-    let out = runner::run(sc, &mut rec, &RunConfig::default(), &mut |k, _| {
-        at.push((k, allocs_here()))
-    })
-    .unwrap();
+    let (out, at) = run_counting(sc, &dir.path().join("run.mcap"));
     assert_eq!(out.samples, 8000);
     assert_eq!(
         out.dither[0].dither.iter().filter(|d| **d != 0.0).count(),
@@ -166,4 +154,18 @@ fn a_dithered_loop_runs_without_allocating_on_the_control_thread() {
         0,
         "allocations on the control thread, samples 1000..8000"
     );
+}
+
+/// Runs `sc` with the MCAP log at `log`, recording after each sample the control thread's
+/// allocation count so far: the outcome and the (sample, count) pairs.
+fn run_counting(
+    sc: hydrac::scenario::Scenario,
+    log: &std::path::Path,
+) -> (hydrac::runner::Outcome, Vec<(u64, u64)>) {
+    let mut rec = McapRecorder::create(log).unwrap();
+    let mut at = Vec::with_capacity(64);
+    let cfg = hydrac::runner::RunConfig::default();
+    let out =
+        hydrac::runner::run(sc, &mut rec, &cfg, &mut |k, _| at.push((k, allocs_here()))).unwrap();
+    (out, at)
 }

@@ -673,20 +673,22 @@ let law = mimo_gpc(#{nu: 1, u_limits: [-50.0, 50.0],
 loop_siso("theta2", law, steps([[0.0, 0.0], [0.3, 5.0], [1.2, -5.0]]), DITHER);
 "#;
 
-#[test]
-fn a_dither_is_added_to_the_law_bit_for_bit_and_the_estimator_sees_it() {
-    let src = GPC_DITHER.replace(
-        "DITHER",
-        "#{dither: #{amplitude: 0.25, until_s: 1.0, seed: 7, clock_samples: 2}}",
-    );
-    let sc = load(
+/// [`GPC_DITHER`] loaded with `opts` as its loop options.
+fn load_dithered(opts: &str) -> Result<Scenario, ScenarioError> {
+    load(
         "test.rhai",
-        &src,
+        &GPC_DITHER.replace("DITHER", opts),
         &[],
         &registry_with_gpc(),
         Limits::default(),
     )
-    .unwrap();
+}
+
+#[test]
+fn a_dither_is_added_to_the_law_bit_for_bit_and_the_estimator_sees_it() {
+    let sc =
+        load_dithered("#{dither: #{amplitude: 0.25, until_s: 1.0, seed: 7, clock_samples: 2}}")
+            .unwrap();
     assert_eq!(
         sc.loops[0].dither,
         Some(Dither {
@@ -771,32 +773,15 @@ fn a_dither_is_added_to_the_law_bit_for_bit_and_the_estimator_sees_it() {
 
 #[test]
 fn a_loop_without_dither_logs_none_and_bad_dithers_are_located_errors() {
-    let src = GPC_DITHER.replace("DITHER", "#{}");
-    let sc = load(
-        "test.rhai",
-        &src,
-        &[],
-        &registry_with_gpc(),
-        Limits::default(),
-    )
-    .unwrap();
+    let sc = load_dithered("#{}").unwrap();
     assert_eq!(sc.loops[0].dither, None);
     let mut rec = MemRec::default();
     let out = runner::run(sc, &mut rec, &RunConfig::default(), &mut |_, _| {}).unwrap();
     assert!(out.dither.is_empty());
 
-    let err = |opts: &str| {
-        let src = GPC_DITHER.replace("DITHER", opts);
-        match load(
-            "test.rhai",
-            &src,
-            &[],
-            &registry_with_gpc(),
-            Limits::default(),
-        ) {
-            Ok(_) => panic!("expected an error for {opts}"),
-            Err(e) => e,
-        }
+    let err = |opts: &str| match load_dithered(opts) {
+        Ok(_) => panic!("expected an error for {opts}"),
+        Err(e) => e,
     };
     assert_at(
         &err("#{dither: #{amplitude: 0.1, until_s: 1.0}}"),
