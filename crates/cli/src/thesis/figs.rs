@@ -49,6 +49,8 @@ pub fn runs() -> Vec<RunDef> {
         sets,
         quick_s,
     };
+    // A fig4-2.rhai run with its quick length (best-fig4-2's robustness runs).
+    let f42 = |id, sets| r(id, "fig4-2.rhai", sets, 4.0);
     vec![
         r("fig4-2", "fig4-2.rhai", &[], 4.0),
         r("fig4-19", "fig4-19.rhai", &[], 4.0),
@@ -109,67 +111,23 @@ pub fn runs() -> Vec<RunDef> {
         // spool command until 2 s (persistent excitation for the b's), and the same on
         // dither seeds 2..5, neighbouring tunings and amplitudes; then the earlier best,
         // N2 = 60 (the thesis' own link-1 horizon (4-9b)) and λc = 500 without dither.
-        r("best-fig4-2", "fig4-2.rhai", dither_4_2!("0.3", "1"), 4.0),
-        r(
-            "best-fig4-2-seed2",
-            "fig4-2.rhai",
-            dither_4_2!("0.3", "2"),
-            4.0,
-        ),
-        r(
-            "best-fig4-2-seed3",
-            "fig4-2.rhai",
-            dither_4_2!("0.3", "3"),
-            4.0,
-        ),
-        r(
-            "best-fig4-2-seed4",
-            "fig4-2.rhai",
-            dither_4_2!("0.3", "4"),
-            4.0,
-        ),
-        r(
-            "best-fig4-2-seed5",
-            "fig4-2.rhai",
-            dither_4_2!("0.3", "5"),
-            4.0,
-        ),
-        r(
-            "best-fig4-2-n2-35",
-            "fig4-2.rhai",
-            dither_4_2!("0.3", "1", ("n2", "35")),
-            4.0,
-        ),
-        r(
-            "best-fig4-2-n2-45",
-            "fig4-2.rhai",
-            dither_4_2!("0.3", "1", ("n2", "45")),
-            4.0,
-        ),
-        r(
+        f42("best-fig4-2", dither_4_2!("0.3", "1")),
+        f42("best-fig4-2-seed2", dither_4_2!("0.3", "2")),
+        f42("best-fig4-2-seed3", dither_4_2!("0.3", "3")),
+        f42("best-fig4-2-seed4", dither_4_2!("0.3", "4")),
+        f42("best-fig4-2-seed5", dither_4_2!("0.3", "5")),
+        f42("best-fig4-2-n2-35", dither_4_2!("0.3", "1", ("n2", "35"))),
+        f42("best-fig4-2-n2-45", dither_4_2!("0.3", "1", ("n2", "45"))),
+        f42(
             "best-fig4-2-lc-800",
-            "fig4-2.rhai",
             dither_4_2!("0.3", "1", ("lambda_c", "800.0")),
-            4.0,
         ),
-        r(
+        f42(
             "best-fig4-2-lc-1200",
-            "fig4-2.rhai",
             dither_4_2!("0.3", "1", ("lambda_c", "1200.0")),
-            4.0,
         ),
-        r(
-            "best-fig4-2-a-0.2",
-            "fig4-2.rhai",
-            dither_4_2!("0.2", "1"),
-            4.0,
-        ),
-        r(
-            "best-fig4-2-a-0.4",
-            "fig4-2.rhai",
-            dither_4_2!("0.4", "1"),
-            4.0,
-        ),
+        f42("best-fig4-2-a-0.2", dither_4_2!("0.2", "1")),
+        f42("best-fig4-2-a-0.4", dither_4_2!("0.4", "1")),
         r(
             "best-fig4-2-n2-60",
             "fig4-2.rhai",
