@@ -21,6 +21,14 @@
 //   angle of either link over its N1..N2 may pass the set-point beyond its last change, within
 //   `no_overshoot_margin_deg` (room for sensor noise). The bound moves with the set-point
 //   (crates/control/src/gpc/qp.rs): Fig. 4-2's "no overshoot" made a constraint.
+// - `--set dither_mm=A` (beyond the thesis; 0, the default, is the thesis loop): a seeded
+//   +-A mm PRBS added to both links' spool commands until `dither_until_s` (default 2.2 s,
+//   the end of learning), the estimators regressing on the commands with it (the loop
+//   option `dither`, docs/scenarios.md; either law kind). Each link has its own seed
+//   (`dither_seed1`, default 1; `dither_seed2`, default 2), so the two PRBS are
+//   independent: the learning steps move u1 and u2 together, and only an excitation that
+//   is uncorrelated between the inputs lets each estimator tell its own input's effect
+//   from the other link's reaction (see the fig4-14 report text).
 
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});
@@ -59,10 +67,20 @@ let sp1 = steps([[0.0, 60.0], [0.5, 65.0], [1.0, 55.0], [1.5, 60.0],
                  [2.2, 70.0], [5.0, 55.0], [8.0, 65.0]]);
 let sp2 = steps([[0.0, -60.0], [0.5, -65.0], [1.0, -55.0], [1.5, -60.0],
                  [2.2, -80.0], [6.5, -65.0], [8.0, -75.0]]);
+// Beyond the thesis: the independent dither of both links (see the header).
+let dither_mm = param("dither_mm", 0.0);
+let dither_until_s = param("dither_until_s", 2.2);
+let opts = |input, seed| {
+    let o = #{input: input, scale: PI() / 180.0};
+    if dither_mm > 0.0 {
+        o.dither = #{amplitude: dither_mm * 1e-3, until_s: dither_until_s, seed: seed};
+    }
+    o
+};
 loop_siso("theta1", law.call(n2_theta1, lambda_c_theta1), sp1,
-          #{input: "u1", scale: PI() / 180.0});
+          opts.call("u1", param("dither_seed1", 1)));
 loop_siso("theta2", law.call(n2_theta2, lambda_c_theta2), sp2,
-          #{input: "u2", scale: PI() / 180.0});
+          opts.call("u2", param("dither_seed2", 2)));
 
 window("learning", 0.0, 2.1);
 // Each step's window ends 0.1 s before the next step (GPC anticipates a step N2 samples).

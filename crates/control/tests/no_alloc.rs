@@ -92,6 +92,12 @@ fn controllers_allocate_nothing_per_step() {
         ("pid", Box::new(Pid::new(PidConfig::default()).unwrap())),
     ];
     for (name, c) in cases {
+        // Every GPC takes the excitation, so its excited half is counted too.
+        assert_eq!(
+            c.accepts_excitation(),
+            name.starts_with("gpc"),
+            "{name}: accepts_excitation"
+        );
         assert_eq!(allocations_in_1000_steps(c), 0, "{name} allocated");
     }
 }

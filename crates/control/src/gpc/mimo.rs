@@ -3,6 +3,7 @@
 //! Which plant signals form the output vector (x, y; fx, fy; fx, y) is configuration.
 
 use super::design::ChannelDesign;
+use super::excite::Excitation;
 use super::feed;
 use super::law::{cholesky_solve, normal_equations, ChannelHorizon};
 use super::qp::{self, Limits, Moving, NoOvershoot, PlanarProblem, PlanarRows};
@@ -79,11 +80,8 @@ pub struct GpcMimo {
     planar: PlanarRows,
     /// Samples at which a limit moved the plan.
     qp_solves: u64,
-    /// The excitation added to the law's commands ([`Controller::set_excitation`]),
-    /// whether any of it is non-zero, and the written commands law + d when it is.
-    excitation: Vec<f64>,
-    excited: bool,
-    u_applied: Vec<f64>,
+    /// The excitation added to the law's commands ([`Controller::set_excitation`]).
+    excitation: Excitation,
 }
 
 impl std::fmt::Debug for GpcMimo {
@@ -172,9 +170,7 @@ impl GpcMimo {
             r: vec![0.0; n],
             pole_scratch: vec![0.0; cfg.channels.iter().map(|c| c.model.na).max().unwrap_or(0) + 1],
             inadmissible_steps: vec![0; p],
-            excitation: vec![0.0; p],
-            excited: false,
-            u_applied: vec![0.0; p],
+            excitation: Excitation::new(p),
             cfg,
         })
     }
@@ -292,15 +288,13 @@ impl GpcMimo {
     }
 
     /// Records the sample's increments (`du_buf`) in every channel's design and pushes y and
-    /// the applied commands (`u_buf`, or `u_prev` when the command was `held`) into its
-    /// design and model.
+    /// the applied commands (`u_buf` plus the excitation, or `u_prev` when the command was
+    /// `held`) into its design and model.
     fn record_sample(&mut self, y: &[f64], held: bool) {
         let applied = if held {
-            &self.u_prev
-        } else if self.excited {
-            &self.u_applied
+            &self.u_prev[..]
         } else {
-            &self.u_buf
+            self.excitation.written(&self.u_buf)
         };
         for i in 0..self.p {
             self.designs[i].record_increments(&self.du_buf);
@@ -426,20 +420,10 @@ impl Controller for GpcMimo {
         for k in 0..p {
             self.du_buf[k] = self.u_buf[k] - self.u_prev[k];
         }
-        if self.excited {
-            for k in 0..p {
-                let v = self.u_buf[k] + self.excitation[k];
-                self.u_applied[k] = clamp_command(v, v, self.cfg.u_limits, None);
-            }
-        }
+        self.excitation.apply(&self.u_buf, self.cfg.u_limits);
         self.record_sample(y, false);
         self.u_prev.copy_from_slice(&self.u_buf);
-        let written = if self.excited {
-            &self.u_applied
-        } else {
-            &self.u_buf
-        };
-        u[..p].copy_from_slice(written);
+        u[..p].copy_from_slice(self.excitation.written(&self.u_buf));
         StepStatus::Ok
     }
 
@@ -447,10 +431,7 @@ impl Controller for GpcMimo {
         true
     }
     fn set_excitation(&mut self, d: &[f64]) {
-        for (e, &v) in self.excitation.iter_mut().zip(d) {
-            *e = v;
-        }
-        self.excited = self.excitation.iter().any(|&v| v != 0.0);
+        self.excitation.set(d);
     }
     fn law_commands(&self) -> Option<&[f64]> {
         // After a normal step u_prev is that step's law command; after a held one, the

@@ -2,6 +2,7 @@
 //! control law ([`law`]), constrained GPC ([`qp`]), and the SISO and MIMO controllers.
 
 pub mod design;
+mod excite;
 mod feed;
 pub mod law;
 mod mimo;

@@ -3,6 +3,7 @@
 //! estimate, and the control increment (3-8) is applied relaxed by λr (3-9).
 
 use super::design::ChannelDesign;
+use super::excite::Excitation;
 use super::feed;
 use super::law::{cholesky_solve, normal_equations, ChannelHorizon};
 use super::qp::{self, Limits, Moving, NoOvershoot};
@@ -43,6 +44,13 @@ use crate::{Controller, ModelView, Result, StepStatus};
 /// y and u (Clarke, Mohtadi & Tuffs 1987): A y^f = B u^f + h/C(1) holds for the same A
 /// and B, so the design is unchanged while the regressors lose the high-frequency part of
 /// the measurement noise (the estimate of h becomes h/C(1); the design does not use h).
+///
+/// **Excitation** ([`Controller::set_excitation`], the runner's `dither`; beyond the
+/// thesis): the written command is u(t) + d(t) within `u_limits`, and the estimator (and
+/// with `t_filter_estimation` the filtered inputs) regress on it, while u(t−1) of (3-9)
+/// and the predictor's past increments keep the law's own u(t): d is not integrated, and
+/// its effect on y is a disturbance to the law. A held step writes u(t−1) without d. The
+/// same semantics as [`super::GpcMimo`]'s, with the same code (`excite.rs`).
 pub struct GpcSiso {
     cfg: GpcConfig,
     model: OnlineModel,
@@ -58,6 +66,8 @@ pub struct GpcSiso {
     qp_solves: u64,
     /// The memory of the no-overshoot bound (used only with `y_no_overshoot`).
     no_overshoot: NoOvershoot,
+    /// The excitation added to the law's command ([`Controller::set_excitation`]).
+    excitation: Excitation,
 }
 
 impl std::fmt::Debug for GpcSiso {
@@ -157,6 +167,7 @@ impl GpcSiso {
             rfac: vec![0.0; nu],
             qp_solves: 0,
             no_overshoot: NoOvershoot::new(n2),
+            excitation: Excitation::new(1),
         })
     }
 
@@ -434,12 +445,29 @@ impl Controller for GpcSiso {
         if !ut.is_finite() {
             return self.hold(yt, u, "non-finite command");
         }
-        let applied = ut - self.u_prev;
-        self.design.record_increments(&[applied]);
-        feed::push(&mut self.design, &mut self.model, filtered, yt, &[ut]);
+        // The predictor's history and u(t−1) keep the law's own command; the estimator and
+        // the plant get the written one (law + excitation).
+        let du_law = ut - self.u_prev;
+        self.design.record_increments(&[du_law]);
+        let law = [ut];
+        self.excitation.apply(&law, self.cfg.u_limits);
+        let written = self.excitation.written(&law)[0];
+        feed::push(&mut self.design, &mut self.model, filtered, yt, &[written]);
         self.u_prev = ut;
-        u[0] = ut;
+        u[0] = written;
         StepStatus::Ok
+    }
+
+    fn accepts_excitation(&self) -> bool {
+        true
+    }
+    fn set_excitation(&mut self, d: &[f64]) {
+        self.excitation.set(d);
+    }
+    fn law_commands(&self) -> Option<&[f64]> {
+        // After a normal step u_prev is that step's law command; after a held one, the
+        // command held.
+        Some(std::slice::from_ref(&self.u_prev))
     }
 
     fn set_estimation_enabled(&mut self, enabled: bool) {
