@@ -284,6 +284,69 @@ fn key_claims_hold_in_a_shortened_run() {
     }
 }
 
+/// `hydrac run scripts/thesis/SCRIPT --set k=v ...` and the run's summary.json.
+fn run(script: &str, sets: &[(&str, String)]) -> serde_json::Value {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hydrac"));
+    cmd.arg("run").arg(scripts().join(script));
+    for (k, v) in sets {
+        cmd.arg("--set").arg(format!("{k}={v}"));
+    }
+    let out = cmd
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .expect("run hydrac");
+    assert!(
+        out.status.success(),
+        "hydrac run {script} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.path().join("summary.json")).expect("summary.json");
+    serde_json::from_str(&text).expect("valid JSON")
+}
+
+#[test]
+fn an_independent_dither_on_both_links_does_not_cure_fig4_14() {
+    // fig4-14's report text ("tried"): the thesis tuning with a 0.3 mm PRBS on each link's
+    // spool command, independent seeds, until the end of learning (2.2 s), on seed pairs
+    // (1, 2) .. (9, 10). Every run keeps both links off their stops and free of offset
+    // (|steady-state error| < 0.1 % of every step), but link 1 still overshoots (6.3 % the
+    // least, measured; Fig. 4-2's bound is 2 %) and its b1 estimate stays negative (−0.0046
+    // the highest), as without the dither. A change that makes the dither a cure fails
+    // this test: then the report's fig4-14 text must change with it.
+    let steps = [
+        ("step 2.2 s", 10.0),
+        ("link 1 moves", 15.0),
+        ("step 8 s", 10.0),
+    ];
+    for k in 1..=5u64 {
+        let v = run(
+            "fig4-14.rhai",
+            &[
+                ("dither_mm", "0.3".into()),
+                ("dither_until_s", "2.2".into()),
+                ("dither_seed1", (2 * k - 1).to_string()),
+                ("dither_seed2", (2 * k).to_string()),
+            ],
+        );
+        assert_eq!(v["end"]["status"], "completed", "seed pair {k}");
+        let w = &v["loops"]["theta1"]["windows"];
+        let mut os = 0.0f64;
+        for (name, d) in steps {
+            let sse = w[name]["steady_state_error"].as_f64().unwrap().abs();
+            assert!(
+                100.0 * sse / d < 0.1,
+                "seed pair {k}, {name}: offset {sse} deg"
+            );
+            os = os.max(w[name]["overshoot_pct"].as_f64().unwrap_or(0.0));
+        }
+        assert!(os > 2.0, "seed pair {k}: link 1 overshoots only {os} %");
+        let b1 = v["estimates"]["theta1"]["theta"][4].as_f64().unwrap();
+        assert!(b1 < 0.0, "seed pair {k}: link 1's b1 = {b1}");
+    }
+}
+
 #[test]
 fn unknown_figure_is_an_error_listing_the_figures() {
     let dir = tempfile::tempdir().expect("temp dir");

@@ -381,7 +381,19 @@ pub fn figures() -> Vec<Figure> {
                          0.36 % with 2.2 and 2.5° of coupling, but 0.15 s later a 31.7° error \
                          on the 8 s step and 0.3 s later 9.9° of coupling. A joint-space MIMO \
                          GPC (models of order 3 to 5 on both inputs, five settings) overshot \
-                         1.6 to 22.6 % on link 1 with 1.1 to 12.0° of coupling.",
+                         1.6 to 22.6 % on link 1 with 1.1 to 12.0° of coupling. Nor is an \
+                         independent excitation of the two inputs (`--set dither_mm=A`: a \
+                         seeded PRBS on each link's spool command until the end of learning at \
+                         2.2 s, seed pairs (1, 2) .. (9, 10)): with 0.3 mm no run hits a \
+                         joint stop, yet link 1 overshoots 6.3 to 14.2 % and the link at \
+                         rest moves by 7.3 to 43 % of the other link's step, and link 1's b1 \
+                         stays negative on every seed (b0 −0.0001 to 0.0042, b1 −0.0088 to \
+                         −0.0046, b2 0.0023 to 0.0037), so uncorrelated inputs do not bring \
+                         the third-order estimate closer to the coupled link, which leaves the \
+                         model order as the measured cause; with 0.2 and 0.5 mm, 2 and 3 of \
+                         the 5 seeds drive link 1 from its zero start onto a joint stop \
+                         during learning, and the others overshoot 15.2 to 16.8 % (0.2 mm), \
+                         6.5 and 15.3 % (0.5 mm).",
                     );
                 }
                 e
@@ -592,7 +604,13 @@ pub fn figures() -> Vec<Figure> {
                     cost's N2) 9.5 % with link 1 overshooting 9.2 %; with the thesis' λc = 3000 \
                     on link 1 and 15 samples link 1 overshot 5.3 %. The price is speed: link 1's \
                     step at 2.2 s has an IAE of 3.18 deg·s against 0.363 without the \
-                    constraint (link 2's: 1.11 vs 0.479).",
+                    constraint (link 2's: 1.11 vs 0.479). The `gpc` kind's dither does not \
+                    make it robust: with a seeded PRBS on both spool commands until 2.2 s \
+                    (`--set dither_mm=A`, seed pairs (1, 2) .. (9, 10)) this setting meets \
+                    the criterion on 1, 2, 1 and 0 of the 5 seeds at 0.1, 0.2, 0.3 and \
+                    0.5 mm; the coupling reaches 31.4 % (0.1 mm) and 41.9 % (0.2 mm), and \
+                    link 1 runs from its zero start onto a joint stop on 1, 0, 1 and 4 \
+                    seeds, so the setting stays undithered.",
             setting: "`fig4-14.rhai --set lambda_c_theta1=2000 --set no_overshoot=1 --set \
                       no_overshoot_n2=15` (both laws then run as the `gpc` kind).",
             runs: &["best-fig4-14"],
