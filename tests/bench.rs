@@ -19,6 +19,7 @@ fn bench_json_has_all_keys_with_positive_finite_times() {
         "gpc_siso_n2_60",
         "gpc_mimo_n2_27",
         "gpc_mimo_n2_17",
+        "gpc_mimo_n2_17_no_overshoot",
         "mvc",
         "ud_rls_7",
         "ud_rls_19",
@@ -51,6 +52,7 @@ fn bench_table_lists_every_operation() {
     for key in [
         "gpc_siso_n2_60",
         "gpc_mimo_n2_27",
+        "gpc_mimo_n2_17_no_overshoot",
         "mvc",
         "ud_rls_7",
         "ud_rls_19",

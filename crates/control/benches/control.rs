@@ -34,6 +34,14 @@ fn gpc_mimo_n2_17_step(b: divan::Bencher) {
     run(b, "gpc_mimo_n2_17");
 }
 
+/// The N2 = 17 MIMO GPC with the no-overshoot bound on both outputs (best-fig5-25's
+/// constraint), closed around two integrators with square-wave set-points: the bound binds
+/// on ~16 % of the steps (the exact planar Nu = 1 solve).
+#[divan::bench(sample_count = 300, sample_size = 50)]
+fn gpc_mimo_n2_17_no_overshoot_step(b: divan::Bencher) {
+    run(b, "gpc_mimo_n2_17_no_overshoot");
+}
+
 /// MVC position control (4-13) with its 5-parameter estimator (target < 150 ns).
 #[divan::bench(sample_count = 300, sample_size = 200)]
 fn mvc_step(b: divan::Bencher) {

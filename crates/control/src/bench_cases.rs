@@ -6,8 +6,8 @@ pub use hydrac_estim::bench_data::{RegressorStream, STREAM_ROWS};
 use hydrac_estim::{UdRls, UdRlsConfig};
 
 use crate::{
-    Controller, GpcConfig, GpcMimo, GpcSiso, MimoChannelConfig, MimoGpcConfig, ModelConfig, Mvc,
-    MvcConfig, StepStatus,
+    Controller, GpcConfig, GpcConstraints, GpcMimo, GpcSiso, MimoChannelConfig, MimoGpcConfig,
+    ModelConfig, Mvc, MvcConfig, StepStatus,
 };
 
 /// SISO adaptive GPC with na = nb = 3 (9 parameters with h), N2 = 60, Nu = 1.
@@ -44,6 +44,20 @@ pub fn gpc_mimo(n2: usize) -> GpcMimo {
         ..MimoGpcConfig::default()
     })
     .expect("valid bench configuration")
+}
+
+/// [`gpc_mimo`] with best-fig5-25's no-overshoot bound on both outputs (constraint horizon
+/// 8): the exact two-input Nu = 1 path (`solve_planar`) on every step the bound binds.
+pub fn gpc_mimo_no_overshoot(n2: usize) -> GpcMimo {
+    let mut cfg = gpc_mimo(n2).config().clone();
+    for ch in &mut cfg.channels {
+        ch.constraints = Some(GpcConstraints {
+            y_no_overshoot: true,
+            y_no_overshoot_n2: Some(8),
+            ..GpcConstraints::default()
+        });
+    }
+    GpcMimo::new(cfg).expect("valid bench configuration")
 }
 
 /// MVC position control with the thesis' tuning (4-14).
@@ -164,10 +178,22 @@ impl BenchLoop {
         let y: &[f64] = match self.feedback {
             Feedback::Table => m,
             Feedback::Integrator { dt_gain, dt_dist } => {
-                self.y[0] += dt_gain * self.u[0] + dt_dist * m[0];
+                // One integrator per channel, channel i driven by input i.
+                let p = self.y.len();
+                for i in 0..p {
+                    self.y[i] += dt_gain * self.u[i] + dt_dist * m[i];
+                }
                 // A ±0.2 square-wave set-point (period 1000 samples) keeps the loop
-                // exciting, so the b0 estimate stays identified.
-                self.w[0] = if (self.t / 500) % 2 == 0 { 0.2 } else { -0.2 };
+                // exciting, so the b0 estimate stays identified; row j of the time-major
+                // window is the wave at sample t + j.
+                for (j, row) in self.w.chunks_mut(p).enumerate() {
+                    let v = if ((self.t + j as u64) / 500) % 2 == 0 {
+                        0.2
+                    } else {
+                        -0.2
+                    };
+                    row.fill(v);
+                }
                 &self.y
             }
         };
@@ -211,6 +237,9 @@ pub fn bench_loop(name: &str) -> Option<BenchLoop> {
         "gpc_siso_n2_60" => BenchLoop::open(Box::new(gpc_siso_n2_60())),
         "gpc_mimo_n2_27" => BenchLoop::open(Box::new(gpc_mimo(27))),
         "gpc_mimo_n2_17" => BenchLoop::open(Box::new(gpc_mimo(17))),
+        "gpc_mimo_n2_17_no_overshoot" => {
+            BenchLoop::integrator(Box::new(gpc_mimo_no_overshoot(17)), 1.0, 1e-3)
+        }
         "mvc" => BenchLoop::integrator(Box::new(mvc()), 1.0, 1e-3),
         _ => return None,
     })
@@ -240,9 +269,44 @@ mod tests {
     /// (2000 warm-up steps and 60 000 timed ones, more than divan's 300 × 200).
     #[test]
     fn bench_cases_never_hold() {
-        for name in ["gpc_siso_n2_60", "gpc_mimo_n2_27", "gpc_mimo_n2_17", "mvc"] {
+        for name in [
+            "gpc_siso_n2_60",
+            "gpc_mimo_n2_27",
+            "gpc_mimo_n2_17",
+            "gpc_mimo_n2_17_no_overshoot",
+            "mvc",
+        ] {
             let mut lp = bench_loop(name).unwrap();
             lp.warm_up(62_000).unwrap_or_else(|e| panic!("{name}: {e}"));
         }
+    }
+
+    /// The constrained case times the constrained path: in the same closed loop (one
+    /// integrator per channel, the square-wave set-points) the no-overshoot bound binds on
+    /// a share of the steps, where the planar problem is solved.
+    #[test]
+    fn the_no_overshoot_bench_case_binds() {
+        let mut g = gpc_mimo_no_overshoot(17);
+        let tab = SignalTable::new(2);
+        let (mut y, mut u, mut w) = (vec![0.0; 2], vec![0.0; 2], vec![0.2; 2 * 17]);
+        g.start(&y, &u);
+        let steps = 20_000u64;
+        for t in 1..=steps {
+            let m = tab.sample(t);
+            for i in 0..2 {
+                y[i] += 1e-3 * u[i] + 1e-5 * m[i];
+            }
+            for (j, row) in w.chunks_mut(2).enumerate() {
+                row.fill(if ((t + j as u64) / 500) % 2 == 0 {
+                    0.2
+                } else {
+                    -0.2
+                });
+            }
+            assert_eq!(g.step(&y, &w, &mut u), StepStatus::Ok, "sample {t}");
+        }
+        let share = g.qp_solves() as f64 / steps as f64;
+        assert!(share > 0.01, "the bound bound on only {share} of the steps");
+        eprintln!("gpc_mimo_n2_17_no_overshoot: the bound binds on {share} of the steps");
     }
 }

@@ -11,7 +11,8 @@
 //!
 //! ```json
 //! { "gpc_siso_n2_60": {"median_ns": 812.0, "p99_ns": 990.0, "samples": 400, "batch": 50},
-//!   "gpc_mimo_n2_27": {...}, "gpc_mimo_n2_17": {...}, "mvc": {...},
+//!   "gpc_mimo_n2_27": {...}, "gpc_mimo_n2_17": {...}, "gpc_mimo_n2_17_no_overshoot": {...},
+//!   "mvc": {...},
 //!   "ud_rls_7": {...}, "ud_rls_19": {...}, "arm_period": {...} }
 //! ```
 
@@ -144,6 +145,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "gpc_mimo_n2_17",
             time_controller("gpc_mimo_n2_17", warm, samples, 20)?,
         ),
+        (
+            "gpc_mimo_n2_17_no_overshoot",
+            time_controller("gpc_mimo_n2_17_no_overshoot", warm, samples, 20)?,
+        ),
         ("mvc", time_controller("mvc", warm, samples, 200)?),
         ("ud_rls_7", time_ud_rls(7, warm, samples, 200)),
         ("ud_rls_19", time_ud_rls(19, warm, samples, 100)),
@@ -161,12 +166,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     } else {
         println!(
-            "{:<16} {:>12} {:>12} {:>8} {:>6}",
+            "{:<28} {:>12} {:>12} {:>8} {:>6}",
             "operation", "median ns", "p99 ns", "samples", "batch"
         );
         for (k, t) in &rows {
             println!(
-                "{:<16} {:>12.1} {:>12.1} {:>8} {:>6}",
+                "{:<28} {:>12.1} {:>12.1} {:>8} {:>6}",
                 k, t.median_ns, t.p99_ns, t.samples, t.batch
             );
         }
