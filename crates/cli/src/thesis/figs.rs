@@ -1501,14 +1501,17 @@ fn eval_best_4_2(c: &Ctx<'_>) -> Eval {
         e.values.insert(format!("{id}_est_worst_rel_2s"), worst);
         e.values.insert(format!("{id}_overshoot_pct"), os);
         e.row(
-            &format!("{what}: worst estimate at 2 s / overshoot / offset; on (4-7)'s response"),
+            &format!(
+                "{what}: worst estimate at 2 s / overshoot / offset (the run against the \
+                 criterion); worst estimate on (4-7)'s response"
+            ),
             format!(
-                "{} % / {} % / {} %; {} ({})",
+                "{} % / {} % / {} % ({}); {}",
                 sig(worst),
                 sig(os),
                 sig(sse),
+                if ok { "meets" } else { "fails" },
                 twin.map_or("–".into(), |t| format!("{} %", sig(t))),
-                if ok { "meets" } else { "fails" }
             ),
         );
         if is_seed {
