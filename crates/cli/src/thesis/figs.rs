@@ -205,7 +205,12 @@ pub fn figures() -> Vec<Figure> {
                       then steps of 20°, 20°, 10° and 20° from 2.2 s; link 1 locked (`lock1`; (4-7) is the single-link model (2-16)).",
             runs: &["fig4-2"],
             eval: eval_4_2,
-            plot: |c, p, _| plot_compare(c, p, "Fig. 4-2: SISO GPC, link 2", &[("fig4-2", "theta2", "GPC theta2")]),
+            plot: compare_plot!(
+                "Fig. 4-2: SISO GPC, link 2",
+                &[
+                    ("fig4-2", "theta2", "GPC theta2"),
+                ],
+            ),
         },
         Figure {
             id: "fig4-19",
@@ -216,14 +221,13 @@ pub fn figures() -> Vec<Figure> {
             setting: "`scripts/thesis/fig4-19.rhai`: the set-points of fig4-2.rhai.",
             runs: &["fig4-19", "fig4-2"],
             eval: eval_4_19,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 4-19: MVC vs GPC, link 2 steps",
-                    &[("fig4-19", "theta2", "MVC"), ("fig4-2", "theta2", "GPC")],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 4-19: MVC vs GPC, link 2 steps",
+                &[
+                    ("fig4-19", "theta2", "MVC"),
+                    ("fig4-2", "theta2", "GPC"),
+                ],
+            ),
         },
         Figure {
             id: "fig4-9",
@@ -244,14 +248,13 @@ pub fn figures() -> Vec<Figure> {
                     Some(("fig4-9-15deg", "fig4-9-slew-15deg")),
                 )
             },
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Figs. 4-9 / 4-20: payload 0 -> 40 -> 0 kg at 4 s, 8 s",
-                    &[("fig4-9", "theta2", "GPC"), ("fig4-20", "theta2", "MVC")],
-                )
-            },
+            plot: compare_plot!(
+                "Figs. 4-9 / 4-20: payload 0 -> 40 -> 0 kg at 4 s, 8 s",
+                &[
+                    ("fig4-9", "theta2", "GPC"),
+                    ("fig4-20", "theta2", "MVC"),
+                ],
+            ),
         },
         Figure {
             id: "fig4-10",
@@ -262,14 +265,13 @@ pub fn figures() -> Vec<Figure> {
             setting: CHANGE_SETTING_4_10,
             runs: &["fig4-10", "fig4-21"],
             eval: |c| eval_change(c, "fig4-10", "fig4-21", "step soft", "C2 = 4.4e-11", None),
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Figs. 4-10 / 4-21: compliance changes at 4 s, 8 s",
-                    &[("fig4-10", "theta2", "GPC"), ("fig4-21", "theta2", "MVC")],
-                )
-            },
+            plot: compare_plot!(
+                "Figs. 4-10 / 4-21: compliance changes at 4 s, 8 s",
+                &[
+                    ("fig4-10", "theta2", "GPC"),
+                    ("fig4-21", "theta2", "MVC"),
+                ],
+            ),
         },
         Figure {
             id: "fig4-12",
@@ -282,14 +284,13 @@ pub fn figures() -> Vec<Figure> {
                       [5, 9) s.",
             runs: &["fig4-12", "fig4-22"],
             eval: eval_ramp,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Figs. 4-12 / 4-22: ramp tracking",
-                    &[("fig4-12", "theta2", "GPC"), ("fig4-22", "theta2", "MVC")],
-                )
-            },
+            plot: compare_plot!(
+                "Figs. 4-12 / 4-22: ramp tracking",
+                &[
+                    ("fig4-12", "theta2", "GPC"),
+                    ("fig4-22", "theta2", "MVC"),
+                ],
+            ),
         },
         Figure {
             id: "fig4-13",
@@ -302,14 +303,13 @@ pub fn figures() -> Vec<Figure> {
                       [5, 11) s.",
             runs: &["fig4-13", "fig4-23"],
             eval: eval_cosine,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Figs. 4-13 / 4-23: cosine tracking",
-                    &[("fig4-13", "theta2", "GPC"), ("fig4-23", "theta2", "MVC")],
-                )
-            },
+            plot: compare_plot!(
+                "Figs. 4-13 / 4-23: cosine tracking",
+                &[
+                    ("fig4-13", "theta2", "GPC"),
+                    ("fig4-23", "theta2", "MVC"),
+                ],
+            ),
         },
         Figure {
             id: "fig4-14",
@@ -356,14 +356,13 @@ pub fn figures() -> Vec<Figure> {
                 }
                 e
             },
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 4-14: both links, two SISO GPCs",
-                    &[("fig4-14", "theta1", "theta1"), ("fig4-14", "theta2", "theta2")],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 4-14: both links, two SISO GPCs",
+                &[
+                    ("fig4-14", "theta1", "theta1"),
+                    ("fig4-14", "theta2", "theta2"),
+                ],
+            ),
         },
         Figure {
             id: "fig4-25",
@@ -378,14 +377,12 @@ pub fn figures() -> Vec<Figure> {
                       set-points).",
             runs: &["fig4-16", "fig4-25"],
             eval: eval_square,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 4-25: MIMO GPC on the square (y)",
-                    &[("fig4-25", "y", "MIMO y")],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 4-25: MIMO GPC on the square (y)",
+                &[
+                    ("fig4-25", "y", "MIMO y"),
+                ],
+            ),
         },
         variant(
             "fig4-4",
@@ -497,17 +494,13 @@ pub fn figures() -> Vec<Figure> {
                 "best-fig4-2-n2-60",
             ],
             eval: eval_best_4_2,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "fig4-2, thesis tuning + 0.3 mm PRBS dither until 2 s",
-                    &[
-                        ("best-fig4-2", "theta2", "GPC (4-8b) + dither"),
-                        ("best-fig4-2-n2-60", "theta2", "GPC N2=60, no dither"),
-                    ],
-                )
-            },
+            plot: compare_plot!(
+                "fig4-2, thesis tuning + 0.3 mm PRBS dither until 2 s",
+                &[
+                    ("best-fig4-2", "theta2", "GPC (4-8b) + dither"),
+                    ("best-fig4-2-n2-60", "theta2", "GPC N2=60, no dither"),
+                ],
+            ),
         },
         Figure {
             id: "best-fig4-9",
@@ -519,14 +512,13 @@ pub fn figures() -> Vec<Figure> {
             setting: BEST_CHANGE_SETTING,
             runs: &["best-fig4-9", "fig4-20", "fig4-9-slew"],
             eval: |c| eval_change(c, "best-fig4-9", "fig4-20", "step loaded", "40 kg", None),
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "payload change, GPC with the no-overshoot constraint vs MVC",
-                    &[("best-fig4-9", "theta2", "GPC no-overshoot"), ("fig4-20", "theta2", "MVC")],
-                )
-            },
+            plot: compare_plot!(
+                "payload change, GPC with the no-overshoot constraint vs MVC",
+                &[
+                    ("best-fig4-9", "theta2", "GPC no-overshoot"),
+                    ("fig4-20", "theta2", "MVC"),
+                ],
+            ),
         },
         Figure {
             id: "best-fig4-10",
@@ -538,14 +530,13 @@ pub fn figures() -> Vec<Figure> {
             setting: BEST_CHANGE_SETTING,
             runs: &["best-fig4-10", "fig4-21"],
             eval: |c| eval_change(c, "best-fig4-10", "fig4-21", "step soft", "C2 = 4.4e-11", None),
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "compliance changes, GPC with the no-overshoot constraint vs MVC",
-                    &[("best-fig4-10", "theta2", "GPC no-overshoot"), ("fig4-21", "theta2", "MVC")],
-                )
-            },
+            plot: compare_plot!(
+                "compliance changes, GPC with the no-overshoot constraint vs MVC",
+                &[
+                    ("best-fig4-10", "theta2", "GPC no-overshoot"),
+                    ("fig4-21", "theta2", "MVC"),
+                ],
+            ),
         },
         Figure {
             id: "best-fig4-14",
@@ -573,14 +564,13 @@ pub fn figures() -> Vec<Figure> {
                       no_overshoot_n2=15` (both laws then run as the `gpc` kind).",
             runs: &["best-fig4-14"],
             eval: |c| eval_4_14(c, "best-fig4-14"),
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "fig4-14 with link 1 lambda_c = 2000 and the no-overshoot constraint",
-                    &[("best-fig4-14", "theta1", "theta1"), ("best-fig4-14", "theta2", "theta2")],
-                )
-            },
+            plot: compare_plot!(
+                "fig4-14 with link 1 lambda_c = 2000 and the no-overshoot constraint",
+                &[
+                    ("best-fig4-14", "theta1", "theta1"),
+                    ("best-fig4-14", "theta2", "theta2"),
+                ],
+            ),
         },
         Figure {
             id: "best-noise",
@@ -633,14 +623,13 @@ pub fn figures() -> Vec<Figure> {
                       (best); seed 1.",
             runs: &["noise-thesis", "noise-t-pred", "noise-t-est", "best-noise", "noise-none"],
             eval: eval_noise,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "fig4-2 with 0.01 deg angle noise: thesis tuning vs T-filter + filtered estimation, lambda_f = 1 from 1 s",
-                    &[("noise-thesis", "theta2", "thesis tuning"), ("best-noise", "theta2", "best")],
-                )
-            },
+            plot: compare_plot!(
+                "fig4-2 with 0.01 deg angle noise: thesis tuning vs T-filter + filtered estimation, lambda_f = 1 from 1 s",
+                &[
+                    ("noise-thesis", "theta2", "thesis tuning"),
+                    ("best-noise", "theta2", "best"),
+                ],
+            ),
         },
     ]
 }

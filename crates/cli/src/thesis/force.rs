@@ -217,17 +217,13 @@ pub fn force_figures() -> Vec<Figure> {
                       is the same run against a one-sided wall (`--set contact=1`).",
             runs: &["fig5-2", "fig5-2-onesided"],
             eval: eval_force_step,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 5-2: SISO GPC force",
-                    &[
-                        ("fig5-2", "fx", "GPC fx"),
-                        ("fig5-2-onesided", "fx", "one-sided wall"),
-                    ],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 5-2: SISO GPC force",
+                &[
+                    ("fig5-2", "fx", "GPC fx"),
+                    ("fig5-2-onesided", "fx", "one-sided wall"),
+                ],
+            ),
         },
         Figure {
             id: "fig5-15",
@@ -239,14 +235,10 @@ pub fn force_figures() -> Vec<Figure> {
                       d_ex 80 → 20 N s/m at 8.5 s.",
             runs: &["fig5-15"],
             eval: eval_env,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 5-15: environment changes",
-                    &[("fig5-15", "fx", "GPC fx")],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 5-15: environment changes",
+                &[("fig5-15", "fx", "GPC fx")]
+            ),
         },
         Figure {
             id: "fig5-31",
@@ -273,14 +265,10 @@ pub fn force_figures() -> Vec<Figure> {
                       (λr = 0.01, λf = 0.99, (5-9a) start).",
             runs: &["fig5-17", "fig5-2"],
             eval: eval_mvc_step,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 5-17: MVC vs GPC force steps",
-                    &[("fig5-17", "fx", "MVC"), ("fig5-2", "fx", "GPC")],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 5-17: MVC vs GPC force steps",
+                &[("fig5-17", "fx", "MVC"), ("fig5-2", "fx", "GPC"),],
+            ),
         },
         Figure {
             id: "fig5-18",
@@ -296,17 +284,13 @@ pub fn force_figures() -> Vec<Figure> {
                       with GPC at the same set-points (`fig5-4-scale-2.5`).",
             runs: &["fig5-18", "fig5-17", "fig5-4-scale-2.5"],
             eval: eval_mvc_large,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 5-18: MVC force steps x 2.5 (GPC at x 2.5 for comparison)",
-                    &[
-                        ("fig5-18", "fx", "MVC x 2.5"),
-                        ("fig5-4-scale-2.5", "fx", "GPC x 2.5"),
-                    ],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 5-18: MVC force steps x 2.5 (GPC at x 2.5 for comparison)",
+                &[
+                    ("fig5-18", "fx", "MVC x 2.5"),
+                    ("fig5-4-scale-2.5", "fx", "GPC x 2.5"),
+                ],
+            ),
         },
         Figure {
             id: "fig5-23",
@@ -317,14 +301,10 @@ pub fn force_figures() -> Vec<Figure> {
             setting: "`fig5-15.rhai` (GPC) and `fig5-23.rhai` (MVC (5-8), (5-9)).",
             runs: &["fig5-15", "fig5-23"],
             eval: eval_fig5_23,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Figs. 5-15 / 5-23: environment changes, GPC vs MVC",
-                    &[("fig5-15", "fx", "GPC"), ("fig5-23", "fx", "MVC")],
-                )
-            },
+            plot: compare_plot!(
+                "Figs. 5-15 / 5-23: environment changes, GPC vs MVC",
+                &[("fig5-15", "fx", "GPC"), ("fig5-23", "fx", "MVC"),],
+            ),
         },
         Figure {
             id: "best-fig5-23",
@@ -361,18 +341,14 @@ pub fn force_figures() -> Vec<Figure> {
                 "fig5-15",
             ],
             eval: eval_best_env_vs,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 5-23 beyond the thesis: GPC rejecting |e| > 50 N vs MVC",
-                    &[
-                        ("best-fig5-15", "fx", "GPC, |e| > 50 N rejected"),
-                        ("fig5-15", "fx", "GPC"),
-                        ("fig5-23", "fx", "MVC"),
-                    ],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 5-23 beyond the thesis: GPC rejecting |e| > 50 N vs MVC",
+                &[
+                    ("best-fig5-15", "fx", "GPC, |e| > 50 N rejected"),
+                    ("fig5-15", "fx", "GPC"),
+                    ("fig5-23", "fx", "MVC"),
+                ],
+            ),
         },
         Figure {
             id: "fig5-11",
@@ -386,14 +362,10 @@ pub fn force_figures() -> Vec<Figure> {
                       error over [4, 7) s.",
             runs: &["fig5-11", "fig5-19"],
             eval: eval_force_ramp,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Figs. 5-11 / 5-19: force ramp, GPC vs MVC",
-                    &[("fig5-11", "fx", "GPC"), ("fig5-19", "fx", "MVC")],
-                )
-            },
+            plot: compare_plot!(
+                "Figs. 5-11 / 5-19: force ramp, GPC vs MVC",
+                &[("fig5-11", "fx", "GPC"), ("fig5-19", "fx", "MVC"),],
+            ),
         },
         Figure {
             id: "fig5-13",
@@ -405,14 +377,10 @@ pub fn force_figures() -> Vec<Figure> {
                       150 − 50 cos(2π (t − 3)/4) N from 3 s to 11 s; measured over [5, 11) s.",
             runs: &["fig5-13", "fig5-21"],
             eval: eval_force_cosine,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Figs. 5-13 / 5-21: force cosine, GPC vs MVC",
-                    &[("fig5-13", "fx", "GPC"), ("fig5-21", "fx", "MVC")],
-                )
-            },
+            plot: compare_plot!(
+                "Figs. 5-13 / 5-21: force cosine, GPC vs MVC",
+                &[("fig5-13", "fx", "GPC"), ("fig5-21", "fx", "MVC"),],
+            ),
         },
         Figure {
             id: "fig5-25",

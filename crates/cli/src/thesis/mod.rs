@@ -6,6 +6,14 @@
 //! force); commands are spool displacements in metres, except on the chapter-6 test rig
 //! (`rig.rs`: metres and newtons, commands in volts). Criteria are stated in those units.
 
+/// A figure's `plot`: the loops `(run id, signal, label)` compared on one set of panels
+/// with [`plot_compare`] under `title`. (Defined before the figure modules so they see it.)
+macro_rules! compare_plot {
+    ($title:expr, $curves:expr $(,)?) => {
+        |c, p, _| $crate::thesis::plot_compare(c, p, $title, $curves)
+    };
+}
+
 mod figs;
 mod force;
 mod rig;

@@ -4,7 +4,7 @@
 //! words, the criteria and the measurements. Loops log metres (`x`) and newtons (`f`);
 //! commands are volts.
 
-use super::{plot_compare, sig, Ctx, Eval, Figure, RunDef, Verdict};
+use super::{sig, Ctx, Eval, Figure, RunDef, Verdict};
 
 /// The position steps the claims are checked on (after the learning step).
 const X_STEPS: [&str; 4] = ["step 3 s", "step 6 s", "step 9 s", "step 12 s"];
@@ -183,18 +183,14 @@ pub fn rig_figures() -> Vec<Figure> {
                       (`fig6-6-nobounds`) and without the gate (`fig6-6-nogate`).",
             runs: &["fig6-6", "fig6-6-fixed", "fig6-6-nobounds", "fig6-6-nogate"],
             eval: eval_gpc_position,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 6-6: rig, GPC piston steps",
-                    &[
-                        ("fig6-6", "x", "GPC (6-13)"),
-                        ("fig6-6-fixed", "x", "model fixed at the start"),
-                        ("fig6-6-nobounds", "x", "no D/U bounds"),
-                    ],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 6-6: rig, GPC piston steps",
+                &[
+                    ("fig6-6", "x", "GPC (6-13)"),
+                    ("fig6-6-fixed", "x", "model fixed at the start"),
+                    ("fig6-6-nobounds", "x", "no D/U bounds"),
+                ],
+            ),
         },
         Figure {
             id: "best-fig6-6",
@@ -217,17 +213,13 @@ pub fn rig_figures() -> Vec<Figure> {
                       linearized start 1.33 % / 0.093 mm, our off-line start 121 % / 5.4 mm.",
             runs: &["best-fig6-6", "best-fig6-6-n2-30", "best-fig6-6-linear", "fig6-6"],
             eval: eval_best_gpc_position,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 6-6 with an inverse dead-band (hydrac)",
-                    &[
-                        ("best-fig6-6", "x", "GPC (6-13) + inverse dead-band"),
-                        ("fig6-6", "x", "GPC (6-13), thesis settings"),
-                    ],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 6-6 with an inverse dead-band (hydrac)",
+                &[
+                    ("best-fig6-6", "x", "GPC (6-13) + inverse dead-band"),
+                    ("fig6-6", "x", "GPC (6-13), thesis settings"),
+                ],
+            ),
         },
         Figure {
             id: "fig6-18",
@@ -242,18 +234,14 @@ pub fn rig_figures() -> Vec<Figure> {
                       (`--set dead_band_v=0`).",
             runs: &["fig6-18", "fig6-18-nodb", "fig6-6"],
             eval: eval_mvc_position,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 6-18: rig, MVC vs GPC piston steps",
-                    &[
-                        ("fig6-18", "x", "MVC (6-15)"),
-                        ("fig6-18-nodb", "x", "MVC, no dead-band"),
-                        ("fig6-6", "x", "GPC (6-13)"),
-                    ],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 6-18: rig, MVC vs GPC piston steps",
+                &[
+                    ("fig6-18", "x", "MVC (6-15)"),
+                    ("fig6-18-nodb", "x", "MVC, no dead-band"),
+                    ("fig6-6", "x", "GPC (6-13)"),
+                ],
+            ),
         },
         Figure {
             id: "fig6-27",
@@ -268,17 +256,13 @@ pub fn rig_figures() -> Vec<Figure> {
                       `fig6-27-nobounds` drops the D/U bounds.",
             runs: &["fig6-27", "fig6-27-nobounds"],
             eval: |c| eval_gpc_force(c, "fig6-27", Some("fig6-27-nobounds")),
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 6-27: rig, GPC force steps, 3404 N/m",
-                    &[
-                        ("fig6-27", "f", "GPC (6-25)"),
-                        ("fig6-27-nobounds", "f", "no D/U bounds"),
-                    ],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 6-27: rig, GPC force steps, 3404 N/m",
+                &[
+                    ("fig6-27", "f", "GPC (6-25)"),
+                    ("fig6-27-nobounds", "f", "no D/U bounds"),
+                ],
+            ),
         },
         Figure {
             id: "fig6-36",
@@ -289,14 +273,12 @@ pub fn rig_figures() -> Vec<Figure> {
             setting: "`fig6-27.rhai --set k_env=6940` (preload and set-points as Fig. 6-27).",
             runs: &["fig6-36"],
             eval: |c| eval_gpc_force(c, "fig6-36", None),
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 6-36: rig, GPC force steps, 6940 N/m",
-                    &[("fig6-36", "f", "GPC (6-25), 6940 N/m")],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 6-36: rig, GPC force steps, 6940 N/m",
+                &[
+                    ("fig6-36", "f", "GPC (6-25), 6940 N/m"),
+                ],
+            ),
         },
         Figure {
             id: "best-fig6-27",
@@ -319,17 +301,13 @@ pub fn rig_figures() -> Vec<Figure> {
                 "fig6-27",
             ],
             eval: |c| eval_best_force(c, "best-fig6-27", &BEST_F_NEIGHBOURS),
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 6-27 with an inverse dead-band (hydrac)",
-                    &[
-                        ("best-fig6-27", "f", "GPC (6-25) + inverse dead-band"),
-                        ("fig6-27", "f", "GPC (6-25), thesis settings"),
-                    ],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 6-27 with an inverse dead-band (hydrac)",
+                &[
+                    ("best-fig6-27", "f", "GPC (6-25) + inverse dead-band"),
+                    ("fig6-27", "f", "GPC (6-25), thesis settings"),
+                ],
+            ),
         },
         Figure {
             id: "best-fig6-36",
@@ -341,17 +319,13 @@ pub fn rig_figures() -> Vec<Figure> {
                       start=linear --set k_env=6940`.",
             runs: &["best-fig6-36", "fig6-36"],
             eval: |c| eval_best_force(c, "best-fig6-36", &[]),
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 6-36 with an inverse dead-band (hydrac)",
-                    &[
-                        ("best-fig6-36", "f", "GPC (6-25) + inverse dead-band"),
-                        ("fig6-36", "f", "GPC (6-25), thesis settings"),
-                    ],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 6-36 with an inverse dead-band (hydrac)",
+                &[
+                    ("best-fig6-36", "f", "GPC (6-25) + inverse dead-band"),
+                    ("fig6-36", "f", "GPC (6-25), thesis settings"),
+                ],
+            ),
         },
         Figure {
             id: "fig6-40",
@@ -366,18 +340,14 @@ pub fn rig_figures() -> Vec<Figure> {
                       add 10 N steps to 70, 80 and 70 N at 17, 20 and 23 s.",
             runs: &["fig6-40", "fig6-40-nodb", "fig6-27", "fig6-40-tens", "fig6-44-tens"],
             eval: eval_mvc_force,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 6-40: rig, MVC vs GPC force steps, 3404 N/m",
-                    &[
-                        ("fig6-40", "f", "MVC"),
-                        ("fig6-40-nodb", "f", "MVC, no dead-band"),
-                        ("fig6-27", "f", "GPC"),
-                    ],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 6-40: rig, MVC vs GPC force steps, 3404 N/m",
+                &[
+                    ("fig6-40", "f", "MVC"),
+                    ("fig6-40-nodb", "f", "MVC, no dead-band"),
+                    ("fig6-27", "f", "GPC"),
+                ],
+            ),
         },
         Figure {
             id: "fig6-44",
@@ -388,14 +358,13 @@ pub fn rig_figures() -> Vec<Figure> {
             setting: "`fig6-40.rhai --set k_env=6940`.",
             runs: &["fig6-44", "fig6-36"],
             eval: eval_mvc_stiff,
-            plot: |c, p, _| {
-                plot_compare(
-                    c,
-                    p,
-                    "Fig. 6-44: rig, MVC vs GPC force steps, 6940 N/m",
-                    &[("fig6-44", "f", "MVC"), ("fig6-36", "f", "GPC")],
-                )
-            },
+            plot: compare_plot!(
+                "Fig. 6-44: rig, MVC vs GPC force steps, 6940 N/m",
+                &[
+                    ("fig6-44", "f", "MVC"),
+                    ("fig6-36", "f", "GPC"),
+                ],
+            ),
         },
     ]
 }
