@@ -43,12 +43,7 @@ macro_rules! dither_4_2 {
 
 /// The runs of the report.
 pub fn runs() -> Vec<RunDef> {
-    let r = |id, script, sets, quick_s| RunDef {
-        id,
-        script,
-        sets,
-        quick_s,
-    };
+    let r = RunDef::new;
     // A fig4-2.rhai run with its quick length (best-fig4-2's robustness runs).
     let f42 = |id, sets| r(id, "fig4-2.rhai", sets, 4.0);
     vec![

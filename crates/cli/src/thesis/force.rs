@@ -49,12 +49,7 @@ const fn cap_point(
 
 /// The force runs of the report.
 pub fn force_runs() -> Vec<RunDef> {
-    let r = |id, script, sets, quick_s| RunDef {
-        id,
-        script,
-        sets,
-        quick_s,
-    };
+    let r = RunDef::new;
     let mut runs = vec![
         r("fig5-2", "fig5-2.rhai", &[], 8.0),
         r("fig5-2-onesided", "fig5-2.rhai", &[("contact", "1.0")], 8.0),

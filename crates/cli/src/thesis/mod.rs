@@ -55,6 +55,23 @@ pub struct RunDef {
     pub quick_s: f64,
 }
 
+impl RunDef {
+    /// A run of `script` with the `--set` overrides `sets`, `quick_s` long in `--quick`.
+    pub const fn new(
+        id: &'static str,
+        script: &'static str,
+        sets: &'static [(&'static str, &'static str)],
+        quick_s: f64,
+    ) -> RunDef {
+        RunDef {
+            id,
+            script,
+            sets,
+            quick_s,
+        }
+    }
+}
+
 /// A finished run: its outcome (all series) and its summary.json.
 pub struct RunResult {
     /// Everything the runner returned.

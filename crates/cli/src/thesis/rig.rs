@@ -60,12 +60,7 @@ const BEST_F_NEIGHBOURS: [(&str, &str, &str); 4] = [
 
 /// The rig runs of the report.
 pub fn rig_runs() -> Vec<RunDef> {
-    let r = |id, script, sets, quick_s| RunDef {
-        id,
-        script,
-        sets,
-        quick_s,
-    };
+    let r = RunDef::new;
     vec![
         r("fig6-6", "fig6-6.rhai", &[], 15.0),
         r("fig6-6-fixed", "fig6-6.rhai", &[("adapt", "false")], 15.0),
