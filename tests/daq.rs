@@ -51,6 +51,14 @@ impl Drop for Server {
     }
 }
 
+/// The lenient map in `dir` and an emulator serving it on the link `dir/daq`.
+fn serve_lenient(dir: &Path) -> (PathBuf, PathBuf, Server) {
+    let map = lenient_map(dir);
+    let link = dir.join("daq");
+    let server = serve(&map, &link);
+    (map, link, server)
+}
+
 fn serve(map: &Path, link: &Path) -> Server {
     let mut child = hydrac()
         .args(["rig", "serve", "--map"])
@@ -156,9 +164,7 @@ fn x_series(log: &Path) -> (Vec<f64>, f64) {
 #[test]
 fn rig_gpc_step_runs_over_the_emulated_daq() {
     let dir = tempfile::tempdir().unwrap();
-    let map = lenient_map(dir.path());
-    let link = dir.path().join("daq");
-    let server = serve(&map, &link);
+    let (map, link, server) = serve_lenient(dir.path());
 
     let out = dir.path().join("out");
     let o = daq_run(&link, &map, &out, &[]).output().unwrap();
@@ -210,9 +216,7 @@ fn rig_gpc_step_runs_over_the_emulated_daq() {
 #[test]
 fn killing_the_emulator_mid_run_is_a_timeout_fault_with_the_valve_nulled() {
     let dir = tempfile::tempdir().unwrap();
-    let map = lenient_map(dir.path());
-    let link = dir.path().join("daq");
-    let mut server = serve(&map, &link);
+    let (map, link, mut server) = serve_lenient(dir.path());
 
     let out = dir.path().join("out");
     let run = spawn_long_daq_run(&link, &map, &out);
@@ -256,9 +260,7 @@ fn killing_the_emulator_mid_run_is_a_timeout_fault_with_the_valve_nulled() {
 fn a_frozen_emulator_is_a_timeout_fault_with_nothing_arrived() {
     // A DAQ that stops answering with its line intact (SIGSTOP) is a genuine timeout.
     let dir = tempfile::tempdir().unwrap();
-    let map = lenient_map(dir.path());
-    let link = dir.path().join("daq");
-    let server = serve(&map, &link);
+    let (map, link, server) = serve_lenient(dir.path());
     let out = dir.path().join("out");
     let run = spawn_long_daq_run(&link, &map, &out);
     wait_for_line(&server, "first request answered");
