@@ -12,6 +12,9 @@
 //! - [`read`]: streaming signal readers ([`read::SignalReader`]) for MCAP files with JSON
 //!   messages and CSV files with a header row and a time column. Memory does not grow with
 //!   the log's length.
+//! - [`replay`]: [`replay::ReplayPlant`], a recorded log (MCAP or CSV) standing in for
+//!   the plant, so a scenario's controllers run on logged measurements (`hydrac run
+//!   --replay`), with the logged commands compared to the replayed ones.
 //! - [`record`]: [`record::McapRecorder`], which writes JSON messages with JSON-schema
 //!   schemas to an MCAP file, one channel per topic, flushing chunks periodically so that a
 //!   crash leaves a readable prefix.
@@ -25,5 +28,6 @@ pub mod daq;
 mod error;
 pub mod read;
 pub mod record;
+pub mod replay;
 
 pub use error::{Error, Location, Result};

@@ -3,6 +3,9 @@
 //! the per-sample time breakdown). With `--daq PORT --map FILE` a `rig*` scenario runs on
 //! the real rig through its serial DAQ (`hydrac_io::daq`), in real time, with the same
 //! loops and log topics; `summary.json` then has a `daq` entry (samples, missed deadlines).
+//! With `--replay LOG` the scenario's controllers run on a recorded log's measurements
+//! instead of the plant (`hydrac_io::replay`), open loop; `summary.json` then has a
+//! `replay` entry (samples, and per input the largest difference from the logged command).
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -55,6 +58,12 @@ pub struct Args {
     /// The DAQ's register map (TOML, see scripts/daq/rig-map.toml). Needs --daq.
     #[arg(long, value_name = "FILE", requires = "daq")]
     pub map: Option<PathBuf>,
+    /// Run the scenario's controllers on a recorded log's measurements (MCAP `/plant`, or a
+    /// CSV with columns named as the plant's signals) instead of the plant, open loop, and
+    /// compare their commands with the logged ones (`/actuator`, or CSV columns named as the
+    /// inputs). The log must be sampled at the scenario's sample_time.
+    #[arg(long, value_name = "LOG", conflicts_with = "daq")]
+    pub replay: Option<PathBuf>,
 }
 
 /// `--log-compression` values.
@@ -434,6 +443,130 @@ fn attach_daq(
     Ok((port.to_string(), map_path.to_path_buf(), stats))
 }
 
+/// What `--replay` reports after the run.
+struct ReplayInfo {
+    plan: hydrac_io::replay::ReplayPlan,
+    inputs: Vec<&'static str>,
+    stats: std::sync::Arc<hydrac_io::replay::ReplayStats>,
+    removed_events: Vec<String>,
+    shortened_from_s: Option<f64>,
+}
+
+/// Replaces the scenario's plant by the log at `log` (module doc of `hydrac_io::replay`):
+/// checks that the log has every signal a loop or a signal trigger reads, removes
+/// plant-parameter actions from the events (the recorded plant already went through
+/// them), and ends the run with the log if it is shorter than the script.
+fn attach_replay(sc: &mut crate::scenario::Scenario, log: &Path) -> anyhow::Result<ReplayInfo> {
+    use hydrac_io::replay::{PlantShape, ReplayPlan, ReplayPlant};
+    let shape = PlantShape::of(sc.plant.as_ref());
+    let plan =
+        ReplayPlan::scan(log, &shape, sc.dt_s).map_err(|e| anyhow::anyhow!("--replay: {e}"))?;
+    let present: Vec<&str> = shape
+        .signals
+        .iter()
+        .zip(&plan.has_signal)
+        .filter_map(|(s, &h)| h.then_some(*s))
+        .collect();
+    let missing = |i: usize| !plan.has_signal[i];
+    for l in &sc.loops {
+        for (name, &i) in l.signals.iter().zip(&l.signal_idx) {
+            if missing(i) {
+                anyhow::bail!(
+                    "--replay {}: the loop `{name}` reads the signal `{}`, which the log does not have; it has {} (record it in the run that made the log: record([...]) or the default, every signal)",
+                    log.display(),
+                    shape.signals[i],
+                    present.join(", ")
+                );
+            }
+        }
+    }
+    let mut removed_events = Vec::new();
+    for ev in &mut sc.events {
+        if let crate::scenario::Trigger::Signal { signal, .. } = &ev.trigger {
+            if missing(*signal) {
+                anyhow::bail!(
+                    "--replay {}: the event `{}` watches the signal `{}`, which the log does not have; it has {}",
+                    log.display(),
+                    ev.label,
+                    shape.signals[*signal],
+                    present.join(", ")
+                );
+            }
+        }
+        let before = ev.actions.len();
+        ev.actions
+            .retain(|a| !matches!(a, crate::scenario::Action::PlantParam { .. }));
+        if ev.actions.len() != before {
+            let at_s = match &ev.trigger {
+                crate::scenario::Trigger::At(t) => Some(*t),
+                _ => None,
+            };
+            removed_events.push((ev.label.clone(), at_s));
+        }
+    }
+    // An event left without actions did nothing: it is not reported as fired either.
+    sc.events.retain(|ev| !ev.actions.is_empty());
+    let n_script = (sc.duration_s / sc.dt_s + 1e-9).floor() as u64;
+    let mut shortened_from_s = None;
+    if plan.samples < n_script {
+        shortened_from_s = Some(sc.duration_s);
+        sc.duration_s = plan.samples as f64 * sc.dt_s;
+    }
+    // Only the changes the (possibly shortened) run would have reached are worth a word.
+    let removed_events: Vec<String> = removed_events
+        .into_iter()
+        .filter(|(_, at_s)| at_s.is_none_or(|t| t < sc.duration_s))
+        .map(|(label, _)| label)
+        .collect();
+    // Signals the log lacks measure as NaN: keep them out of /plant.
+    sc.record_signals.retain(|&i| plan.has_signal[i]);
+    let inputs = shape.inputs.clone();
+    let plant = ReplayPlant::open(plan.clone(), shape, sc.dt_s)
+        .map_err(|e| anyhow::anyhow!("--replay: {e}"))?;
+    let stats = plant.stats();
+    sc.plant = Box::new(plant);
+    Ok(ReplayInfo {
+        plan,
+        inputs,
+        stats,
+        removed_events,
+        shortened_from_s,
+    })
+}
+
+impl ReplayInfo {
+    fn json(&self, out: &Outcome) -> Value {
+        let inputs: serde_json::Map<String, Value> = self
+            .inputs
+            .iter()
+            .enumerate()
+            .map(|(i, name)| {
+                let v = if self.plan.has_command[i] {
+                    json!({"logged": true, "max_abs_diff": self.stats.max_abs_diff(i)})
+                } else {
+                    json!({"logged": false})
+                };
+                (name.to_string(), v)
+            })
+            .collect();
+        let first = self
+            .stats
+            .first_diff()
+            .map(|k| json!({"sample": k, "t_s": k as f64 * out.dt_s}));
+        json!({
+            "log": self.plan.path.display().to_string(),
+            "log_t0_s": self.plan.t0_s,
+            "log_samples": self.plan.samples,
+            "samples_compared": self.stats.samples.load(Ordering::Relaxed),
+            "stopped_early": self.plan.stopped_early,
+            "script_duration_s": self.shortened_from_s,
+            "plant_events_removed": self.removed_events,
+            "commands": inputs,
+            "first_difference": first,
+        })
+    }
+}
+
 /// Runs `hydrac run`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let overrides = parse_sets(&args.set)?;
@@ -458,6 +591,33 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let daq = match (&args.daq, &args.map) {
         (Some(port), Some(map)) => Some(attach_daq(&mut sc, port, map, args.quiet)?),
         _ => None,
+    };
+    let replay = match &args.replay {
+        Some(log) => {
+            let r = attach_replay(&mut sc, log)?;
+            if !args.quiet {
+                if let Some(why) = &r.plan.stopped_early {
+                    eprintln!(
+                        "warning: --replay: the log is replayed up to its sample {} only: {why}",
+                        r.plan.samples
+                    );
+                }
+                if let Some(d) = r.shortened_from_s {
+                    eprintln!(
+                        "note: --replay: the log holds {} s ({} samples), the script {d} s: the run ends with the log",
+                        sc.duration_s, r.plan.samples
+                    );
+                }
+                if !r.removed_events.is_empty() {
+                    eprintln!(
+                        "note: --replay: plant changes of the events {} are left out: the log's data went through them",
+                        r.removed_events.join(", ")
+                    );
+                }
+            }
+            Some(r)
+        }
+        None => None,
     };
     let info = RunInfo::of(&file, &sc);
 
@@ -501,12 +661,46 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             b.set_position(k);
         }
     };
-    let out = runner::run(sc, &mut rec, &cfg, &mut progress)?;
+    let mut out = runner::run(sc, &mut rec, &cfg, &mut progress)?;
     if let Some(b) = bar.take() {
         b.finish_and_clear();
     }
 
+    if let Some(r) = &replay {
+        // Signals the log does not have were NaN throughout: no plot, no summary for them.
+        let has: Vec<bool> = r.plan.has_signal.clone();
+        let mut i = 0;
+        out.plant_series.retain(|_| {
+            i += 1;
+            has[i - 1]
+        });
+    }
     let mut sum = summary(&info, &out);
+    if let Some(r) = &replay {
+        let j = r.json(&out);
+        if !args.quiet {
+            let diffs: Vec<String> = r
+                .inputs
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| r.plan.has_command[*i])
+                .map(|(i, n)| format!("{n} {:.3e}", r.stats.max_abs_diff(i)))
+                .collect();
+            println!(
+                "replayed {} ({} samples); largest difference from the logged commands: {}",
+                r.plan.path.display(),
+                j["samples_compared"],
+                if diffs.is_empty() {
+                    "no commands in the log".to_string()
+                } else {
+                    diffs.join(", ")
+                }
+            );
+        }
+        if let Some(o) = sum.as_object_mut() {
+            o.insert("replay".into(), j);
+        }
+    }
     if let Some((port, map, stats)) = &daq {
         let st = stats.as_ref();
         let daq_json = json!({

@@ -1,0 +1,288 @@
+//! End-to-end tests of `hydrac run --replay LOG`: a recorded log standing in for the plant.
+//!
+//! The reference is the run that made the log: replayed through the script that made it,
+//! the controllers see the same measurements and must write the same commands, bit for
+//! bit, on every sample (MCAP and CSV logs). A changed tuning must be seen to differ, from
+//! the sample where the logs say it does. Damaged, mis-sampled or incomplete logs are
+//! replayed up to the damage or refused with the reason.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use hydrac::runlog::read_json_messages;
+use serde_json::Value;
+
+fn hydrac() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hydrac"))
+}
+
+fn thesis_script(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scripts/thesis")
+        .join(name)
+}
+
+fn run(script: &Path, out: &Path, extra: &[&str]) -> Output {
+    hydrac()
+        .arg("run")
+        .arg(script)
+        .arg("--out")
+        .arg(out)
+        .args(["--quiet", "--no-plots"])
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn run_ok(script: &Path, out: &Path, extra: &[&str]) -> Value {
+    let o = run(script, out, extra);
+    assert!(
+        o.status.success(),
+        "hydrac run failed:\n{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let s = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    serde_json::from_str(&s).unwrap()
+}
+
+/// Per topic, the (log time, message) pairs of a log.
+fn by_topic(log: &Path) -> BTreeMap<String, Vec<(u64, Value)>> {
+    let mut m: BTreeMap<String, Vec<(u64, Value)>> = BTreeMap::new();
+    for msg in read_json_messages(log).unwrap() {
+        m.entry(msg.topic)
+            .or_default()
+            .push((msg.log_time_ns, msg.data));
+    }
+    m
+}
+
+fn u_of(v: &Value) -> Vec<f64> {
+    v["u"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn a_run_replayed_through_its_own_script_writes_the_logged_commands_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = thesis_script("fig4-9.rhai");
+    // 5 s: learning, the first steps and the payload change at 4 s.
+    let orig = dir.path().join("orig");
+    run_ok(&script, &orig, &["--set", "duration_s=5"]);
+    let rep = dir.path().join("rep");
+    let log = orig.join("run.mcap");
+    let sum = run_ok(
+        &script,
+        &rep,
+        &["--set", "duration_s=5", "--replay", log.to_str().unwrap()],
+    );
+    let r = &sum["replay"];
+    assert_eq!(r["log_samples"], 5000, "{r}");
+    assert_eq!(r["samples_compared"], 5000, "{r}");
+    assert_eq!(r["first_difference"], Value::Null, "{r}");
+    for input in ["u1", "u2"] {
+        assert_eq!(r["commands"][input]["logged"], true, "{r}");
+        assert_eq!(r["commands"][input]["max_abs_diff"], 0.0, "{r}");
+    }
+    assert_eq!(
+        r["plant_events_removed"],
+        serde_json::json!(["at 4 s: payload_kg = 40"]),
+        "{r}"
+    );
+    // The replay's own log, read back independently of the replay's counters.
+    let a = by_topic(&log);
+    let b = by_topic(&rep.join("run.mcap"));
+    for topic in ["/actuator", "/loop/theta2", "/plant", "/estimator/theta2"] {
+        assert_eq!(a[topic].len(), 5000, "{topic}");
+        assert_eq!(
+            a[topic], b[topic],
+            "{topic} differs between the run and its replay"
+        );
+    }
+}
+
+#[test]
+fn a_changed_tuning_on_replay_differs_from_the_sample_the_logs_say() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = thesis_script("fig4-9.rhai");
+    let orig = dir.path().join("orig");
+    run_ok(&script, &orig, &["--set", "duration_s=3"]);
+    let log = orig.join("run.mcap");
+    let rep = dir.path().join("rep");
+    let sum = run_ok(
+        &script,
+        &rep,
+        &[
+            "--set",
+            "duration_s=3",
+            "--set",
+            "lambda_c=2000",
+            "--replay",
+            log.to_str().unwrap(),
+        ],
+    );
+    let r = &sum["replay"];
+    let first = r["first_difference"]["sample"]
+        .as_u64()
+        .expect("a difference") as usize;
+    let a = by_topic(&log)["/actuator"].clone();
+    let b = by_topic(&rep.join("run.mcap"))["/actuator"].clone();
+    assert_eq!(a.len(), 3000);
+    assert_eq!(b.len(), 3000);
+    // Identical up to the reported sample, different there (link 2's command).
+    for k in 0..first {
+        assert_eq!(
+            u_of(&a[k].1),
+            u_of(&b[k].1),
+            "sample {k} before the first difference"
+        );
+    }
+    let (ua, ub) = (u_of(&a[first].1), u_of(&b[first].1));
+    assert_ne!(ua[1], ub[1], "sample {first}");
+    let max = (0..3000)
+        .map(|k| (u_of(&a[k].1)[1] - u_of(&b[k].1)[1]).abs())
+        .fold(0.0, f64::max);
+    assert_eq!(r["commands"]["u2"]["max_abs_diff"].as_f64().unwrap(), max);
+    assert!(max > 1e-4, "λc = 2000 must command differently: {max}");
+    // Link 1 is held at 0 in both.
+    assert_eq!(r["commands"]["u1"]["max_abs_diff"], 0.0);
+}
+
+#[test]
+fn a_csv_log_of_the_rig_replays_like_its_mcap() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = thesis_script("fig6-27.rhai");
+    let orig = dir.path().join("orig");
+    run_ok(&script, &orig, &["--set", "duration_s=6"]);
+    // The log as a CSV another acquisition system could write: t, the signals, u.
+    let topics = by_topic(&orig.join("run.mcap"));
+    let plant = &topics["/plant"];
+    let act = &topics["/actuator"];
+    let names = ["x", "v", "f", "p_s", "p_i", "p_o"];
+    let mut csv = format!("t,{},u\n", names.join(","));
+    for ((t, p), (ta, a)) in plant.iter().zip(act) {
+        assert_eq!(t, ta);
+        let vals: Vec<String> = names
+            .iter()
+            .map(|n| format!("{:?}", p[n].as_f64().unwrap()))
+            .collect();
+        csv += &format!(
+            "{:?},{},{:?}\n",
+            *t as f64 * 1e-9,
+            vals.join(","),
+            u_of(a)[0]
+        );
+    }
+    let csv_path = dir.path().join("rig.csv");
+    std::fs::write(&csv_path, csv).unwrap();
+    let rep = dir.path().join("rep");
+    let sum = run_ok(
+        &script,
+        &rep,
+        &[
+            "--set",
+            "duration_s=6",
+            "--replay",
+            csv_path.to_str().unwrap(),
+        ],
+    );
+    let r = &sum["replay"];
+    assert_eq!(r["log_samples"], 600, "{r}");
+    assert_eq!(r["commands"]["u"]["max_abs_diff"], 0.0, "{r}");
+    assert_eq!(r["first_difference"], Value::Null, "{r}");
+}
+
+#[test]
+fn a_truncated_log_is_replayed_up_to_the_damage() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = thesis_script("fig4-9.rhai");
+    let orig = dir.path().join("orig");
+    run_ok(&script, &orig, &["--set", "duration_s=4"]);
+    let bytes = std::fs::read(orig.join("run.mcap")).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let rep = dir.path().join("rep");
+    let sum = run_ok(
+        &script,
+        &rep,
+        &["--set", "duration_s=4", "--replay", cut.to_str().unwrap()],
+    );
+    let r = &sum["replay"];
+    let n = r["log_samples"].as_u64().unwrap();
+    assert!(n > 500 && n < 4000, "{r}");
+    assert!(
+        r["stopped_early"].as_str().unwrap().contains("truncated"),
+        "{r}"
+    );
+    assert_eq!(r["samples_compared"].as_u64().unwrap(), n, "{r}");
+    assert_eq!(r["script_duration_s"], 4.0, "{r}");
+    assert_eq!(r["commands"]["u2"]["max_abs_diff"], 0.0, "{r}");
+    // The replay's log is whole and ends with the cut log.
+    let b = by_topic(&rep.join("run.mcap"));
+    assert_eq!(b["/actuator"].len() as u64, n);
+}
+
+#[test]
+fn logs_that_cannot_stand_in_for_the_plant_are_refused_with_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = thesis_script("fig4-9.rhai");
+    // Sampled every other sample.
+    let src = std::fs::read_to_string(&script).unwrap();
+    let every2 = dir.path().join("every2.rhai");
+    std::fs::write(&every2, format!("{src}\nrecord_every(2);\n")).unwrap();
+    let o2 = dir.path().join("o2");
+    run_ok(&every2, &o2, &["--set", "duration_s=1"]);
+    let log2 = o2.join("run.mcap");
+    let out = run(
+        &script,
+        &dir.path().join("r2"),
+        &["--replay", log2.to_str().unwrap()],
+    );
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("sample 1 is at t = 0.002 s") && err.contains("every 0.001 s"),
+        "{err}"
+    );
+    // A log without the signal a loop reads.
+    let no_theta2 = dir.path().join("no_theta2.rhai");
+    std::fs::write(
+        &no_theta2,
+        src.replace(
+            r#"record(["theta1", "theta2", "omega2", "p_i2", "p_o2"]);"#,
+            r#"record(["theta1", "omega2"]);"#,
+        ),
+    )
+    .unwrap();
+    assert_ne!(std::fs::read_to_string(&no_theta2).unwrap(), src);
+    let o3 = dir.path().join("o3");
+    run_ok(&no_theta2, &o3, &["--set", "duration_s=1"]);
+    let log3 = o3.join("run.mcap");
+    let out = run(
+        &script,
+        &dir.path().join("r3"),
+        &["--replay", log3.to_str().unwrap()],
+    );
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("the loop `theta2` reads the signal `theta2`, which the log does not have; it has theta1, omega2"),
+        "{err}"
+    );
+    // Not a log.
+    let junk = dir.path().join("junk.mcap");
+    std::fs::write(&junk, "not a log").unwrap();
+    let out = run(
+        &script,
+        &dir.path().join("r4"),
+        &["--replay", junk.to_str().unwrap()],
+    );
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("junk.mcap"), "{err}");
+}
