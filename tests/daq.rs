@@ -1,7 +1,8 @@
-//! End-to-end tests of the serial DAQ path: `hydrac rig serve` emulates the rig's DAQ on a
-//! pseudo-terminal and `hydrac run --daq` closes the loop through it, over the real
-//! serial code (serialport, Modbus RTU, the register map). Also the refusals that need no
-//! port: bad maps, non-rig scenarios, plant changes in events.
+//! End-to-end tests of the DAQ path: `hydrac rig serve` emulates the rig's DAQ on a
+//! pseudo-terminal (or, with `--tcp`, as a Modbus TCP server) and `hydrac run --daq` closes
+//! the loop through it, over the real code (serialport and Modbus RTU, or a TCP socket and
+//! Modbus TCP; the register map). Also the refusals that need no port: bad maps, non-rig
+//! scenarios, plant changes in events.
 //!
 //! Runs are real time (2 s of scenario takes 2 s). The maps used here have generous
 //! timeouts and deadline limits so that a loaded CI machine passes; timing quality is a
@@ -55,16 +56,28 @@ impl Drop for Server {
 fn serve_lenient(dir: &Path) -> (PathBuf, PathBuf, Server) {
     let map = lenient_map(dir);
     let link = dir.join("daq");
-    let server = serve(&map, &link);
+    let server = serve(&map, Some(&link));
     (map, link, server)
 }
 
-fn serve(map: &Path, link: &Path) -> Server {
-    let mut child = hydrac()
-        .args(["rig", "serve", "--map"])
-        .arg(map)
-        .arg("--link")
-        .arg(link)
+/// The lenient map in `dir` and an emulator serving it over Modbus TCP on a port of the
+/// system's choice; the `--daq` argument (`tcp://127.0.0.1:PORT`) is the server's device.
+fn serve_lenient_tcp(dir: &Path) -> (PathBuf, PathBuf, Server) {
+    let map = lenient_map(dir);
+    let server = serve(&map, None);
+    let addr = PathBuf::from(&server.device);
+    (map, addr, server)
+}
+
+/// `hydrac rig serve` on a pseudo-terminal linked at `link`, or over TCP without one.
+fn serve(map: &Path, link: Option<&Path>) -> Server {
+    let mut cmd = hydrac();
+    cmd.args(["rig", "serve", "--map"]).arg(map);
+    match link {
+        Some(l) => cmd.arg("--link").arg(l),
+        None => cmd.args(["--tcp", "127.0.0.1:0"]),
+    };
+    let mut child = cmd
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -93,12 +106,21 @@ fn serve(map: &Path, link: &Path) -> Server {
         device,
         stderr,
     };
-    assert!(s.device.starts_with("/dev/"), "device: {:?}", s.device);
-    assert_eq!(
-        std::fs::read_link(link).unwrap(),
-        PathBuf::from(&s.device),
-        "the link points at the device"
-    );
+    match link {
+        Some(link) => {
+            assert!(s.device.starts_with("/dev/"), "device: {:?}", s.device);
+            assert_eq!(
+                std::fs::read_link(link).unwrap(),
+                PathBuf::from(&s.device),
+                "the link points at the device"
+            );
+        }
+        None => assert!(
+            s.device.starts_with("tcp://127.0.0.1:"),
+            "address: {:?}",
+            s.device
+        ),
+    }
     assert!(s.child.try_wait().unwrap().is_none(), "the server exited");
     s
 }
@@ -165,9 +187,28 @@ fn x_series(log: &Path) -> (Vec<f64>, f64) {
 fn rig_gpc_step_runs_over_the_emulated_daq() {
     let dir = tempfile::tempdir().unwrap();
     let (map, link, server) = serve_lenient(dir.path());
+    step_run_over(dir.path(), &map, &link);
+    let sum = summary(&dir.path().join("out"));
+    assert!(sum["daq"]["port"].as_str().unwrap().ends_with("daq"));
+    drop(server);
+}
 
-    let out = dir.path().join("out");
-    let o = daq_run(&link, &map, &out, &[]).output().unwrap();
+#[test]
+fn rig_gpc_step_runs_over_modbus_tcp() {
+    let dir = tempfile::tempdir().unwrap();
+    let (map, addr, server) = serve_lenient_tcp(dir.path());
+    step_run_over(dir.path(), &map, &addr);
+    let sum = summary(&dir.path().join("out"));
+    assert_eq!(sum["daq"]["port"].as_str().unwrap(), server.device);
+    wait_for_line(&server, "disconnected: closed by the client");
+    drop(server);
+}
+
+/// Runs [`SCRIPT`] through the DAQ at `link` into `dir/out` and checks the log and the step.
+fn step_run_over(dir: &Path, map: &Path, link: &Path) {
+    let map = map.to_path_buf();
+    let out = dir.join("out");
+    let o = daq_run(link, &map, &out, &[]).output().unwrap();
     assert!(
         o.status.success(),
         "hydrac run --daq failed:\n{}\n{}",
@@ -209,8 +250,34 @@ fn rig_gpc_step_runs_over_the_emulated_daq() {
     let sum = summary(&out);
     assert_eq!(sum["end"]["status"], "completed");
     assert_eq!(sum["daq"]["samples"], 200);
-    assert!(sum["daq"]["port"].as_str().unwrap().ends_with("daq"));
-    drop(server);
+}
+
+#[test]
+fn killing_the_tcp_emulator_mid_run_is_a_fault_with_the_valve_nulled() {
+    let dir = tempfile::tempdir().unwrap();
+    let (map, addr, mut server) = serve_lenient_tcp(dir.path());
+    let out = dir.path().join("out");
+    let run = spawn_long_daq_run(&addr, &map, &out);
+    wait_for_line(&server, "first request answered");
+    std::thread::sleep(Duration::from_millis(800));
+    server.child.kill().unwrap();
+    server.child.wait().unwrap();
+    let o = run.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    // The peer's end of the socket closes with the process: no timeout to wait out.
+    assert!(
+        err.contains("no answer from the DAQ") && err.contains("the DAQ closed the TCP connection"),
+        "{err}"
+    );
+    assert!(err.contains("complete up to the fault"), "{err}");
+    let sum = summary(&out);
+    assert_eq!(sum["end"]["status"], "fault");
+    assert!(sum["end"]["t_s"].as_f64().unwrap() < 59.0);
+    let msgs = read_json_messages(&out.join("run.mcap")).unwrap();
+    let last = msgs.iter().rev().find(|m| m.topic == "/actuator").unwrap();
+    assert_eq!(last.data["u"], serde_json::json!([0.0]));
+    assert!(msgs.iter().filter(|m| m.topic == "/loop/x").count() >= 2);
 }
 
 #[test]

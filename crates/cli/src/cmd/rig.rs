@@ -1,15 +1,17 @@
-//! `hydrac rig serve --map FILE [--link PATH] [--preset rig]`: emulates the chapter-6
-//! test station's DAQ on a pseudo-terminal. A simulated `rig*` preset sits behind the
+//! `hydrac rig serve --map FILE [--link PATH | --tcp HOST:PORT] [--preset rig]`: emulates
+//! the chapter-6 test station's DAQ on a pseudo-terminal (Modbus RTU) or, with `--tcp`, as
+//! a Modbus TCP server. A simulated `rig*` preset sits behind the
 //! register map as a Modbus RTU slave and is advanced in real time, one map `period_s` at a
 //! time with the last commanded valve voltage held (the DAQ's own conversion rate, whatever
-//! the master's sample time). `hydrac run SCRIPT --daq PATH --map FILE` then runs a rig
-//! scenario over the real serial path without hardware. Ctrl-C stops the emulator.
+//! the master's sample time). `hydrac run SCRIPT --daq PATH --map FILE` (or `--daq
+//! tcp://HOST:PORT`) then runs a rig scenario over the real serial (or TCP) path without
+//! hardware. Ctrl-C stops the emulator.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-use hydrac_io::daq::serve::{serve_pty, Emulator, ServeEvent};
+use hydrac_io::daq::serve::{serve_pty, serve_tcp, Emulator, ServeEvent};
 use hydrac_io::daq::RegisterMap;
 
 /// Arguments of `hydrac rig`.
@@ -37,6 +39,11 @@ pub struct ServeArgs {
     /// removed on exit).
     #[arg(long)]
     pub link: Option<PathBuf>,
+    /// Serve Modbus TCP on HOST:PORT (e.g. 127.0.0.1:5020; port 0 lets the system choose)
+    /// instead of a pseudo-terminal. The first line of stdout is then `tcp://HOST:PORT`,
+    /// the argument of `hydrac run --daq`.
+    #[arg(long, value_name = "HOST:PORT", conflicts_with = "link")]
+    pub tcp: Option<String>,
     /// The simulated rig: rig, rig_load, rig_spring or rig_spring_stiff.
     #[arg(long, default_value = "rig")]
     pub preset: String,
@@ -89,8 +96,32 @@ fn serve(a: ServeArgs) -> anyhow::Result<()> {
             );
         }
         ServeEvent::FirstRequest => eprintln!("hydrac rig serve: first request answered"),
+        ServeEvent::Listening { addr } => {
+            println!("tcp://{addr}");
+            eprintln!(
+                "hydrac rig serve: the `{}` rig behind {} (unit {}, period {} s), Modbus TCP on {addr}; Ctrl-C stops",
+                a.preset,
+                a.map.display(),
+                map.slave_id,
+                map.period_s
+            );
+        }
+        ServeEvent::Connected { peer } => eprintln!("hydrac rig serve: {peer} connected"),
+        ServeEvent::Disconnected { peer, why } => {
+            eprintln!("hydrac rig serve: {peer} disconnected: {why}")
+        }
     };
-    let stats = serve_pty(emu, a.link.as_deref(), &stop, &mut on_event)?;
+    let stats = match &a.tcp {
+        Some(addr) => {
+            let listener = std::net::TcpListener::bind(addr).map_err(|e| {
+                anyhow::anyhow!(
+                    "--tcp {addr}: cannot listen: {e} (expected HOST:PORT, e.g. 127.0.0.1:5020)"
+                )
+            })?;
+            serve_tcp(emu, listener, &stop, &mut on_event)?
+        }
+        None => serve_pty(emu, a.link.as_deref(), &stop, &mut on_event)?,
+    };
     eprintln!(
         "hydrac rig serve: stopped after {} periods ({:.3} s simulated), {} requests answered, {} exceptions, {} bytes dropped",
         stats.ticks,

@@ -1,7 +1,8 @@
 //! `hydrac run SCRIPT`: loads a Rhai scenario, runs it, and writes `DIR/run.mcap`,
 //! `DIR/summary.json` and PNG plots; prints a one-screen summary (and, with `--profile`,
 //! the per-sample time breakdown). With `--daq PORT --map FILE` a `rig*` scenario runs on
-//! the real rig through its serial DAQ (`hydrac_io::daq`), in real time, with the same
+//! the real rig through its DAQ (`hydrac_io::daq`; Modbus RTU on a serial port, or Modbus
+//! TCP with `--daq tcp://HOST:PORT`), in real time, with the same
 //! loops and log topics; `summary.json` then has a `daq` entry (samples, missed deadlines).
 //! With `--replay LOG` the scenario's controllers run on a recorded log's measurements
 //! instead of the plant (`hydrac_io::replay`), open loop; `summary.json` then has a
@@ -50,9 +51,10 @@ pub struct Args {
     /// Format and write the log on the control thread instead of a writer thread.
     #[arg(long)]
     pub log_inline: bool,
-    /// Run on the real rig through its serial DAQ at this port (e.g. /dev/ttyUSB0, or the
-    /// device `hydrac rig serve` prints) instead of the simulation; the script must choose a
-    /// `rig*` plant. Needs --map.
+    /// Run on the real rig through its DAQ at this port instead of the simulation: a serial
+    /// device (Modbus RTU, e.g. /dev/ttyUSB0, or the device `hydrac rig serve` prints) or
+    /// `tcp://HOST:PORT` (Modbus TCP, e.g. tcp://192.168.0.10:502); the script must choose
+    /// a `rig*` plant. Needs --map.
     #[arg(long, value_name = "PORT", requires = "map")]
     pub daq: Option<String>,
     /// The DAQ's register map (TOML, see scripts/daq/rig-map.toml). Needs --daq.
@@ -395,7 +397,7 @@ fn attach_daq(
     map_path: &Path,
     quiet: bool,
 ) -> anyhow::Result<(String, PathBuf, std::sync::Arc<hydrac_io::daq::DaqStats>)> {
-    use hydrac_io::daq::{DaqPlant, RegisterMap, SerialLink};
+    use hydrac_io::daq::{DaqPlant, RegisterMap, SerialLink, TcpLink};
     if !sc.plant_name.starts_with("rig")
         || sc.plant.signal_names() != hydrac_plant::rig::RIG_SIGNAL_NAMES
     {
@@ -435,11 +437,30 @@ fn attach_daq(
             }
         }
     }
-    let link = SerialLink::open(port, map.baud)?;
-    let plant =
-        DaqPlant::connect(map, link, sc.dt_s).map_err(|e| anyhow::anyhow!("--daq {port}: {e}"))?;
-    let stats = plant.stats();
-    sc.plant = Box::new(plant);
+    fn install<L: hydrac_io::daq::Link + 'static>(
+        sc: &mut crate::scenario::Scenario,
+        map: RegisterMap,
+        link: L,
+        port: &str,
+    ) -> anyhow::Result<std::sync::Arc<hydrac_io::daq::DaqStats>> {
+        let plant = DaqPlant::connect(map, link, sc.dt_s)
+            .map_err(|e| anyhow::anyhow!("--daq {port}: {e}"))?;
+        let stats = plant.stats();
+        sc.plant = Box::new(plant);
+        Ok(stats)
+    }
+    let stats = match port.strip_prefix("tcp://") {
+        // Modbus TCP: the same map; its slave_id is the unit id, its baud is not used.
+        Some(addr) => {
+            let timeout = std::time::Duration::from_millis(map.timeout_ms.max(1000));
+            let link = TcpLink::connect(addr, timeout)?;
+            install(sc, map, link, port)?
+        }
+        None => {
+            let link = SerialLink::open(port, map.baud)?;
+            install(sc, map, link, port)?
+        }
+    };
     Ok((port.to_string(), map_path.to_path_buf(), stats))
 }
 

@@ -7,8 +7,11 @@
 //! - [`link`]: the byte link ([`link::Link`], [`link::SerialLink`] over `serialport`)
 //!   and the master's exchange with its timeout ([`link::Master`]).
 //! - [`plant`]: [`plant::DaqPlant`], the rig behind the DAQ as a `hydrac_plant::Plant`.
+//! - [`tcp`]: Modbus TCP: the same exchanges in MBAP-framed ADUs ([`tcp::TcpLink`], a
+//!   [`link::Link`] that carries the master's RTU frames over a TCP connection).
 //! - [`serve`]: the DAQ emulator of `hydrac rig serve`: a simulated rig behind the
-//!   register map on a pseudo-terminal, so the whole serial path runs without hardware.
+//!   register map on a pseudo-terminal (RTU) or a TCP port (Modbus TCP), so the whole
+//!   path runs without hardware.
 //!
 //! **Invariant (null on fault):** every fault of the DAQ path writes the valve's null
 //! command before the error is returned, and a [`plant::DaqPlant`] writes it again when
@@ -19,10 +22,12 @@ pub mod map;
 pub mod modbus;
 pub mod plant;
 pub mod serve;
+pub mod tcp;
 
 pub use link::{Link, Master, SerialLink};
 pub use map::{MapError, RegisterMap};
 pub use plant::{DaqPlant, DaqStats};
+pub use tcp::TcpLink;
 
 /// Everything that can go wrong on the DAQ path.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

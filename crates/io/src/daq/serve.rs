@@ -217,6 +217,23 @@ pub enum ServeEvent {
     },
     /// The first request was answered.
     FirstRequest,
+    /// Modbus TCP: the emulator listens at `addr`.
+    Listening {
+        /// The bound address (with the port the system chose for port 0).
+        addr: std::net::SocketAddr,
+    },
+    /// Modbus TCP: a client connected.
+    Connected {
+        /// Its address.
+        peer: std::net::SocketAddr,
+    },
+    /// Modbus TCP: the client disconnected (`why`: closed, or a stream that is no Modbus).
+    Disconnected {
+        /// Its address.
+        peer: std::net::SocketAddr,
+        /// Why.
+        why: String,
+    },
 }
 
 fn pty_err(what: &str) -> impl Fn(nix::Error) -> DaqError + '_ {
@@ -278,6 +295,51 @@ impl Link for EmulatorLink {
     }
 }
 
+/// The emulator's real-time clock: period `k` of the map is simulated once the wall clock
+/// has passed `start + k·period`.
+struct Ticker {
+    period: Duration,
+    period_s: f64,
+    start: Instant,
+    n: u64,
+    max_catch_up: u64,
+}
+
+impl Ticker {
+    fn new(period_s: f64) -> Self {
+        Self {
+            period: Duration::from_secs_f64(period_s),
+            period_s,
+            start: Instant::now(),
+            n: 0,
+            max_catch_up: (1.0 / period_s).ceil() as u64,
+        }
+    }
+
+    /// Simulates the periods due by now, at most a second's worth. With `restart`, more
+    /// than a second behind (the process was stopped) restarts the clock instead, rather
+    /// than race through the backlog.
+    fn catch_up(&mut self, emu: &mut Emulator, restart: bool) -> Result<(), DaqError> {
+        let due = (self.start.elapsed().as_secs_f64() / self.period_s).floor() as u64;
+        if restart && due > self.n + self.max_catch_up {
+            self.start = Instant::now() - self.period.mul_f64(self.n as f64);
+            return Ok(());
+        }
+        while self.n < due.min(self.n + self.max_catch_up) {
+            emu.tick()?;
+            self.n += 1;
+        }
+        Ok(())
+    }
+
+    /// Milliseconds until the next period is due (at most 100, rounded up), for poll().
+    fn wait_ms(&self) -> u16 {
+        let next = self.start + self.period.mul_f64((self.n + 1) as f64);
+        let wait = next.saturating_duration_since(Instant::now());
+        wait.as_micros().div_ceil(1000).min(100) as u16
+    }
+}
+
 /// Serves `emu` on a new pseudo-terminal in real time until `stop` is set (module doc).
 /// With `link`, a symlink there points at the slave device (replaced if it exists, removed
 /// at the end).
@@ -312,31 +374,15 @@ pub fn serve_pty(
     let mut master = File::from(pty.master);
     events(ServeEvent::Ready { path });
 
-    let period = Duration::from_secs_f64(emu.map.period_s);
     let silence = Duration::from_millis(5);
-    let mut start = Instant::now();
-    let mut n: u64 = 0;
+    let mut clock = Ticker::new(emu.map.period_s);
     let mut buf: Vec<u8> = Vec::with_capacity(4096);
     let mut rx = [0u8; 1024];
     let mut last_rx = Instant::now();
     let mut first = true;
-    let max_catch_up = (1.0 / emu.map.period_s).ceil() as u64;
     while !stop.load(Ordering::Relaxed) {
-        // Periods due by now.
-        let due = (start.elapsed().as_secs_f64() / emu.map.period_s).floor() as u64;
-        if due > n + max_catch_up {
-            // More than a second behind (the process was stopped): restart the clock
-            // rather than race through the backlog.
-            start = Instant::now() - period.mul_f64(n as f64);
-        } else {
-            while n < due {
-                emu.tick()?;
-                n += 1;
-            }
-        }
-        let next = start + period.mul_f64((n + 1) as f64);
-        let wait = next.saturating_duration_since(Instant::now());
-        let wait_ms = (wait.as_micros().div_ceil(1000)).min(100) as u16;
+        clock.catch_up(&mut emu, true)?;
+        let wait_ms = clock.wait_ms();
         let mut fds = [nix::poll::PollFd::new(
             master.as_fd(),
             nix::poll::PollFlags::POLLIN,
@@ -369,11 +415,7 @@ pub fn serve_pty(
         last_rx = Instant::now();
         buf.extend_from_slice(&rx[..got]);
         // Answer from registers that are up to date.
-        let due = (start.elapsed().as_secs_f64() / emu.map.period_s).floor() as u64;
-        while n < due.min(n + max_catch_up) {
-            emu.tick()?;
-            n += 1;
-        }
+        clock.catch_up(&mut emu, false)?;
         loop {
             let (used, answer) = emu.handle(&buf);
             if used == 0 {
@@ -389,6 +431,135 @@ pub fn serve_pty(
                 }
             }
             buf.drain(..used);
+        }
+    }
+    Ok(emu.stats)
+}
+
+/// Serves `emu` as a Modbus TCP slave on `listener` in real time until `stop` is set:
+/// the same registers and periods as [`serve_pty`], one client at a time (another waits in
+/// the listener's backlog until the first disconnects), the rig running on between
+/// clients. A request is answered with the same transaction id; a request other than the
+/// three functions gets the exception "illegal function"; a stream whose header is no
+/// Modbus ADU cannot be re-synchronised, so that client is disconnected.
+pub fn serve_tcp(
+    mut emu: Emulator,
+    listener: std::net::TcpListener,
+    stop: &AtomicBool,
+    events: &mut dyn FnMut(ServeEvent),
+) -> Result<EmulatorStats, DaqError> {
+    use super::tcp::{adu_len, adu_to_rtu, rtu_to_adu, MAX_ADU};
+    let net =
+        |what: &'static str| move |e: std::io::Error| DaqError::Pty(format!("TCP {what}: {e}"));
+    let addr = listener.local_addr().map_err(net("local address"))?;
+    events(ServeEvent::Listening { addr });
+    let mut clock = Ticker::new(emu.map.period_s);
+    let mut client: Option<(std::net::TcpStream, std::net::SocketAddr)> = None;
+    let mut rx = [0u8; MAX_ADU];
+    let mut len = 0;
+    let mut rtu = [0u8; super::modbus::MAX_FRAME];
+    let mut tx = [0u8; MAX_ADU];
+    let mut exception: Vec<u8> = Vec::with_capacity(super::modbus::EXCEPTION_LEN);
+    let mut first = true;
+    while !stop.load(Ordering::Relaxed) {
+        clock.catch_up(&mut emu, true)?;
+        let wait_ms = clock.wait_ms();
+        let readable = {
+            let fd = match &client {
+                Some((c, _)) => c.as_fd(),
+                None => listener.as_fd(),
+            };
+            let mut fds = [nix::poll::PollFd::new(fd, nix::poll::PollFlags::POLLIN)];
+            match nix::poll::poll(&mut fds, nix::poll::PollTimeout::from(wait_ms)) {
+                Ok(_) => {}
+                Err(nix::errno::Errno::EINTR) => continue,
+                Err(e) => return Err(pty_err("poll")(e)),
+            }
+            fds[0].revents().is_some_and(|r| {
+                r.intersects(nix::poll::PollFlags::POLLIN | nix::poll::PollFlags::POLLHUP)
+            })
+        };
+        if !readable {
+            continue;
+        }
+        let Some((stream, peer)) = &mut client else {
+            let (s, peer) = listener.accept().map_err(net("accept"))?;
+            s.set_nodelay(true).map_err(net("set_nodelay"))?;
+            events(ServeEvent::Connected { peer });
+            client = Some((s, peer));
+            len = 0;
+            continue;
+        };
+        let peer = *peer;
+        let got = match stream.read(&mut rx[len..]) {
+            Ok(k) => k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => {
+                events(ServeEvent::Disconnected {
+                    peer,
+                    why: e.to_string(),
+                });
+                client = None;
+                continue;
+            }
+        };
+        if got == 0 {
+            events(ServeEvent::Disconnected {
+                peer,
+                why: "closed by the client".into(),
+            });
+            client = None;
+            continue;
+        }
+        len += got;
+        // Answer from registers that are up to date.
+        clock.catch_up(&mut emu, false)?;
+        let mut drop_client = None;
+        loop {
+            let total = match adu_len(&rx[..len]) {
+                Ok(Some(t)) if len >= t => t,
+                Ok(_) => break,
+                Err(e) => {
+                    emu.stats.dropped_bytes += len as u64;
+                    drop_client = Some(format!("not a Modbus TCP stream: {e}"));
+                    break;
+                }
+            };
+            let (tid, n) = match adu_to_rtu(&rx[..total], &mut rtu) {
+                Ok(v) => v,
+                Err(e) => {
+                    drop_client = Some(format!("not a Modbus TCP stream: {e}"));
+                    break;
+                }
+            };
+            let answer: Option<&[u8]> = if n == super::modbus::REQUEST_LEN {
+                emu.handle(&rtu[..n]).1
+            } else if rtu[0] == emu.map.slave_id {
+                // Only the three functions of this module have 8-byte frames.
+                exception.clear();
+                encode_exception(rtu[0], rtu[1], EX_ILLEGAL_FUNCTION, &mut exception);
+                emu.stats.exceptions += 1;
+                Some(&exception)
+            } else {
+                None
+            };
+            if let Some(a) = answer {
+                let m = rtu_to_adu(a, tid, &mut tx).map_err(|e| DaqError::Pty(e.to_string()))?;
+                if let Err(e) = stream.write_all(&tx[..m]) {
+                    drop_client = Some(e.to_string());
+                    break;
+                }
+                if first {
+                    first = false;
+                    events(ServeEvent::FirstRequest);
+                }
+            }
+            rx.copy_within(total..len, 0);
+            len -= total;
+        }
+        if let Some(why) = drop_client {
+            events(ServeEvent::Disconnected { peer, why });
+            client = None;
         }
     }
     Ok(emu.stats)
