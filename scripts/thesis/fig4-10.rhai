@@ -6,6 +6,11 @@
 // Set-points, start, link 1, estimation gate and windows as fig4-9.rhai (its header gives
 // the choices where the text is silent): identical 5 deg steps before (2 s), during (6 s)
 // and after (10 s) the soft period, constant set-point over [4, 5.9) and [8, 9.9).
+// `--set na=.. --set nb=..` (beyond the thesis; defaults 3 and 2, (4-4)) as fig4-9.rhai.
+// With the thesis tuning the soft step's IAE / the one before and its overshoot were
+// (3, 2) x10.75 / 41.2 %, (4, 3) x7.01 / 29.7 %, (5, 4) x5.80 / 17.9 %, (6, 5) x1.96 /
+// 26.6 %: no order alone makes it as good as before (the soft line's slow real pole, 8.2
+// rad/s, outlasts the 40-sample horizon).
 
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});
@@ -37,12 +42,20 @@ let tf = if t_filter != 0.0 { [t_filter] } else { [] };
 // dcap = 1000 the soft-line run ran away, errors of 60 deg), so the caps stay off.
 let p0 = param("p0", 1000.0);
 let dcap = param("dcap", 0.0);
-let model = #{na: 3, nb: 2, lambda_f: lambda_f, p0_diag: p0};
-if dcap > 0.0 { model.d_cap = [dcap, dcap, dcap, dcap, dcap, dcap, dcap]; }
+// Model order (4-4): na = 3, nb = 2 (the thesis); `--set na=.. --set nb=..` for the
+// model-order runs (see the header). The regressor holds na + (nb + 1) + 1 (h) entries.
+let na = param("na", 3);
+let nb = param("nb", 2);
+let model = #{na: na, nb: nb, lambda_f: lambda_f, p0_diag: p0};
+if dcap > 0.0 {
+    let caps = [];
+    for i in 0..(na + nb + 2) { caps.push(dcap); }
+    model.d_cap = caps;
+}
 // The law is SISO GPC (3-8), run as a one-channel `mimo_gpc`: (3-12) with one output and
 // one input is (3-8), and the control crate's tests show it equals the `gpc` kind step for
 // step (the scripts were written when `gpc` still held on a b0 sign flip, which stalled
-// the (4-8a) start; it no longer does). Model (4-4): na = 3, nb = 2, h.
+// the (4-8a) start; it no longer does). Model (4-4) by default: na = 3, nb = 2, h.
 // Estimation gate (ours, the thesis has none): the estimator is off for a sample whenever
 // the last command lay inside |u| < gate_band = 0.02 mm (0.4 % of the spool range). At rest
 // the data say nothing about the model, and λf alone lets the estimate drift there

@@ -25,6 +25,12 @@
 //   angle over N1..N2 may pass the set-point beyond its last change, within
 //   `no_overshoot_margin_deg` (room for sensor noise). The bound moves with the set-point
 //   (crates/control/src/gpc/qp.rs): Fig. 4-2's "no overshoot" made a constraint.
+// - `--set na=.. --set nb=..` (beyond the thesis; 3 and 2, the defaults, are (4-4)): the
+//   model's orders. The plant link 2 sees is fifth order with a lightly damped mode (57 rad/s
+//   ζ 0.11 unloaded, 26 rad/s ζ 0.06 with 40 kg), which (4-4) cannot hold. Measured with the
+//   thesis tuning (5 deg steps, IAE of the loaded step / the one before, its overshoot):
+//   (3, 2) x2.26 / 0.50 %, (4, 3) x1.62 / 4.79 %, (5, 4) x1.17 / 0.54 %, (6, 5) x1.35 /
+//   6.92 %; the report's fig4-9 runs them. hydrac's best-fig4-9/10 setting uses (6, 5).
 
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});
@@ -56,12 +62,20 @@ let tf = if t_filter != 0.0 { [t_filter] } else { [] };
 // dcap = 1000 the soft-line run ran away, errors of 60 deg), so the caps stay off.
 let p0 = param("p0", 1000.0);
 let dcap = param("dcap", 0.0);
-let model = #{na: 3, nb: 2, lambda_f: lambda_f, p0_diag: p0};
-if dcap > 0.0 { model.d_cap = [dcap, dcap, dcap, dcap, dcap, dcap, dcap]; }
+// Model order (4-4): na = 3, nb = 2 (the thesis); `--set na=.. --set nb=..` for the
+// model-order runs (see the header). The regressor holds na + (nb + 1) + 1 (h) entries.
+let na = param("na", 3);
+let nb = param("nb", 2);
+let model = #{na: na, nb: nb, lambda_f: lambda_f, p0_diag: p0};
+if dcap > 0.0 {
+    let caps = [];
+    for i in 0..(na + nb + 2) { caps.push(dcap); }
+    model.d_cap = caps;
+}
 // The law is SISO GPC (3-8), run as a one-channel `mimo_gpc`: (3-12) with one output and
 // one input is (3-8), and the control crate's tests show it equals the `gpc` kind step for
 // step (the scripts were written when `gpc` still held on a b0 sign flip, which stalled
-// the (4-8a) start; it no longer does). Model (4-4): na = 3, nb = 2, h.
+// the (4-8a) start; it no longer does). Model (4-4) by default: na = 3, nb = 2, h.
 // Estimation gate (ours, the thesis has none): the estimator is off for a sample whenever
 // the last command lay inside |u| < gate_band = 0.02 mm (0.4 % of the spool range). At rest
 // the data say nothing about the model, and λf alone lets the estimate drift there
