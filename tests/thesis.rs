@@ -133,22 +133,50 @@ fn key_claims_hold_in_a_shortened_run() {
         num(&v, "fig4-9", "slew_floor_changed") < 1.2 * num(&v, "fig4-9", "gpc_step_iae_before"),
         "{f9}"
     );
-    // hydrac's setting (N2 = 80, λc = 500, λr = 0.7, the no-overshoot constraint over 15
-    // samples) meets "as good as" on both changes with one setting: step IAE with the
-    // change ≤ 1.2x the one before (0.97 with 40 kg, 1.08 with the soft line measured),
-    // overshoot < 2 % (0 and 0.009 %).
+    // hydrac's setting (a sixth-order model na = 6, nb = 5, N2 = 150, λc = 500, λr = 1, the
+    // no-overshoot constraint over 30 samples) meets "as good as" on both changes with one
+    // setting: step IAE with the change ≤ 1.2x the one before (1.07 with 40 kg, 0.77 with
+    // the soft line measured), overshoot < 2 % (0 measured). It stays within the whole
+    // criterion on its robustness neighbours, Coulomb friction 25 N and 100 N instead of 50
+    // and 10° steps (worst ratio 1.14, 100 N with 40 kg), each against MVC with the same
+    // change.
     for (fig, changed) in [("best-fig4-9", "40 kg"), ("best-fig4-10", "soft line")] {
+        let f = &v["figures"][fig];
         assert!(
             num(&v, fig, "gpc_step_iae_changed") <= 1.2 * num(&v, fig, "gpc_step_iae_before"),
-            "{fig} ({changed}): {}",
-            v["figures"][fig]
+            "{fig} ({changed}): {f}"
         );
         assert!(
             num(&v, fig, "gpc_step_overshoot_changed") < 2.0,
-            "{fig} ({changed}): {}",
-            v["figures"][fig]
+            "{fig} ({changed}): {f}"
+        );
+        assert_eq!(f["verdict"], "reproduced", "{fig}: {f}");
+        for n in ["c25", "c100", "10deg"] {
+            assert!(
+                num(&v, fig, &format!("{n}_step_ratio")) <= 1.2,
+                "{fig} {n}: {f}"
+            );
+            assert!(
+                num(&v, fig, &format!("{n}_step_overshoot_changed")) < 2.0,
+                "{fig} {n}: {f}"
+            );
+            assert_eq!(num(&v, fig, &format!("{n}_meets")), 1.0, "{fig} {n}: {f}");
+        }
+        assert_eq!(num(&v, fig, "neighbours_failed"), 0.0, "{fig}: {f}");
+    }
+    // A model that can hold the plant's lightly damped mode does not by itself make the
+    // thesis tuning's soft-line step as good as before: with (na, nb) = (4, 3), (5, 4),
+    // (6, 5) it still overshoots past the 2 % bound (29.7, 17.9, 26.6 % measured). With
+    // 40 kg (5, 4) meets the step bounds (x1.17, 0.54 %).
+    for o in ["order_4_3", "order_5_4", "order_6_5"] {
+        assert!(
+            num(&v, "fig4-10", &format!("{o}_step_overshoot_changed")) > 2.0,
+            "{o}: {}",
+            v["figures"]["fig4-10"]
         );
     }
+    assert!(num(&v, "fig4-9", "order_5_4_step_ratio") <= 1.2);
+    assert!(num(&v, "fig4-9", "order_5_4_step_overshoot_changed") < 2.0);
     // Fig. 4-10 vs 4-21: MVC no longer faults (it held on a b0 sign change at rest, with a
     // constant command that could never correct b0), it runs through the soft period and
     // its IAE there is above GPC's (12.6 vs 3.4 deg·s measured).

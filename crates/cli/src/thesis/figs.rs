@@ -15,15 +15,40 @@ const ARX_4_7: [(&str, f64); 6] = [
     ("b2", 0.0029146),
 ];
 
-/// hydrac's setting of link 2 for the plant changes (best-fig4-9, best-fig4-10): N2 = 80,
-/// λc = 500, λr = 0.7 and the no-overshoot constraint over the first 15 predicted samples
-/// (the `gpc` kind with `y_no_overshoot`, margin 0).
-const BEST_CHANGE: &[(&str, &str)] = &[
-    ("n2", "80"),
-    ("lambda_c", "500.0"),
-    ("lambda_r", "0.7"),
-    ("no_overshoot", "1"),
-    ("no_overshoot_n2", "15"),
+/// hydrac's setting of link 2 for the plant changes (best-fig4-9, best-fig4-10) as a --set
+/// list, plus any further settings (a robustness neighbour's plant or steps): a sixth-order
+/// model (na = 6, nb = 5), N2 = 150, λc = 500, λr = 1 and the no-overshoot
+/// constraint over the first 30 predicted samples (the `gpc` kind with `y_no_overshoot`,
+/// margin 0).
+macro_rules! best_change {
+    ($(($k:literal, $v:literal)),*) => {
+        &[
+            ("na", "6"),
+            ("nb", "5"),
+            ("n2", "150"),
+            ("lambda_c", "500.0"),
+            ("lambda_r", "1.0"),
+            ("no_overshoot", "1"),
+            ("no_overshoot_n2", "30")
+            $(, ($k, $v))*
+        ]
+    };
+}
+
+/// The model orders (na, nb) beyond the thesis' (4-4) that fig4-9 and fig4-10 run with the
+/// thesis tuning: (run-id suffix, na, nb).
+const CHANGE_ORDERS: [(&str, &str, &str); 3] = [
+    ("order-4-3", "4", "3"),
+    ("order-5-4", "5", "4"),
+    ("order-6-5", "6", "5"),
+];
+
+/// best-fig4-9/10's robustness neighbours: (run-id suffix, what differs). Each runs the
+/// GPC setting and MVC with the same change.
+const CHANGE_NEIGHBOURS: [(&str, &str); 3] = [
+    ("c25", "Coulomb friction 25 N"),
+    ("c100", "Coulomb friction 100 N"),
+    ("10deg", "10° steps"),
 ];
 
 /// best-fig4-2's --set list: the thesis tuning (4-8b) as fig4-2.rhai gives it, plus a
@@ -53,6 +78,43 @@ pub fn runs() -> Vec<RunDef> {
         r("fig4-20", "fig4-20.rhai", &[], 8.0),
         r("fig4-10", "fig4-10.rhai", &[], 8.0),
         r("fig4-21", "fig4-21.rhai", &[], 8.0),
+        // The thesis tuning with higher model orders than (4-4) (CHANGE_ORDERS).
+        r(
+            "fig4-9-order-4-3",
+            "fig4-9.rhai",
+            &[("na", "4"), ("nb", "3")],
+            8.0,
+        ),
+        r(
+            "fig4-9-order-5-4",
+            "fig4-9.rhai",
+            &[("na", "5"), ("nb", "4")],
+            8.0,
+        ),
+        r(
+            "fig4-9-order-6-5",
+            "fig4-9.rhai",
+            &[("na", "6"), ("nb", "5")],
+            8.0,
+        ),
+        r(
+            "fig4-10-order-4-3",
+            "fig4-10.rhai",
+            &[("na", "4"), ("nb", "3")],
+            8.0,
+        ),
+        r(
+            "fig4-10-order-5-4",
+            "fig4-10.rhai",
+            &[("na", "5"), ("nb", "4")],
+            8.0,
+        ),
+        r(
+            "fig4-10-order-6-5",
+            "fig4-10.rhai",
+            &[("na", "6"), ("nb", "5")],
+            8.0,
+        ),
         r("fig4-9-slew", "fig4-9-slew.rhai", &[], 8.0),
         // The first version's 15° steps, on which the spool saturates.
         r("fig4-9-15deg", "fig4-9.rhai", &[("step_deg", "15.0")], 8.0),
@@ -130,8 +192,71 @@ pub fn runs() -> Vec<RunDef> {
             4.0,
         ),
         // The plant changes: one setting for both (BEST_CHANGE_SETTING gives the sweeps).
-        r("best-fig4-9", "fig4-9.rhai", BEST_CHANGE, 8.0),
-        r("best-fig4-10", "fig4-10.rhai", BEST_CHANGE, 8.0),
+        r("best-fig4-9", "fig4-9.rhai", best_change!(), 8.0),
+        r("best-fig4-10", "fig4-10.rhai", best_change!(), 8.0),
+        // Their robustness neighbours (CHANGE_NEIGHBOURS), GPC and MVC with the same change.
+        r(
+            "best-fig4-9-c25",
+            "fig4-9.rhai",
+            best_change!(("coulomb_n", "25.0")),
+            8.0,
+        ),
+        r(
+            "best-fig4-9-c100",
+            "fig4-9.rhai",
+            best_change!(("coulomb_n", "100.0")),
+            8.0,
+        ),
+        r(
+            "best-fig4-9-10deg",
+            "fig4-9.rhai",
+            best_change!(("step_deg", "10.0")),
+            8.0,
+        ),
+        r(
+            "best-fig4-10-c25",
+            "fig4-10.rhai",
+            best_change!(("coulomb_n", "25.0")),
+            8.0,
+        ),
+        r(
+            "best-fig4-10-c100",
+            "fig4-10.rhai",
+            best_change!(("coulomb_n", "100.0")),
+            8.0,
+        ),
+        r(
+            "best-fig4-10-10deg",
+            "fig4-10.rhai",
+            best_change!(("step_deg", "10.0")),
+            8.0,
+        ),
+        r("fig4-20-c25", "fig4-20.rhai", &[("coulomb_n", "25.0")], 8.0),
+        r(
+            "fig4-20-c100",
+            "fig4-20.rhai",
+            &[("coulomb_n", "100.0")],
+            8.0,
+        ),
+        r(
+            "fig4-20-10deg",
+            "fig4-20.rhai",
+            &[("step_deg", "10.0")],
+            8.0,
+        ),
+        r("fig4-21-c25", "fig4-21.rhai", &[("coulomb_n", "25.0")], 8.0),
+        r(
+            "fig4-21-c100",
+            "fig4-21.rhai",
+            &[("coulomb_n", "100.0")],
+            8.0,
+        ),
+        r(
+            "fig4-21-10deg",
+            "fig4-21.rhai",
+            &[("step_deg", "10.0")],
+            8.0,
+        ),
         // Both links: link 1's λc = 2000 and the no-overshoot constraint of BEST_CHANGE on
         // both loops (the same 15-sample constraint horizon).
         r(
@@ -232,16 +357,26 @@ pub fn figures() -> Vec<Figure> {
                     step response with the load is as good as without; MVC under the same \
                     change oscillates (Fig. 4-20).",
             setting: CHANGE_SETTING_4_9,
-            runs: &["fig4-9", "fig4-20", "fig4-9-slew", "fig4-9-15deg", "fig4-9-slew-15deg"],
+            runs: &[
+                "fig4-9",
+                "fig4-20",
+                "fig4-9-slew",
+                "fig4-9-15deg",
+                "fig4-9-slew-15deg",
+                "fig4-9-order-4-3",
+                "fig4-9-order-5-4",
+                "fig4-9-order-6-5",
+            ],
             eval: |c| {
-                eval_change(
+                let e = eval_change(
                     c,
                     "fig4-9",
                     "fig4-20",
                     "step loaded",
                     "40 kg",
                     Some(("fig4-9-15deg", "fig4-9-slew-15deg")),
-                )
+                );
+                change_orders(c, e, "fig4-9", "fig4-20", "step loaded", "40 kg")
             },
             plot: compare_plot!(
                 "Figs. 4-9 / 4-20: payload 0 -> 40 -> 0 kg at 4 s, 8 s",
@@ -258,8 +393,17 @@ pub fn figures() -> Vec<Figure> {
             claim: "GPC copes with the 20-fold softer and then 4000-fold stiffer lines as it \
                     does with the payload; MVC adapts less well (Fig. 4-21).",
             setting: CHANGE_SETTING_4_10,
-            runs: &["fig4-10", "fig4-21"],
-            eval: |c| eval_change(c, "fig4-10", "fig4-21", "step soft", "C2 = 4.4e-11", None),
+            runs: &[
+                "fig4-10",
+                "fig4-21",
+                "fig4-10-order-4-3",
+                "fig4-10-order-5-4",
+                "fig4-10-order-6-5",
+            ],
+            eval: |c| {
+                let e = eval_change(c, "fig4-10", "fig4-21", "step soft", "C2 = 4.4e-11", None);
+                change_orders(c, e, "fig4-10", "fig4-21", "step soft", "the soft line")
+            },
             plot: compare_plot!(
                 "Figs. 4-10 / 4-21: compliance changes at 4 s, 8 s",
                 &[
@@ -501,12 +645,27 @@ pub fn figures() -> Vec<Figure> {
             id: "best-fig4-9",
             title: "Beyond the thesis: the payload change with the no-overshoot constraint",
             short: "as fig4-9, hydrac's setting",
-            claim: "Not a thesis claim: Fig. 4-9's criteria with hydrac's setting: N2 = 80, \
-                    λc = 500, λr = 0.7 (Nu = 1) and the constraint that the predicted angle \
-                    does not pass the set-point (MVC as in Fig. 4-20).",
+            claim: "Not a thesis claim: Fig. 4-9's criteria with hydrac's setting: a \
+                    sixth-order model (na = 6, nb = 5), N2 = 150, λc = 500, λr = 1 (Nu = 1) \
+                    and the constraint that the predicted angle does not pass the set-point \
+                    (MVC as in Fig. 4-20), robust to the friction and step size (the \
+                    neighbour rows).",
             setting: BEST_CHANGE_SETTING,
-            runs: &["best-fig4-9", "fig4-20", "fig4-9-slew"],
-            eval: |c| eval_change(c, "best-fig4-9", "fig4-20", "step loaded", "40 kg", None),
+            runs: &[
+                "best-fig4-9",
+                "fig4-20",
+                "fig4-9-slew",
+                "best-fig4-9-c25",
+                "fig4-20-c25",
+                "best-fig4-9-c100",
+                "fig4-20-c100",
+                "best-fig4-9-10deg",
+                "fig4-20-10deg",
+            ],
+            eval: |c| {
+                let e = eval_change(c, "best-fig4-9", "fig4-20", "step loaded", "40 kg", None);
+                change_neighbours(c, e, "best-fig4-9", "fig4-20", "step loaded")
+            },
             plot: compare_plot!(
                 "payload change, GPC with the no-overshoot constraint vs MVC",
                 &[
@@ -520,11 +679,26 @@ pub fn figures() -> Vec<Figure> {
             title: "Beyond the thesis: the compliance changes with the no-overshoot constraint",
             short: "as fig4-10, hydrac's setting",
             claim: "Not a thesis claim: Fig. 4-10's criteria with hydrac's setting of \
-                    best-fig4-9 (the same for both changes): N2 = 80, λc = 500, λr = 0.7 \
-                    (Nu = 1) and the no-overshoot constraint (MVC as in Fig. 4-21).",
+                    best-fig4-9 (the same for both changes): a sixth-order model (na = 6, \
+                    nb = 5), N2 = 150, λc = 500, λr = 1 (Nu = 1) and the no-overshoot \
+                    constraint (MVC as in Fig. 4-21), robust to the friction and step size \
+                    (the neighbour rows).",
             setting: BEST_CHANGE_SETTING,
-            runs: &["best-fig4-10", "fig4-21"],
-            eval: |c| eval_change(c, "best-fig4-10", "fig4-21", "step soft", "C2 = 4.4e-11", None),
+            runs: &[
+                "best-fig4-10",
+                "fig4-21",
+                "best-fig4-10-c25",
+                "fig4-21-c25",
+                "best-fig4-10-c100",
+                "fig4-21-c100",
+                "best-fig4-10-10deg",
+                "fig4-21-10deg",
+            ],
+            eval: |c| {
+                let e =
+                    eval_change(c, "best-fig4-10", "fig4-21", "step soft", "C2 = 4.4e-11", None);
+                change_neighbours(c, e, "best-fig4-10", "fig4-21", "step soft")
+            },
             plot: compare_plot!(
                 "compliance changes, GPC with the no-overshoot constraint vs MVC",
                 &[
@@ -1713,43 +1887,78 @@ const CHANGE_SETTING_4_9: &str = "`fig4-9.rhai` (GPC) and `fig4-20.rhai` (MVC): 
     fastest the valve allows); they are kept below as `--set step_deg=15`. Plant, for the \
     reason of the result: with link 1 locked by its valve, `hydrac linearize --method \
     numeric-full --at theta1=60,theta2=-62.5` gives link 2's dominant hydraulic mode at \
-    57 rad/s (ζ 0.11) unloaded and 26 rad/s (ζ 0.06) with 40 kg (`--set payload_kg=40`).";
+    57 rad/s (ζ 0.11) unloaded and 26 rad/s (ζ 0.06) with 40 kg (`--set payload_kg=40`). \
+    The law's model (4-4) is third order; the rows after the main ones (`--set na=.. --set \
+    nb=..`, the thesis tuning otherwise) give the model room for that mode. P0, also not \
+    given: with the model (5, 4) and P0 = 100·I / 10⁴·I / 10⁵·I instead of 1000·I \
+    (`--set na=5 --set nb=4 --set p0=..`) the step with 40 kg took ×1.11 / 1.28 / 1.09 its \
+    step before with 0.91 / 2.47 / 0.94 % overshoot; with (3, 2) ×1.96 / 2.36 / 2.59.";
 
 /// The setting of Figs. 4-10 / 4-21.
 const CHANGE_SETTING_4_10: &str = "`fig4-10.rhai` (GPC) and `fig4-21.rhai` (MVC): the steps, \
     windows and estimation gate of fig4-9.rhai, C2 changed at 4 s and 8 s. Plant (as for \
     fig4-9): with C2 = 4.4e-11 the 57 rad/s mode becomes a real pole at 8.2 rad/s and a \
-    69 rad/s mode (ζ 0.31); with 1.1e-14, 64 rad/s (ζ 0.09) and 1815 rad/s.";
+    69 rad/s mode (ζ 0.31); with 1.1e-14, 64 rad/s (ζ 0.09) and 1815 rad/s. The rows after \
+    the main ones run the thesis tuning with higher-order models, as fig4-9's. The slow real \
+    pole's time constant, 122 ms, is three times the horizon N2 = 40: with N2 = 150 instead \
+    (`--set n2=150`, the thesis tuning otherwise) the soft step takes ×0.99 its step before \
+    with 3.16 % overshoot under (4-4)'s model and ×0.72 with 0.36 % under na = 6, nb = 5, \
+    but then the step with 40 kg of fig4-9 overshoots (15.0 % and 5.05 %). P0: with (5, 4) \
+    and P0 = 100·I / 10⁴·I / 10⁵·I the soft step took ×2.24 / 1.67 / 1.71 with 31.4 / 13.7 \
+    / 17.5 % overshoot.";
 
 /// The setting of the best-* plant-change entries.
-const BEST_CHANGE_SETTING: &str = "`fig4-9.rhai` / `fig4-10.rhai` `--set n2=80 --set \
-    lambda_c=500 --set lambda_r=0.7 --set no_overshoot=1 --set no_overshoot_n2=15` vs \
-    `fig4-20.rhai` / `fig4-21.rhai`, one setting for both changes (an adaptive law is not \
-    told which change is coming). `no_overshoot=1` runs the law as the `gpc` kind with the \
-    constraint `y_no_overshoot` (crates/control/src/gpc/qp.rs): no predicted angle \
-    t+1..t+15 may pass the set-point beyond its last change, the bound moving with the \
-    set-point the law previews; with Nu = 1 the constrained plan is solved exactly (the \
-    unconstrained Δu clipped to an interval). The `gpc` kind is the one-channel mimo_gpc's \
-    law but not bit for bit (it adds λc to GᵀG first), and the adaptive loop amplifies the \
-    rounding: with the constraint made inactive (a 1000° margin) on the earlier best \
-    setting below, fig4-10's soft step was the same to four digits (0.1314 deg·s, 2.60 %) but \
-    its stiff step IAE 0.2230 against 0.2860 deg·s. Without the constraint no setting met \
-    \"as good as\" on both changes: the best of 193 swept (Nu 1..4, N2 40..100, λc \
-    500..20000, λr 0.4..1, T-filter none or 1 − 0.8 q⁻¹), N2 = 80, λc = 2000, λr = 0.7, gave \
-    IAE ×1.16 / overshoot 0.09 % with 40 kg but ×0.85 / 2.60 % with the soft line. With the \
-    bound out to N2 = 80 the steps were slow, without overshoot (on that setting ×1.38 with \
-    40 kg and ×1.46 with the soft line; with λc = 500 ×1.96 and ×1.20): with Nu = 1 the \
-    prediction holds the command, so on the integrating joint nearly every held command's \
-    prediction passes the set-point within 80 ms; hence the shorter constraint horizon. \
-    Chosen from 48 constrained settings (N2 60/80, λc 500/1000/2000, λr 0.7/1, constraint \
-    horizon 10/15/20/30): 8 met \"as good as\" on both changes, among them all four \
-    horizons at N2 = 80, λc = 500, λr = 0.7 (worst IAE ratio 1.13, 1.08, 1.12, 1.19); 6 \
-    lost the loaded step (the estimate's gain reversed at the load, the law pushed the \
-    wrong way, a 25° excursion; the constraint leaves a reversed-gain row out and was \
-    inactive there). Not robust beyond the scripts' plant: with 25 N of Coulomb friction \
-    instead of 50 the loaded and soft steps took ×1.53 and ×1.43 (100 N: ×0.88, ×0.98), \
-    and on 10° steps ×1.46 and ×1.69, all without overshoot (the unconstrained best: \
-    ×2.25 / 77 % and ×0.95 / 4.0 % with 25 N).";
+const BEST_CHANGE_SETTING: &str = "`fig4-9.rhai` / `fig4-10.rhai` `--set na=6 --set nb=5 \
+    --set n2=150 --set lambda_c=500 --set lambda_r=1 --set no_overshoot=1 --set \
+    no_overshoot_n2=30` vs `fig4-20.rhai` / `fig4-21.rhai`, one setting for both changes (an \
+    adaptive law is not told which change is coming). The model is sixth order (na = 6, \
+    nb = 5, with h 13 parameters) instead of (4-4)'s third: the plant link 2 sees is fifth \
+    order with a lightly damped hydraulic mode (fig4-9's setting). The horizon, 150 ms, \
+    outlasts the soft line's slow real pole (8.2 rad/s, 122 ms; fig4-10). `no_overshoot=1` \
+    runs the law as the `gpc` kind with the constraint `y_no_overshoot` \
+    (crates/control/src/gpc/qp.rs): no predicted angle t+1..t+30 may pass the set-point \
+    beyond its last change, the bound moving with the set-point the law previews; with \
+    Nu = 1 the constrained plan is solved exactly (the unconstrained Δu clipped to an \
+    interval). The `gpc` kind is the one-channel mimo_gpc's law but not bit for bit (it adds \
+    λc to GᵀG first), and the adaptive loop amplifies the rounding (with the constraint made \
+    inactive by a 1000° margin on an earlier setting, fig4-10's soft step was the same to \
+    four digits, its stiff step IAE 0.2230 against 0.2860 deg·s). The rows after the main \
+    ones run the same setting with 25 N and 100 N of Coulomb friction instead of 50, and on \
+    10° steps, each against MVC with the same change. Also measured (`hydrac run` with the \
+    neighbour's `--set`): with 35 N and 75 N, on 3° and 7.5° steps, and with 25 N and 100 N \
+    on 10° steps both changes meet the criterion too (worst step IAE ratio 1.12, no \
+    overshoot above 0.001 %). The price is speed: the step before the change has an IAE of \
+    0.3254 deg·s against 0.08988 under the thesis tuning (fig4-9) and 0.1512 under the \
+    earlier best (the model of (4-4), N2 = 80, λc = 500, λr = 0.7, constraint horizon 15), \
+    peak |ω2| 29 against 115 and 54 deg/s, and the margin over MVC is smaller (the \
+    headline's MVC/GPC ratios); at rest after the load goes (8 s) its largest error, 1.360°, \
+    is above MVC's 1.005° (its IAE there is lower; the earlier best's largest error there: \
+    0.3771°). The robustness is to the plant, not to the tuning: one setting changed at a time, over the 20 runs above (both changes on the \
+    scripts' plant and the 9 neighbours), N2 = 120 / 135 / 165 / 180 / 200 met 12 / 13 / \
+    17 / 16 / 17 of them (N2 = 120: IAE ×7.13 in the worst), λc = 300 / 400 / 700 / 1000 \
+    18 / 13 / 17 / 18 (λc = 400: ×4.80), λr = 0.7 / 0.85 / 1.2 / 1.5 18 / 16 / 18 / 12, \
+    constraint horizon 20 / 25 / 35 / 45 18 / 19 / 19 / 15, P0 = 100·I / 10⁴·I 15 / 17, \
+    λf = 0.98 / 0.995 14 / 20. Chosen by three sweeps (a shell loop over `hydrac run`; \
+    \"on the neighbours\" means the scripts' plant and the three neighbours of the rows, \
+    both changes): (1) model (3, 2), (5, 4), (6, 5) × N2 40 / 80 / 120 × λc 500 / 1000 / \
+    2000 / 5000 × λr 0.4 / 0.7 / 1 × no constraint or horizon 10 / 15 / 30, 432 settings: \
+    none of the 108 unconstrained met \"as good as\" on both changes even on the scripts' \
+    plant (earlier, the best of 193 unconstrained settings of (4-4)'s model, N2 = 80, \
+    λc = 2000, λr = 0.7, gave ×1.16 / 0.09 % with 40 kg but ×0.85 / 2.60 % with the soft \
+    line), 47 constrained ones did, 2 on the neighbours; (2) model (4, 3), (5, 4), (6, 5), \
+    (7, 6) × N2 80 / 100 / 120 / 150 × λc 300 / 500 / 1000 × λr 0.4 / 0.55 / 0.7 / 1 × \
+    horizon 20 / 30 / 45 / 60, 768 constrained settings: 275 met the criterion's steps on \
+    the scripts' plant, 64 on the neighbours ((7, 6): 35, (6, 5): 22, (5, 4): 6, (4, 3): 1), \
+    5 also on the six further neighbours above, all (6, 5) with N2 = 150; the chosen one has \
+    the lowest worst ratio of those (1.14); (3) (4-4)'s model (3, 2) on the grid of (2), 192 \
+    settings: 48 on the scripts' plant, 1 on the neighbours, none on the further ones. The \
+    earlier best failed with 25 N (×1.53 with 40 kg, ×1.43 with the soft line) and on 10° \
+    steps (×1.46, ×1.69). The two fastest settings of (2) on the neighbours fail further \
+    ones: (5, 4), N2 = 80, λc = 500, λr = 0.7, horizon 45 (step IAE 0.1571 deg·s) with 35 N \
+    and 75 N (×1.56, ×1.95 with 40 kg), on 3° steps, and with 100 N on 10° steps (×1.40, \
+    12.1 % overshoot with the soft line); (6, 5), the same with horizon 30 (0.1757 deg·s), on \
+    3° steps (×2.21 with 40 kg) and with 100 N on 10° steps (×4.35, 93.6 % with the soft \
+    line).";
 
 /// The change periods GPC and MVC are compared over: (window, end s).
 const CHANGE_PERIODS: [(&str, f64); 2] = [("period 4 s", 7.9), ("period 8 s", 11.9)];
@@ -2087,6 +2296,193 @@ fn eval_change(
             sig(os1)
         ),
     };
+    e
+}
+
+/// One run of a plant-change entry against the change criterion on what the run covers.
+struct ChangeCheck {
+    /// GPC's step IAE before the change, deg·s.
+    iae_before: f64,
+    /// GPC's step IAE with the change, deg·s.
+    iae_changed: f64,
+    /// GPC's overshoot on the step with the change, %.
+    overshoot_pct: f64,
+    /// MVC/GPC IAE over each change period both runs cover.
+    mvc_over_gpc: Vec<f64>,
+    /// Whether GPC's IAE is below MVC's over every covered period (a GPC fault fails it).
+    lower: bool,
+}
+
+impl ChangeCheck {
+    /// The step with the change over the step before it.
+    fn ratio(&self) -> f64 {
+        self.iae_changed / self.iae_before
+    }
+
+    /// The whole criterion: GPC below MVC over the periods and "as good as".
+    fn meets(&self) -> bool {
+        self.lower && self.overshoot_pct < 2.0 && self.ratio() <= AS_GOOD_IAE_RATIO
+    }
+
+    /// "×r (a / b deg·s), o % overshoot, MVC/GPC x, y (meets|fails)".
+    fn text(&self) -> String {
+        let periods = if self.mvc_over_gpc.is_empty() {
+            "no period covered".to_string()
+        } else {
+            self.mvc_over_gpc
+                .iter()
+                .map(|r| format!("{r:.2}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        format!(
+            "×{:.2} ({} / {} deg·s); {} %; {} ({})",
+            self.ratio(),
+            sig(self.iae_changed),
+            sig(self.iae_before),
+            sig(self.overshoot_pct),
+            periods,
+            if self.meets() { "meets" } else { "fails" }
+        )
+    }
+}
+
+/// `gpc` against the change criterion, with `mvc` as the comparison over the periods.
+fn check_change(c: &Ctx<'_>, gpc: &str, mvc: &str, changed_step: &str) -> Option<ChangeCheck> {
+    let iae_before = c.wnum(gpc, "theta2", "step unloaded", "iae")?;
+    let iae_changed = c.wnum(gpc, "theta2", changed_step, "iae")?;
+    let overshoot_pct = c.wnum(gpc, "theta2", changed_step, "overshoot_pct")?;
+    let (mut mvc_over_gpc, mut lower) = (Vec::new(), true);
+    for (w, t1) in CHANGE_PERIODS {
+        match (cover(c, gpc, t1)?, cover(c, mvc, t1)?) {
+            (Cover::Full, Cover::Full) => {
+                match (
+                    c.wnum(gpc, "theta2", w, "iae"),
+                    c.wnum(mvc, "theta2", w, "iae"),
+                ) {
+                    (Some(g), Some(m)) => {
+                        mvc_over_gpc.push(m / g);
+                        lower &= g < m;
+                    }
+                    _ => lower = false,
+                }
+            }
+            (Cover::Fault(_), _) => lower = false,
+            _ => {}
+        }
+    }
+    Some(ChangeCheck {
+        iae_before,
+        iae_changed,
+        overshoot_pct,
+        mvc_over_gpc,
+        lower,
+    })
+}
+
+/// The column label of the neighbour and model-order rows.
+const CHECK_COLUMNS: &str = "step IAE with the change / before; its overshoot; MVC/GPC IAE \
+    over the periods; the criterion";
+
+/// fig4-9 / fig4-10: the thesis tuning with the model orders of CHANGE_ORDERS (runs
+/// `<gpc>-<suffix>`) against the same criterion and MVC run, as rows and a sentence after the
+/// verdict's reason (the verdict stays the thesis model's).
+fn change_orders(
+    c: &Ctx<'_>,
+    mut e: Eval,
+    gpc: &str,
+    mvc: &str,
+    changed_step: &str,
+    what: &str,
+) -> Eval {
+    if e.headline == "not measured" {
+        return e;
+    }
+    let mut parts = Vec::new();
+    let mut met = 0;
+    for (suffix, na, nb) in CHANGE_ORDERS {
+        let id = format!("{gpc}-{suffix}");
+        let label = format!("thesis tuning, model na = {na}, nb = {nb} (`{id}`): {CHECK_COLUMNS}");
+        let Some(k) = check_change(c, &id, mvc, changed_step) else {
+            e.row(&label, c.why_missing(&id));
+            continue;
+        };
+        let key = suffix.replace('-', "_");
+        e.values.insert(format!("{key}_step_ratio"), k.ratio());
+        e.values
+            .insert(format!("{key}_step_overshoot_changed"), k.overshoot_pct);
+        e.values
+            .insert(format!("{key}_meets"), f64::from(u8::from(k.meets())));
+        e.row(&label, k.text());
+        met += usize::from(k.meets());
+        parts.push(format!(
+            "({na}, {nb}) ×{:.2} / {} %",
+            k.ratio(),
+            sig(k.overshoot_pct)
+        ));
+    }
+    if !parts.is_empty() {
+        e.why.push_str(&format!(
+            " Not the thesis' model (beyond the verdict): with the thesis tuning and a \
+             higher-order model (na, nb) the step with {what} took {} (IAE ratio / \
+             overshoot); {met} of {} met the whole criterion.",
+            parts.join(", "),
+            parts.len()
+        ));
+    }
+    e
+}
+
+/// best-fig4-9 / best-fig4-10: the chosen setting on the robustness neighbours of
+/// CHANGE_NEIGHBOURS (runs `<gpc>-<suffix>` against `<mvc>-<suffix>`), as rows and a
+/// sentence after the verdict's reason (the verdict stays the scripts' plant's).
+fn change_neighbours(c: &Ctx<'_>, mut e: Eval, gpc: &str, mvc: &str, changed_step: &str) -> Eval {
+    if e.headline == "not measured" {
+        return e;
+    }
+    let (mut pass, mut fail) = (Vec::new(), Vec::new());
+    for (suffix, what) in CHANGE_NEIGHBOURS {
+        let (id, m) = (format!("{gpc}-{suffix}"), format!("{mvc}-{suffix}"));
+        let label = format!("{what} (`{id}` vs `{m}`): {CHECK_COLUMNS}");
+        let Some(k) = check_change(c, &id, &m, changed_step) else {
+            e.row(
+                &label,
+                format!("{}; {}", c.why_missing(&id), c.why_missing(&m)),
+            );
+            fail.push(format!("{what} (not measured)"));
+            continue;
+        };
+        let key = suffix.replace('-', "_");
+        e.values.insert(format!("{key}_step_ratio"), k.ratio());
+        e.values
+            .insert(format!("{key}_step_overshoot_changed"), k.overshoot_pct);
+        e.values
+            .insert(format!("{key}_meets"), f64::from(u8::from(k.meets())));
+        e.row(&label, k.text());
+        let s = format!("{what} ×{:.2} / {} %", k.ratio(), sig(k.overshoot_pct));
+        if k.meets() {
+            pass.push(s);
+        } else {
+            fail.push(s);
+        }
+    }
+    e.values.insert(
+        "neighbours_failed".into(),
+        f64::from(u32::try_from(fail.len()).unwrap_or(u32::MAX)),
+    );
+    let list = |v: &[String]| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.join(", ")
+        }
+    };
+    e.why.push_str(&format!(
+        " Robustness (not in the verdict): the same setting meets the whole criterion with \
+         {}; it fails with {}.",
+        list(&pass),
+        list(&fail)
+    ));
     e
 }
 
