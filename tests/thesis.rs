@@ -80,20 +80,29 @@ fn key_claims_hold_in_a_shortened_run() {
         v["figures"]["fig4-2"]
     );
 
-    // Beyond the thesis (the thesis tuning + a 0.3 mm PRBS dither until 2 s): every
-    // estimate a1..b2 within 10 % of (4-7) at 2 s (3.1 % measured) on dither seeds 1-5
-    // (4.3 % the worst), and the fig4-2 step bounds; the same estimator on (4-7)'s own
-    // response to the run's commands within 1 % (0.27 % measured; without the dither the
-    // earlier best, N2 = 60 and lambda_c = 500, is 81 % off there).
+    // Beyond the thesis (the thesis tuning + a 0.6 mm PRBS dither until 2 s): every
+    // estimate a1..b2 within 10 % of (4-7) at 2 s (3.4 % measured) on dither seeds 1-5
+    // (4.8 % the worst) and at N2 = 35 and 45 on the same seeds (6.9 % the worst of the 15
+    // runs, all of them within the step bounds), and the fig4-2 step bounds; the same
+    // estimator on (4-7)'s own response to the run's commands within 1 % (0.09 % measured;
+    // without the dither the earlier best, N2 = 60 and lambda_c = 500, is 81 % off there).
     assert!(
         num(&v, "best-fig4-2", "est_worst_rel_2s") < 10.0,
         "{}",
         v["figures"]["best-fig4-2"]
     );
     assert!(num(&v, "best-fig4-2", "seeds_est_worst_rel_2s") < 10.0);
+    assert!(num(&v, "best-fig4-2", "horizon_est_worst_rel_2s") < 10.0);
+    assert!(num(&v, "best-fig4-2", "horizon_overshoot_pct") < 2.0);
+    assert!(num(&v, "best-fig4-2", "horizon_sse_pct") < 0.1);
+    assert_eq!(num(&v, "best-fig4-2", "horizon_runs_meeting"), 15.0);
     assert!(num(&v, "best-fig4-2", "replay_twin_p1000") < 1.0);
     assert!(num(&v, "best-fig4-2", "overshoot_pct") < 2.0);
     assert!(num(&v, "best-fig4-2", "sse_pct") < 0.1);
+    // The "better" bound (within 10 % at 1.5 s) is missed on every seed (15.9 % the
+    // closest, measured), which the report's text explains; a change that meets it must
+    // change that text (and the verdict, which the next line pins).
+    assert!(num(&v, "best-fig4-2", "seeds_est_best_rel_1_5s") > 10.0);
     assert_eq!(v["figures"]["best-fig4-2"]["verdict"], "reproduced");
 
     // Fig. 4-19: MVC steps without overshoot and settles more slowly than GPC.
@@ -161,6 +170,22 @@ fn key_claims_hold_in_a_shortened_run() {
     assert!(num(&v, "fig4-14", "theta2_overshoot_pct") < 2.0);
     assert!(num(&v, "fig4-14", "theta1_sse_pct") < 0.1);
     assert!(num(&v, "fig4-14", "theta2_sse_pct") < 0.1);
+    // fig4-14 with higher-order models (the report's model-order rows): none meets
+    // fig4-14's criterion in the shortened run either (link 1 (4,3), (5,4), (6,5), both
+    // links (5,4)); the report's text says the model order is not the cause.
+    for id in [
+        "fig4-14-l1-o43",
+        "fig4-14-l1-o54",
+        "fig4-14-l1-o65",
+        "fig4-14-o54-both",
+    ] {
+        assert_eq!(
+            num(&v, "fig4-14", &format!("{id}_meets")),
+            0.0,
+            "{}",
+            v["figures"]["fig4-14"]
+        );
+    }
 
     // Table 4-3 (Figs. 4-4 .. 4-6): N2 = 20 rises faster (10-90 %) and overshoots, N2 = 80
     // is slower; Nu = 4 rises faster and overshoots; lambda_c = 20000 overshoots (>= 2 %

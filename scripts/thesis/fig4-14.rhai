@@ -29,6 +29,12 @@
 //   independent: the learning steps move u1 and u2 together, and only an excitation that
 //   is uncorrelated between the inputs lets each estimator tell its own input's effect
 //   from the other link's reaction (see the fig4-14 report text).
+// - `--set na_theta1=N,nb_theta1=M` (and `na_theta2`, `nb_theta2`; beyond the thesis when
+//   changed): the order of each link's model, A of order na and B with nb + 1 coefficients
+//   (plus h). The defaults, 3 and 2 on both links, are (4-4) / (4-9a), so the thesis runs
+//   are unchanged. Link 1's response with link 2 hydraulically coupled is fifth order, so
+//   the report's fig4-14 measures link 1 at (4, 3), (5, 4) and (6, 5) and both links at
+//   (5, 4) against the thesis' third-order models.
 
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});
@@ -54,13 +60,19 @@ let margin = param("no_overshoot_margin_deg", 0.0) * PI() / 180.0;
 // The constraint horizon: the bound covers t+1 .. t+no_overshoot_n2 (0 = up to N2).
 let nc = param("no_overshoot_n2", 0);
 let nc = if nc > 0 { nc } else { () };
-let law = |n2, lc| if no_overshoot {
+// Model orders (beyond the thesis when changed, see the header; the defaults are (4-4)'s
+// na = 3, nb = 2 on both links, the thesis' (4-9a) for link 1).
+let na_theta1 = param("na_theta1", 3);
+let nb_theta1 = param("nb_theta1", 2);
+let na_theta2 = param("na_theta2", 3);
+let nb_theta2 = param("nb_theta2", 2);
+let law = |n2, lc, na, nb| if no_overshoot {
     gpc(#{n1: n1, n2: n2, nu: nu, lambda_c: lc, lambda_r: lambda_r, u_limits: [-0.005, 0.005],
-        model: #{na: 3, nb: 2, lambda_f: lambda_f},
+        model: #{na: na, nb: nb, lambda_f: lambda_f},
         constraints: #{y_no_overshoot: true, y_no_overshoot_margin: margin, y_no_overshoot_n2: nc}})
 } else {
     mimo_gpc(#{nu: nu, u_limits: [-0.005, 0.005], channels: [#{n1: n1,
-        n2: n2, lambda_c: lc, lambda_r: lambda_r, model: #{na: 3, nb: 2, lambda_f: lambda_f}}]})
+        n2: n2, lambda_c: lc, lambda_r: lambda_r, model: #{na: na, nb: nb, lambda_f: lambda_f}}]})
 };
 
 let sp1 = steps([[0.0, 60.0], [0.5, 65.0], [1.0, 55.0], [1.5, 60.0],
@@ -77,9 +89,9 @@ let opts = |input, seed| {
     }
     o
 };
-loop_siso("theta1", law.call(n2_theta1, lambda_c_theta1), sp1,
+loop_siso("theta1", law.call(n2_theta1, lambda_c_theta1, na_theta1, nb_theta1), sp1,
           opts.call("u1", param("dither_seed1", 1)));
-loop_siso("theta2", law.call(n2_theta2, lambda_c_theta2), sp2,
+loop_siso("theta2", law.call(n2_theta2, lambda_c_theta2, na_theta2, nb_theta2), sp2,
           opts.call("u2", param("dither_seed2", 2)));
 
 window("learning", 0.0, 2.1);

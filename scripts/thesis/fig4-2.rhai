@@ -48,7 +48,10 @@
 //   until `dither_until_s`, the estimator regressing on the command with it (the loop
 //   option `dither`, docs/scenarios.md). The thesis' closed-loop steps alone leave the split
 //   of the b's weakly determined at 2 s (see the report's fig4-2); the textbook cure is to
-//   excite the loop.
+//   excite the loop. best-fig4-2 uses 0.6 mm until 2 s, a new bit every sample: the
+//   smallest amplitude measured to keep the 2 s estimates within 10 % of (4-7) at N2 = 35,
+//   40 and 45 on dither seeds 1-5 with a margin (the report's best-fig4-2 gives the sweep).
+//   The dither runs from t = 0 (the loop option has no start time).
 
 let arm = plant("arm");
 arm.initial(#{theta1: 60.0, theta2: -60.0});

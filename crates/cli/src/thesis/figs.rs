@@ -63,6 +63,12 @@ pub fn runs() -> Vec<RunDef> {
             8.0,
         ),
         r("fig4-14", "fig4-14.rhai", &[], 8.0),
+        // fig4-14 with higher-order models (beyond the thesis): link 1 (4,3), (5,4), (6,5),
+        // and (5,4) on both links.
+        r("fig4-14-l1-o43", "fig4-14.rhai", ORDER_4_3_L1, 8.0),
+        r("fig4-14-l1-o54", "fig4-14.rhai", ORDER_5_4_L1, 8.0),
+        r("fig4-14-l1-o65", "fig4-14.rhai", ORDER_6_5_L1, 8.0),
+        r("fig4-14-o54-both", "fig4-14.rhai", ORDER_5_4_BOTH, 8.0),
         r("fig4-12", "fig4-12.rhai", &[], 9.0),
         r("fig4-13", "fig4-13.rhai", &[], 11.0),
         r("fig4-23", "fig4-23.rhai", &[], 11.0),
@@ -102,27 +108,65 @@ pub fn runs() -> Vec<RunDef> {
             &[("lambda_f", "0.95"), ("noise_theta_deg", "0.01")],
             10.0,
         ),
-        // Beyond the thesis: the thesis tuning (4-8b) with a 0.3 mm PRBS dither on the
+        // Beyond the thesis: the thesis tuning (4-8b) with a 0.6 mm PRBS dither on the
         // spool command until 2 s (persistent excitation for the b's), and the same on
-        // dither seeds 2..5, neighbouring tunings and amplitudes; then the earlier best,
-        // N2 = 60 (the thesis' own link-1 horizon (4-9b)) and λc = 500 without dither.
-        f42("best-fig4-2", dither_4_2!("0.3", "1")),
-        f42("best-fig4-2-seed2", dither_4_2!("0.3", "2")),
-        f42("best-fig4-2-seed3", dither_4_2!("0.3", "3")),
-        f42("best-fig4-2-seed4", dither_4_2!("0.3", "4")),
-        f42("best-fig4-2-seed5", dither_4_2!("0.3", "5")),
-        f42("best-fig4-2-n2-35", dither_4_2!("0.3", "1", ("n2", "35"))),
-        f42("best-fig4-2-n2-45", dither_4_2!("0.3", "1", ("n2", "45"))),
+        // dither seeds 2..5, at N2 = 35 and 45 on every seed, at neighbouring λc and
+        // amplitudes, the earlier 0.3 mm choice (alone and at N2 = 35); then the earlier
+        // best, N2 = 60 (the thesis' own link-1 horizon (4-9b)) and λc = 500 without dither.
+        f42("best-fig4-2", dither_4_2!("0.6", "1")),
+        f42("best-fig4-2-seed2", dither_4_2!("0.6", "2")),
+        f42("best-fig4-2-seed3", dither_4_2!("0.6", "3")),
+        f42("best-fig4-2-seed4", dither_4_2!("0.6", "4")),
+        f42("best-fig4-2-seed5", dither_4_2!("0.6", "5")),
+        f42("best-fig4-2-n2-35", dither_4_2!("0.6", "1", ("n2", "35"))),
+        f42(
+            "best-fig4-2-n2-35-seed2",
+            dither_4_2!("0.6", "2", ("n2", "35")),
+        ),
+        f42(
+            "best-fig4-2-n2-35-seed3",
+            dither_4_2!("0.6", "3", ("n2", "35")),
+        ),
+        f42(
+            "best-fig4-2-n2-35-seed4",
+            dither_4_2!("0.6", "4", ("n2", "35")),
+        ),
+        f42(
+            "best-fig4-2-n2-35-seed5",
+            dither_4_2!("0.6", "5", ("n2", "35")),
+        ),
+        f42("best-fig4-2-n2-45", dither_4_2!("0.6", "1", ("n2", "45"))),
+        f42(
+            "best-fig4-2-n2-45-seed2",
+            dither_4_2!("0.6", "2", ("n2", "45")),
+        ),
+        f42(
+            "best-fig4-2-n2-45-seed3",
+            dither_4_2!("0.6", "3", ("n2", "45")),
+        ),
+        f42(
+            "best-fig4-2-n2-45-seed4",
+            dither_4_2!("0.6", "4", ("n2", "45")),
+        ),
+        f42(
+            "best-fig4-2-n2-45-seed5",
+            dither_4_2!("0.6", "5", ("n2", "45")),
+        ),
         f42(
             "best-fig4-2-lc-800",
-            dither_4_2!("0.3", "1", ("lambda_c", "800.0")),
+            dither_4_2!("0.6", "1", ("lambda_c", "800.0")),
         ),
         f42(
             "best-fig4-2-lc-1200",
-            dither_4_2!("0.3", "1", ("lambda_c", "1200.0")),
+            dither_4_2!("0.6", "1", ("lambda_c", "1200.0")),
         ),
-        f42("best-fig4-2-a-0.2", dither_4_2!("0.2", "1")),
-        f42("best-fig4-2-a-0.4", dither_4_2!("0.4", "1")),
+        f42("best-fig4-2-a-0.5", dither_4_2!("0.5", "1")),
+        f42("best-fig4-2-a-0.7", dither_4_2!("0.7", "1")),
+        f42("best-fig4-2-a-0.3", dither_4_2!("0.3", "1")),
+        f42(
+            "best-fig4-2-a-0.3-n2-35",
+            dither_4_2!("0.3", "1", ("n2", "35")),
+        ),
         r(
             "best-fig4-2-n2-60",
             "fig4-2.rhai",
@@ -156,6 +200,28 @@ pub fn runs() -> Vec<RunDef> {
         r("noise-none", "fig4-2.rhai", &[], 10.0),
     ]
 }
+
+/// fig4-14's link 1 with a (4,3) model (na = 4, nb = 3) instead of (4-9a)'s (3,2).
+const ORDER_4_3_L1: &[(&str, &str)] = &[("na_theta1", "4"), ("nb_theta1", "3")];
+/// Link 1 with a (5,4) model: the order of its coupled response.
+const ORDER_5_4_L1: &[(&str, &str)] = &[("na_theta1", "5"), ("nb_theta1", "4")];
+/// Link 1 with a (6,5) model.
+const ORDER_6_5_L1: &[(&str, &str)] = &[("na_theta1", "6"), ("nb_theta1", "5")];
+/// Both links with (5,4) models.
+const ORDER_5_4_BOTH: &[(&str, &str)] = &[
+    ("na_theta1", "5"),
+    ("nb_theta1", "4"),
+    ("na_theta2", "5"),
+    ("nb_theta2", "4"),
+];
+
+/// fig4-14's model-order runs: (run id, the models).
+const ORDERS_4_14: [(&str, &str); 4] = [
+    ("fig4-14-l1-o43", "link 1 (na, nb) = (4, 3)"),
+    ("fig4-14-l1-o54", "link 1 (5, 4)"),
+    ("fig4-14-l1-o65", "link 1 (6, 5)"),
+    ("fig4-14-o54-both", "(5, 4) on both links"),
+];
 
 /// The sensor noise of the noise entries: 0.01 deg on the joint angles, seed 1.
 const NOISE: &[(&str, &str)] = &[("noise_theta_deg", "0.01")];
@@ -317,40 +383,17 @@ pub fn figures() -> Vec<Figure> {
             setting: "`scripts/thesis/fig4-14.rhai`: ±5° learning steps on both links until \
                       2.2 s, then simultaneous steps at 2.2 s and 8 s and one link at a time in \
                       between (θ1 60 → 70 (2.2 s) → 55 (5 s) → 65° (8 s), θ2 −60 → −80 \
-                      (2.2 s) → −65 (6.5 s) → −75° (8 s)); both links free.",
-            runs: &["fig4-14"],
-            eval: |c| {
-                let mut e = eval_4_14(c, "fig4-14");
-                if e.verdict == Verdict::Worse {
-                    e.why.push_str(
-                        " Two causes, measured by hand: link 1's response with link 2 \
-                         hydraulically coupled is fifth order (`hydrac linearize --input u1 \
-                         --output theta1 --method numeric-full`), beyond (4-9a)'s third-order \
-                         model, and both links' learning steps fall at the same instants, so \
-                         u1 and u2 move together and each estimator can credit the other \
-                         link's reaction to its own input (link 1's b's end at 0.0035, \
-                         −0.0072, 0.0021). Staggering link 2's learning steps after link 1's \
-                         is no cure: 0.2 and 0.25 s later gave link 1 overshoots of 0.16 and \
-                         0.36 % with 2.2 and 2.5° of coupling, but 0.15 s later a 31.7° error \
-                         on the 8 s step and 0.3 s later 9.9° of coupling. A joint-space MIMO \
-                         GPC (models of order 3 to 5 on both inputs, five settings) overshot \
-                         1.6 to 22.6 % on link 1 with 1.1 to 12.0° of coupling. Nor is an \
-                         independent excitation of the two inputs (`--set dither_mm=A`: a \
-                         seeded PRBS on each link's spool command until the end of learning at \
-                         2.2 s, seed pairs (1, 2) .. (9, 10)): with 0.3 mm no run hits a \
-                         joint stop, yet link 1 overshoots 6.3 to 14.2 % and the link at \
-                         rest moves by 7.3 to 43 % of the other link's step, and link 1's b1 \
-                         stays negative on every seed (b0 −0.0001 to 0.0042, b1 −0.0088 to \
-                         −0.0046, b2 0.0023 to 0.0037), so uncorrelated inputs do not bring \
-                         the third-order estimate closer to the coupled link, which leaves the \
-                         model order as the measured cause; with 0.2 and 0.5 mm, 2 and 3 of \
-                         the 5 seeds drive link 1 from its zero start onto a joint stop \
-                         during learning, and the others overshoot 15.2 to 16.8 % (0.2 mm), \
-                         6.5 and 15.3 % (0.5 mm).",
-                    );
-                }
-                e
-            },
+                      (2.2 s) → −65 (6.5 s) → −75° (8 s)); both links free. The model-order \
+                      rows (beyond the thesis) change only the models' orders: `--set \
+                      na_theta1=N,nb_theta1=M` (and `na_theta2`, `nb_theta2` for link 2).",
+            runs: &[
+                "fig4-14",
+                "fig4-14-l1-o43",
+                "fig4-14-l1-o54",
+                "fig4-14-l1-o65",
+                "fig4-14-o54-both",
+            ],
+            eval: eval_4_14_thesis,
             plot: compare_plot!(
                 "Fig. 4-14: both links, two SISO GPCs",
                 &[
@@ -452,27 +495,42 @@ pub fn figures() -> Vec<Figure> {
             short: "as fig4-2, (4-8b) + dither",
             claim: "Not a thesis claim: Fig. 4-2's criteria with the thesis' own tuning (4-8b) \
                     (N2 = 40, λc = 1000, λr = 0.4, λf = 0.99, start (4-8a)) plus persistent \
-                    excitation: a seeded PRBS of ±0.3 mm (6 % of the spool range, a new bit \
+                    excitation: a seeded PRBS of ±0.6 mm (12 % of the spool range, a new bit \
                     every 1 ms sample) added to the law's spool command until t = 2 s, the \
                     estimator regressing on the command with the dither (the loop option \
                     `dither`). Without it the b's are weakly determined at 2 s (see fig4-2: \
                     43.96 %), and the earlier best-fig4-2, N2 = 60 and λc = 500 without \
                     dither (kept below as best-fig4-2-n2-60), met the bound on one tuning only \
                     (λc = 400 → 6.6 %, 600 → 11 %, N2 = 55 → 17 %, N2 = 65 → 38 % worst). \
-                    Chosen from 25 dithers on the thesis tuning, each on seeds 1–5 (`--set \
-                    dither_mm=A,dither_clock=C,dither_seed=S`; worst estimate at 2 s over the \
-                    seeds): with a new bit every sample 0.05 mm → 31 %, 0.1 → 15.6 %, 0.2 → 6.7 %, \
-                    0.3 → 4.3 %, 0.5 → 4.5 %; bits held 2, 5, 10 or 20 samples do worse at every \
-                    amplitude (their best 8.5 %, 9.7 %, 18.5 %, 29.4 %; a held bit puts less of \
-                    its power at the high frequencies where b0, b1 and b2 act differently). 0.2 mm already meets the bound on all five \
-                    seeds (6.7 % worst); 0.3 mm, the choice, brings the worst to 4.3 % \
-                    and more buys nothing (0.5 mm: 4.5 %). The steps after 2 s are not \
-                    dithered (the dither has stopped). Tried and worse: the same dither on \
-                    the earlier best, N2 = 60 and λc = 500, gives 2.3–4.1 % at 2 s on seeds \
+                    Chosen by sweeps on the thesis tuning (`--set dither_mm=A,dither_until_s=T,\
+                    dither_clock=C,dither_seed=S,n2=N`; worst estimate over seeds 1–5). At \
+                    N2 = 40, a new bit every sample, until 2 s, at 2 s: 0.05 mm → 31 %, 0.1 → \
+                    15.6 %, 0.2 → 6.7 %, 0.3 → 4.3 %, 0.4 → 4.3 %, 0.5 → 4.5 %, 0.6 → 4.8 %, \
+                    0.7 → 5.2 %, 0.8 → 5.7 %, 1.0 → 6.9 %; bits held 2, 5, 10 or 20 samples do \
+                    worse at every amplitude (their best 8.5 %, 9.7 %, 18.5 %, 29.4 %; a held \
+                    bit puts less of its power at the high frequencies where b0, b1 and b2 act \
+                    differently). The horizon decides the amplitude: at N2 = 35 the worst at \
+                    2 s is 12.9 % (0.3 mm), 10.0 % (0.4), 8.9 % (0.5), 6.9 % (0.6), 6.6 % (0.7), \
+                    7.6 % (1.0); at N2 = 45 4.3, 4.3, 4.7, 5.1, 5.5, 7.2 %. 0.6 mm, the choice, \
+                    is the smallest amplitude that keeps every run at N2 = 35–45 on seeds 1–5 \
+                    at least 3 points inside the 10 % bound (the earlier 0.3 mm fails at \
+                    N2 = 35, row below). Ending the dither at 1.8 s instead of 2 s is worse \
+                    (at N2 = 35: 38.2 % at 0.3 mm, 26.5 % at 0.7 mm; the estimate at 2 s then \
+                    rests on 200 undithered samples); at 2.1 s it changes nothing at 2 s and \
+                    the steps about as little (worst overshoot 1.35 % against 1.33 %). A start later than 0 is not a loop \
+                    option (the dither runs from t = 0). The \"better\" bound: at 1.5 s no \
+                    dither comes within 10 % on any seed at N2 = 40 (worst over seeds 1–5: \
+                    0.2 mm 33.4 %, 0.3 22.1 %, 0.4 18.4 %, 0.5 20.3 %, 0.6 21.8 %, 0.7 22.6 %, \
+                    0.8 23.6 %, 1.0 25.4 %; best single run 14.3 %); N2 = 45 does a little \
+                    better (13.0–20.3 %), N2 = 35 worse (20.9–52.0 %); with Coulomb friction \
+                    0 or 10 N instead of 50 the same (0.3 and 0.5 mm: 15.5–26.2 %). The steps after 2 s are not \
+                    dithered (the dither has stopped). Tried and worse: the same 0.3 mm dither \
+                    on the earlier best, N2 = 60 and λc = 500, gives 2.3–4.1 % at 2 s on seeds \
                     1–5 but on seed 3 the step at 2.2 s overshoots 17.3 %.",
-            setting: "`fig4-2.rhai --set dither_mm=0.3 --set dither_until_s=2.0 --set \
+            setting: "`fig4-2.rhai --set dither_mm=0.6 --set dither_until_s=2.0 --set \
                       dither_clock=1 --set dither_seed=1` (N2, λc, λr, λf and the set-points \
-                      as fig4-2); the robustness runs change one setting each (below).",
+                      as fig4-2); the robustness runs change the seed, N2 (35 and 45 on every \
+                      seed) or one other setting (below).",
             runs: &[
                 "best-fig4-2",
                 "fig4-2",
@@ -481,16 +539,26 @@ pub fn figures() -> Vec<Figure> {
                 "best-fig4-2-seed4",
                 "best-fig4-2-seed5",
                 "best-fig4-2-n2-35",
+                "best-fig4-2-n2-35-seed2",
+                "best-fig4-2-n2-35-seed3",
+                "best-fig4-2-n2-35-seed4",
+                "best-fig4-2-n2-35-seed5",
                 "best-fig4-2-n2-45",
+                "best-fig4-2-n2-45-seed2",
+                "best-fig4-2-n2-45-seed3",
+                "best-fig4-2-n2-45-seed4",
+                "best-fig4-2-n2-45-seed5",
                 "best-fig4-2-lc-800",
                 "best-fig4-2-lc-1200",
-                "best-fig4-2-a-0.2",
-                "best-fig4-2-a-0.4",
+                "best-fig4-2-a-0.5",
+                "best-fig4-2-a-0.7",
+                "best-fig4-2-a-0.3",
+                "best-fig4-2-a-0.3-n2-35",
                 "best-fig4-2-n2-60",
             ],
             eval: eval_best_4_2,
             plot: compare_plot!(
-                "fig4-2, thesis tuning + 0.3 mm PRBS dither until 2 s",
+                "fig4-2, thesis tuning + 0.6 mm PRBS dither until 2 s",
                 &[
                     ("best-fig4-2", "theta2", "GPC (4-8b) + dither"),
                     ("best-fig4-2-n2-60", "theta2", "GPC N2=60, no dither"),
@@ -1427,44 +1495,143 @@ fn eval_4_2_of(c: &Ctx<'_>, id: &str) -> Eval {
     e
 }
 
-/// best-fig4-2's robustness runs: (run id, what differs from best-fig4-2, whether it is
-/// a dither seed of the chosen setting).
-const BEST_4_2_VARIANTS: [(&str, &str, bool); 11] = [
-    ("best-fig4-2-seed2", "dither seed 2", true),
-    ("best-fig4-2-seed3", "dither seed 3", true),
-    ("best-fig4-2-seed4", "dither seed 4", true),
-    ("best-fig4-2-seed5", "dither seed 5", true),
-    ("best-fig4-2-n2-35", "N2 = 35", false),
-    ("best-fig4-2-n2-45", "N2 = 45", false),
-    ("best-fig4-2-lc-800", "λc = 800", false),
-    ("best-fig4-2-lc-1200", "λc = 1200", false),
-    ("best-fig4-2-a-0.2", "dither ±0.2 mm", false),
-    ("best-fig4-2-a-0.4", "dither ±0.4 mm", false),
+/// What a best-fig4-2 robustness run is to the chosen setting.
+#[derive(Clone, Copy, PartialEq)]
+enum Variant42 {
+    /// The chosen setting on another dither seed (N2 = 40).
+    Seed,
+    /// The chosen dither at N2 = 35 or 45, on one of the seeds 1–5.
+    Horizon,
+    /// One other setting changed (λc, the amplitude, the earlier 0.3 mm choice).
+    Neighbour,
+    /// The earlier best without dither.
+    Earlier,
+}
+
+/// best-fig4-2's robustness runs: (run id, what differs from best-fig4-2, what it is).
+const BEST_4_2_VARIANTS: [(&str, &str, Variant42); 21] = [
+    ("best-fig4-2-seed2", "dither seed 2", Variant42::Seed),
+    ("best-fig4-2-seed3", "dither seed 3", Variant42::Seed),
+    ("best-fig4-2-seed4", "dither seed 4", Variant42::Seed),
+    ("best-fig4-2-seed5", "dither seed 5", Variant42::Seed),
+    ("best-fig4-2-n2-35", "N2 = 35, seed 1", Variant42::Horizon),
+    (
+        "best-fig4-2-n2-35-seed2",
+        "N2 = 35, seed 2",
+        Variant42::Horizon,
+    ),
+    (
+        "best-fig4-2-n2-35-seed3",
+        "N2 = 35, seed 3",
+        Variant42::Horizon,
+    ),
+    (
+        "best-fig4-2-n2-35-seed4",
+        "N2 = 35, seed 4",
+        Variant42::Horizon,
+    ),
+    (
+        "best-fig4-2-n2-35-seed5",
+        "N2 = 35, seed 5",
+        Variant42::Horizon,
+    ),
+    ("best-fig4-2-n2-45", "N2 = 45, seed 1", Variant42::Horizon),
+    (
+        "best-fig4-2-n2-45-seed2",
+        "N2 = 45, seed 2",
+        Variant42::Horizon,
+    ),
+    (
+        "best-fig4-2-n2-45-seed3",
+        "N2 = 45, seed 3",
+        Variant42::Horizon,
+    ),
+    (
+        "best-fig4-2-n2-45-seed4",
+        "N2 = 45, seed 4",
+        Variant42::Horizon,
+    ),
+    (
+        "best-fig4-2-n2-45-seed5",
+        "N2 = 45, seed 5",
+        Variant42::Horizon,
+    ),
+    ("best-fig4-2-lc-800", "λc = 800", Variant42::Neighbour),
+    ("best-fig4-2-lc-1200", "λc = 1200", Variant42::Neighbour),
+    ("best-fig4-2-a-0.5", "dither ±0.5 mm", Variant42::Neighbour),
+    ("best-fig4-2-a-0.7", "dither ±0.7 mm", Variant42::Neighbour),
+    (
+        "best-fig4-2-a-0.3",
+        "dither ±0.3 mm (the earlier choice)",
+        Variant42::Neighbour,
+    ),
+    (
+        "best-fig4-2-a-0.3-n2-35",
+        "dither ±0.3 mm at N2 = 35",
+        Variant42::Neighbour,
+    ),
     (
         "best-fig4-2-n2-60",
         "no dither, N2 = 60, λc = 500 (the earlier best-fig4-2)",
-        false,
+        Variant42::Earlier,
     ),
 ];
 
-/// One fig4-2-like run against fig4-2's criterion: (worst overshoot %, worst |offset| / step
-/// %, worst estimate error at 2 s %, the same estimator on (4-7)'s own response to the
-/// run's commands with the script's P0 %, whether the criterion holds).
-fn check_4_2(c: &Ctx<'_>, id: &str) -> Option<(f64, f64, f64, Option<f64>, bool)> {
+/// One fig4-2-like run against fig4-2's criterion.
+struct Check42 {
+    /// Worst overshoot over the post-learning steps, %.
+    os_pct: f64,
+    /// Worst |offset| / step, %.
+    sse_pct: f64,
+    /// Worst estimate error vs (4-7) at 2 s, %.
+    est_2s_pct: f64,
+    /// The same at 1.5 s (the "better" bound), %.
+    est_1_5s_pct: f64,
+    /// The same estimator on (4-7)'s own response to the run's commands, at 2 s and at
+    /// 1.5 s, with the script's P0, %.
+    twin_2s_pct: Option<f64>,
+    twin_1_5s_pct: Option<f64>,
+    /// Whether fig4-2's criterion holds (steps and the 2 s estimate).
+    ok: bool,
+}
+
+/// fig4-2's criterion on one run; `None` if it is not measured.
+fn check_4_2(c: &Ctx<'_>, id: &str) -> Option<Check42> {
     let (os, sse, _) = step_quality(c, id)?;
-    let th: Vec<f64> = c
-        .theta_at(id, "theta2", 2.0)?
-        .into_iter()
-        .map(|(_, v)| v)
-        .collect();
-    let worst = 100.0 * worst_vs_4_7(&th);
-    let twin =
-        twin_4_2(c, id, 2.0).and_then(|t| t.iter().find(|r| r.0 == "twin").map(|r| 100.0 * r.2));
-    Some((os, sse, worst, twin, os < 2.0 && sse < 0.1 && worst <= 10.0))
+    let worst_at = |t_s: f64| -> Option<f64> {
+        let th: Vec<f64> = c
+            .theta_at(id, "theta2", t_s)?
+            .into_iter()
+            .map(|(_, v)| v)
+            .collect();
+        Some(100.0 * worst_vs_4_7(&th))
+    };
+    let twin_at = |t_s: f64| {
+        twin_4_2(c, id, t_s).and_then(|t| t.iter().find(|r| r.0 == "twin").map(|r| 100.0 * r.2))
+    };
+    let worst = worst_at(2.0)?;
+    Some(Check42 {
+        os_pct: os,
+        sse_pct: sse,
+        est_2s_pct: worst,
+        est_1_5s_pct: worst_at(1.5)?,
+        twin_2s_pct: twin_at(2.0),
+        twin_1_5s_pct: twin_at(1.5),
+        ok: os < 2.0 && sse < 0.1 && worst <= 10.0,
+    })
+}
+
+/// (min, max) of a list of numbers.
+fn span_of(v: &[f64]) -> (f64, f64) {
+    (
+        v.iter().copied().fold(f64::INFINITY, f64::min),
+        v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    )
 }
 
 /// best-fig4-2: fig4-2's evaluation of the chosen setting, then the same criterion on
-/// dither seeds 2..5 and the neighbouring settings, and the earlier best without dither.
+/// dither seeds 2..5, at N2 = 35 and 45 on seeds 1–5, on the neighbouring settings, and
+/// the earlier best without dither. "Better" needs the 1.5 s bound on every seed at N2 = 40.
 fn eval_best_4_2(c: &Ctx<'_>) -> Eval {
     let mut e = eval_4_2_of(c, "best-fig4-2");
     if e.headline == "not measured" {
@@ -1473,45 +1640,69 @@ fn eval_best_4_2(c: &Ctx<'_>) -> Eval {
     let Some(main) = check_4_2(c, "best-fig4-2") else {
         return e;
     };
-    let (mut seeds, mut seeds_ok) = (vec![main.2], main.4);
+    // Over dither seeds 1–5 at N2 = 40: estimates at 2 s and 1.5 s, the twin at 1.5 s.
+    let (mut seeds, mut seeds15, mut seeds_ok) =
+        (vec![main.est_2s_pct], vec![main.est_1_5s_pct], main.ok);
+    let mut twins15: Vec<f64> = main.twin_1_5s_pct.into_iter().collect();
+    // Over N2 = 35, 40, 45 and seeds 1–5: the 2 s estimate, overshoot, offset, runs meeting.
+    let (mut horizon, mut horizon_os, mut horizon_sse) =
+        (vec![main.est_2s_pct], main.os_pct, main.sse_pct);
+    let (mut horizon_n, mut horizon_met) = (1usize, usize::from(main.ok));
     let (mut pass, mut fail) = (Vec::new(), Vec::new());
-    let mut fail_twin = 0.0f64;
-    for (id, what, is_seed) in BEST_4_2_VARIANTS {
-        let Some((os, sse, worst, twin, ok)) = check_4_2(c, id) else {
+    for (id, what, kind) in BEST_4_2_VARIANTS {
+        let Some(k) = check_4_2(c, id) else {
             e.row(&format!("{what} (`{id}`)"), c.why_missing(id));
-            fail.push(format!("{what} (not measured)"));
+            if kind != Variant42::Earlier {
+                fail.push(format!("{what} (not measured)"));
+            }
+            if matches!(kind, Variant42::Seed | Variant42::Horizon) {
+                seeds_ok &= kind != Variant42::Seed;
+                horizon_n += 1;
+            }
             continue;
         };
-        e.values.insert(format!("{id}_est_worst_rel_2s"), worst);
-        e.values.insert(format!("{id}_overshoot_pct"), os);
+        e.values
+            .insert(format!("{id}_est_worst_rel_2s"), k.est_2s_pct);
+        e.values
+            .insert(format!("{id}_est_worst_rel_1_5s"), k.est_1_5s_pct);
+        e.values.insert(format!("{id}_overshoot_pct"), k.os_pct);
         e.row(
             &format!(
-                "{what}: worst estimate at 2 s / overshoot / offset (the run against the \
-                 criterion); worst estimate on (4-7)'s response"
+                "{what}: worst estimate at 2 s / at 1.5 s / overshoot / offset (the run \
+                 against the criterion); worst estimate on (4-7)'s response at 2 s"
             ),
             format!(
-                "{} % / {} % / {} % ({}); {}",
-                sig(worst),
-                sig(os),
-                sig(sse),
-                if ok { "meets" } else { "fails" },
-                twin.map_or("–".into(), |t| format!("{} %", sig(t))),
+                "{} % / {} % / {} % / {} % ({}); {}",
+                sig(k.est_2s_pct),
+                sig(k.est_1_5s_pct),
+                sig(k.os_pct),
+                sig(k.sse_pct),
+                if k.ok { "meets" } else { "fails" },
+                k.twin_2s_pct
+                    .map_or("–".into(), |t| format!("{} %", sig(t))),
             ),
         );
-        if is_seed {
-            seeds.push(worst);
-            seeds_ok &= ok;
-        } else if !id.ends_with("n2-60") {
-            if ok {
-                pass.push(what.to_string());
-            } else {
-                fail.push(format!(
-                    "{what} ({} %, overshoot {} %)",
-                    sig(worst),
-                    sig(os)
-                ));
-                fail_twin = fail_twin.max(twin.unwrap_or(f64::NAN));
+        match kind {
+            Variant42::Seed | Variant42::Horizon => {
+                if kind == Variant42::Seed {
+                    seeds.push(k.est_2s_pct);
+                    seeds15.push(k.est_1_5s_pct);
+                    twins15.extend(k.twin_1_5s_pct);
+                    seeds_ok &= k.ok;
+                }
+                horizon.push(k.est_2s_pct);
+                horizon_os = horizon_os.max(k.os_pct);
+                horizon_sse = horizon_sse.max(k.sse_pct);
+                horizon_n += 1;
+                horizon_met += usize::from(k.ok);
             }
+            Variant42::Neighbour if k.ok => pass.push(what.to_string()),
+            Variant42::Neighbour => fail.push(format!(
+                "{what} ({} %, overshoot {} %)",
+                sig(k.est_2s_pct),
+                sig(k.os_pct)
+            )),
+            Variant42::Earlier => {}
         }
     }
     // What the dither costs: the angle's deviation once the last learning step has
@@ -1532,34 +1723,122 @@ fn eval_best_4_2(c: &Ctx<'_>) -> Eval {
             );
         }
     }
-    let lo = seeds.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = seeds.iter().copied().fold(0.0, f64::max);
+    let (lo, hi) = span_of(&seeds);
+    let (lo15, hi15) = span_of(&seeds15);
+    let (hlo, hhi) = span_of(&horizon);
     e.num(
         "seeds_est_worst_rel_2s",
         "worst estimate at 2 s over dither seeds 1–5",
         hi,
         "%",
     );
+    e.num(
+        "seeds_est_worst_rel_1_5s",
+        "worst estimate at 1.5 s over dither seeds 1–5 (the \"better\" bound: 10 %)",
+        hi15,
+        "%",
+    );
+    e.num(
+        "seeds_est_best_rel_1_5s",
+        "  the closest of the five at 1.5 s",
+        lo15,
+        "%",
+    );
+    let (tlo15, thi15) = span_of(&twins15);
+    if !twins15.is_empty() {
+        e.num(
+            "seeds_twin_worst_rel_1_5s",
+            "  the same estimator on (4-7)'s own response to each seed's commands, at 1.5 s: worst",
+            thi15,
+            "%",
+        );
+    }
+    e.num(
+        "horizon_est_worst_rel_2s",
+        "worst estimate at 2 s over N2 = 35, 40, 45 × dither seeds 1–5",
+        hhi,
+        "%",
+    );
+    e.num(
+        "horizon_overshoot_pct",
+        "  worst overshoot over the same 15 runs",
+        horizon_os,
+        "%",
+    );
+    e.num(
+        "horizon_sse_pct",
+        "  worst |offset| / step over the same 15 runs",
+        horizon_sse,
+        "%",
+    );
+    e.row(
+        "runs of the 15 that meet fig4-2's criterion",
+        format!("{horizon_met} of {horizon_n}"),
+    );
+    e.values
+        .insert("horizon_runs_meeting".into(), horizon_met as f64);
     if !seeds_ok {
         e.verdict = Verdict::Worse;
+    } else if e.verdict == Verdict::Better && hi15 > 10.0 {
+        e.verdict = Verdict::Reproduced;
     }
-    let twin = main.3.map_or("?".into(), sig);
+    let twin = main.twin_2s_pct.map_or("?".into(), sig);
     let val = |k: &str| e.values.get(k).map_or("?".into(), |v| sig(*v));
     let (p_lo, p_hi, batch) = (
         val("replay_arm_p10000"),
         val("replay_arm_p1.000e6"),
         val("batch_lf_worst_rel"),
     );
-    let without = check_4_2(c, "fig4-2").map_or("?".into(), |r| sig(r.2));
+    let without = check_4_2(c, "fig4-2").map_or("?".into(), |r| sig(r.est_2s_pct));
+    let better = if hi15 <= 10.0 {
+        format!(
+            " The \"better\" bound holds too: at 1.5 s every seed is within {} %.",
+            sig(hi15)
+        )
+    } else {
+        format!(
+            " The \"better\" bound (within 10 % already at 1.5 s) is missed on every seed: \
+             {}–{} % at 1.5 s. The same estimator on (4-7)'s own response to each seed's \
+             commands is {}–{} % off at 1.5 s{}",
+            sig(lo15),
+            sig(hi15),
+            if twins15.is_empty() {
+                "?".into()
+            } else {
+                sig(tlo15)
+            },
+            if twins15.is_empty() {
+                "?".into()
+            } else {
+                sig(thi15)
+            },
+            if thi15 > 10.0 {
+                ", so the data the estimator has by then do not fix the model even on a \
+                 plant that is (4-7)."
+            } else {
+                ": on a plant that is (4-7) the data by then would just meet the bound, and the \
+                 arm adds the rest. At 1.5 s \
+                 the estimator remembers ~100 samples of the arm resting at −55° (after the \
+                 step at 1 s) and the start of GPC's move towards the step at 1.5 s, and at \
+                 −55° the arm's own local model is not (4-7) (the model at −60°): its b0, b1, \
+                 b2 are 7.0, 6.9 and 6.8 % below (4-7)'s (`hydrac linearize --method \
+                 numeric-full --set lock1=1,coulomb2=0 --at theta1=60,theta2=-55`), so the \
+                 operating point alone spends most of the 10 % bound. No dither on the \
+                 thesis tuning reaches it (see the sweep in the claim)."
+            }
+        )
+    };
     e.why = format!(
         "{} The thesis' own tuning with the dither {} on every dither seed 1–5 (worst \
-         estimate at 2 s {}–{} %, against fig4-2's {} % without it). The data now determine \
-         the split of the b's: the same estimator on (4-7)'s own response to the run's \
-         commands is {} % off; on the arm's log a larger P0 no longer moves the estimate \
-         (1e4: {} %, 1e6: {} %), and batch least squares with the same λf weights on the \
-         same data agrees ({} %). Without the dither the earlier best met the bound by a \
-         cancellation ({} % on its twin). Neighbours that meet it too: {}.{}",
-        if main.4 {
+         estimate at 2 s {}–{} %, against fig4-2's {} % without it), and {} of the {} runs \
+         at N2 = 35, 40 and 45 on seeds 1–5 meet fig4-2's criterion (2 s estimates {}–{} %, \
+         worst overshoot {} %). The data now determine the split of the b's: the same \
+         estimator on (4-7)'s own response to the run's commands is {} % off at 2 s; on the \
+         arm's log a larger P0 no longer moves the estimate (1e4: {} %, 1e6: {} %), and batch \
+         least squares with the same λf weights on the same data agrees ({} %). Without the \
+         dither the earlier best met the bound by a cancellation ({} % on its twin). \
+         Neighbours that meet it too: {}.{}{}",
+        if main.ok {
             "every bound holds."
         } else {
             "the chosen setting fails."
@@ -1572,12 +1851,17 @@ fn eval_best_4_2(c: &Ctx<'_>) -> Eval {
         sig(lo),
         sig(hi),
         without,
+        horizon_met,
+        horizon_n,
+        sig(hlo),
+        sig(hhi),
+        sig(horizon_os),
         twin,
         p_lo,
         p_hi,
         batch,
         check_4_2(c, "best-fig4-2-n2-60")
-            .and_then(|r| r.3)
+            .and_then(|r| r.twin_2s_pct)
             .map_or("?".into(), sig),
         if pass.is_empty() {
             "none".into()
@@ -1587,21 +1871,20 @@ fn eval_best_4_2(c: &Ctx<'_>) -> Eval {
         if fail.is_empty() {
             String::new()
         } else {
-            format!(
-                " Neighbours that fail: {} — on their twins the estimator is within {} %, so \
-                 what remains is the arm's departure from the linear (4-7) along those runs, \
-                 not a lack of excitation.",
-                fail.join(", "),
-                sig(fail_twin)
-            )
-        }
+            format!(" Neighbours that fail: {}.", fail.join(", "))
+        },
+        better
     );
     e.headline = format!(
-        "(4-8b) + 0.3 mm dither: estimates within {}% at 2 s (seeds 1–5: {}–{}%), overshoot {}%",
-        sig(main.2),
+        "(4-8b) + 0.6 mm dither: estimates within {}% at 2 s (seeds 1–5: {}–{}%; N2 35–45: \
+         up to {}%), {}–{}% at 1.5 s; overshoot {}%",
+        sig(main.est_2s_pct),
         sig(lo),
         sig(hi),
-        sig(main.0)
+        sig(hhi),
+        sig(lo15),
+        sig(hi15),
+        sig(main.os_pct)
     );
     e
 }
@@ -2212,6 +2495,128 @@ fn eval_4_14(c: &Ctx<'_>, id: &str) -> Eval {
             ))
         ),
     };
+    e
+}
+
+/// fig4-14: [`eval_4_14`] of the thesis run, then the same criterion with higher-order
+/// models ([`ORDERS_4_14`]) as rows, and why it fails, measured.
+fn eval_4_14_thesis(c: &Ctx<'_>) -> Eval {
+    let mut e = eval_4_14(c, "fig4-14");
+    // Per order: (label, link 1 / link 2 overshoot %, coupling on link 2 / link 1 %, meets).
+    let mut orders = Vec::new();
+    for (id, what) in ORDERS_4_14 {
+        let o = eval_4_14(c, id);
+        let g = |k: &str| o.values.get(k).copied();
+        let (Some(os1), Some(os2), Some(sse1), Some(sse2)) = (
+            g("theta1_overshoot_pct"),
+            g("theta2_overshoot_pct"),
+            g("theta1_sse_pct"),
+            g("theta2_sse_pct"),
+        ) else {
+            e.row(&format!("{what} (`{id}`)"), c.why_missing(id));
+            continue;
+        };
+        let (c2, c1) = (g("coupling_2_pct"), g("coupling_1_pct"));
+        let ok = o.verdict != Verdict::Worse;
+        for (k, v) in [
+            ("theta1_overshoot_pct", Some(os1)),
+            ("theta2_overshoot_pct", Some(os2)),
+            ("coupling_2_pct", c2),
+            ("coupling_1_pct", c1),
+        ] {
+            if let Some(v) = v {
+                e.values.insert(format!("{id}_{k}"), v);
+            }
+        }
+        e.values
+            .insert(format!("{id}_meets"), if ok { 1.0 } else { 0.0 });
+        let pct = |v: Option<f64>| v.map_or("–".into(), sig);
+        e.row(
+            &format!(
+                "{what}: overshoot link 1 / link 2; coupling, link 2 / link 1 at rest; worst \
+                 offset / step (the criterion)"
+            ),
+            format!(
+                "{} / {} %; {} / {} %; {} % ({})",
+                sig(os1),
+                sig(os2),
+                pct(c2),
+                pct(c1),
+                sig(sse1.max(sse2)),
+                if ok { "meets" } else { "fails" }
+            ),
+        );
+        orders.push((
+            what,
+            os1,
+            c2.unwrap_or(f64::NAN),
+            c1.unwrap_or(f64::NAN),
+            ok,
+        ));
+    }
+    if e.verdict != Verdict::Worse {
+        return e;
+    }
+    let met: Vec<&str> = orders.iter().filter(|o| o.4).map(|o| o.0).collect();
+    let list = orders
+        .iter()
+        .map(|(what, os1, c2, c1, _)| {
+            if *os1 > 100.0 {
+                format!(
+                    "{what}: link 1 runs from its zero start onto a joint stop (overshoot {} %)",
+                    sig(*os1)
+                )
+            } else {
+                format!(
+                    "{what}: link 1 overshoots {} % with {} / {} % of coupling",
+                    sig(*os1),
+                    sig(*c2),
+                    sig(*c1)
+                )
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    e.why.push_str(&format!(
+        " Measured causes. Link 1's response with link 2 hydraulically coupled is fifth order \
+         (`hydrac linearize --input u1 --output theta1 --method numeric-full`), beyond \
+         (4-9a)'s third-order model, but a model of that order does not cure it (rows \
+         above, the thesis tuning otherwise: {list}); {}. A higher order lowers link 1's own step overshoot, but the coupling does not \
+         fall with it: it moves erratically with the order and with the tuning, as each \
+         SISO model still sees only its own input and the other link's reaction is a \
+         disturbance to it at any order. By hand, around (5, 4) on both links (the nearest miss): link 1's \
+         λc = 2500 and 3500 give 68.1 % and 9.6 % of coupling, its N2 = 55 and 65 \
+         overshoots of 18.9 % and 36.5 %, link 2's λc = 800 and 1200 35.1 % and 28.4 % of \
+         coupling, its N2 = 35 and 45 27.3 % and 26.2 %; (4, 2), (5, 2), (5, 3), (6, 3), \
+         (6, 4), (7, 6) on link 1 give overshoots of 27.0, 1.5, 1.2, 7.1, 5.6, 6.8 % with \
+         80.2, 33.3, 36.9, 27.2, 8.6, 32.1 % of coupling on link 1 at rest. Nor does \
+         persistent excitation help the larger model learn (`--set dither_mm=A`, a seeded \
+         PRBS on each spool command until 2.2 s, seed pairs (1, 2) .. (9, 10)): with link 1 \
+         at (4, 3), (5, 4) or (6, 5) and 0.1–0.5 mm, no run of the 60 meets the criterion, \
+         and in 50 of them link 1 runs from its zero start onto a joint stop during \
+         learning. The learning steps also fall at the same instants on both links, so u1 \
+         and u2 move together and each estimator can credit the other link's reaction to \
+         its own input (link 1's b's end at 0.0035, −0.0072, 0.0021); staggering link 2's \
+         learning steps after link 1's is no cure: 0.2 and 0.25 s later gave link 1 \
+         overshoots of 0.16 and 0.36 % with 2.2 and 2.5° of coupling, but 0.15 s later a \
+         31.7° error on the 8 s step and 0.3 s later 9.9° of coupling. A joint-space MIMO \
+         GPC (models of order 3 to 5 on both inputs, five settings) overshot 1.6 to 22.6 % \
+         on link 1 with 1.1 to 12.0° of coupling. An independent dither of the two inputs \
+         with the thesis' third-order models (seed pairs (1, 2) .. (9, 10)): with 0.3 mm no \
+         run hits a joint stop, yet link 1 overshoots 6.3 to 14.2 % and the link at rest \
+         moves by 7.3 to 43 % of the other link's step, and link 1's b1 stays negative on \
+         every seed (b0 −0.0001 to 0.0042, b1 −0.0088 to −0.0046, b2 0.0023 to 0.0037); \
+         with 0.2 and 0.5 mm, 2 and 3 of the 5 seeds drive link 1 from its zero start onto \
+         a joint stop during learning, and the others overshoot 15.2 to 16.8 % (0.2 mm), \
+         6.5 and 15.3 % (0.5 mm). So the model order is not the cause: two independent SISO loops, each seeing the \
+         other link's reaction as a disturbance, do not reject the coupling robustly at any \
+         order tried.",
+        if met.is_empty() {
+            "none of them meets the criterion".to_string()
+        } else {
+            format!("{} meets it in this run", met.join(", "))
+        }
+    ));
     e
 }
 
