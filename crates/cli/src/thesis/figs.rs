@@ -622,7 +622,14 @@ pub fn figures() -> Vec<Figure> {
                     the criterion on 1, 2, 1 and 0 of the 5 seeds at 0.1, 0.2, 0.3 and \
                     0.5 mm; the coupling reaches 31.4 % (0.1 mm) and 41.9 % (0.2 mm), and \
                     link 1 runs from its zero start onto a joint stop on 1, 0, 1 and 4 \
-                    seeds, so the setting stays undithered.",
+                    seeds, so the setting stays undithered. Nor is a higher-order link-1 \
+                    model (fig4-14.rhai's `na_theta1`, `nb_theta1`) a more robust base for \
+                    it (by hand, this setting otherwise): (4, 3) and (5, 4) move link 1 at \
+                    rest by 7.4 and 5.9 % of link 2's step, (6, 5) overshoots 16.2 % on link \
+                    1, (5, 2) 16.0 %, (5, 3) 23.1 %; (4, 2) meets the criterion (overshoot \
+                    1.39 %, coupling 4.86 %) but not at link 1's λc = 1800 or 2200 \
+                    (overshoot 19.0 and 14.2 %) nor at constraint horizons 12 and 20 (7.6 and \
+                    19.8 %), so the thesis' (3, 2) stays.",
             setting: "`fig4-14.rhai --set lambda_c_theta1=2000 --set no_overshoot=1 --set \
                       no_overshoot_n2=15` (both laws then run as the `gpc` kind).",
             runs: &["best-fig4-14"],
