@@ -301,8 +301,8 @@ pub fn runs() -> Vec<RunDef> {
             &[("step_deg", "10.0")],
             8.0,
         ),
-        // Both links: link 1's λc = 2000 and the no-overshoot constraint of BEST_CHANGE on
-        // both loops (the same 15-sample constraint horizon).
+        // Both links: link 1's λc = 2000 and the no-overshoot constraint on both loops,
+        // over a 15-sample constraint horizon.
         r(
             "best-fig4-14",
             "fig4-14.rhai",
@@ -780,8 +780,9 @@ pub fn figures() -> Vec<Figure> {
             title: "Beyond the thesis: both links with link 1's λc = 2000 and the no-overshoot constraint",
             short: "as fig4-14, hydrac's setting",
             claim: "Not a thesis claim: Fig. 4-14's criteria with λc = 2000 instead of 3000 on \
-                    link 1 (link 2 as (4-8)) and on both links the no-overshoot constraint of \
-                    best-fig4-9 (predicted angles t+1..t+15 may not pass the set-point). The \
+                    link 1 (link 2 as (4-8)) and on both links the no-overshoot constraint \
+                    (`no_overshoot=1`, as in best-fig4-9 but over 15 samples: predicted angles \
+                    t+1..t+15 may not pass the set-point). The \
                     constraint cannot see the coupling (each SISO model knows only its own \
                     input), so it does not bound the resting link's deviation directly; \
                     measured, it lowers it: without it (λc = 2000 alone) link 1 at rest moved \
@@ -854,7 +855,7 @@ pub fn figures() -> Vec<Figure> {
                     only 3.9–5.1 %, with λf = 0.998 before the switch 4.3–5.1 %. Earlier \
                     sweeps of T, λf (0.99..0.999), N2, λc, λr, Nu, the (3-22) cap and the \
                     estimation gate found no constant λf under 2 % on every seed. The \
-                    no-overshoot constraint of best-fig4-9 removes the overshoot but under \
+                    no-overshoot constraint (`no_overshoot=1`) removes the overshoot but under \
                     noise leaves the arm short of the set-point (with the best setting and \
                     the bound over N2: 13.2 deg·s; without noise fig4-2 with it: 3.21 \
                     deg·s, no overshoot). The price of λf = 1: the model no longer tracks a \
