@@ -252,65 +252,25 @@ fn step_run_over(dir: &Path, map: &Path, link: &Path) {
     assert_eq!(sum["daq"]["samples"], 200);
 }
 
-#[test]
-fn killing_the_tcp_emulator_mid_run_is_a_fault_with_the_valve_nulled() {
-    let dir = tempfile::tempdir().unwrap();
-    let (map, addr, mut server) = serve_lenient_tcp(dir.path());
-    let out = dir.path().join("out");
-    let run = spawn_long_daq_run(&addr, &map, &out);
-    wait_for_line(&server, "first request answered");
-    std::thread::sleep(Duration::from_millis(800));
-    server.child.kill().unwrap();
-    server.child.wait().unwrap();
-    let o = run.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success(), "{err}");
-    // The peer's end of the socket closes with the process: no timeout to wait out.
-    assert!(
-        err.contains("no answer from the DAQ") && err.contains("the DAQ closed the TCP connection"),
-        "{err}"
-    );
-    assert!(err.contains("complete up to the fault"), "{err}");
-    let sum = summary(&out);
-    assert_eq!(sum["end"]["status"], "fault");
-    assert!(sum["end"]["t_s"].as_f64().unwrap() < 59.0);
-    let msgs = read_json_messages(&out.join("run.mcap")).unwrap();
-    let last = msgs.iter().rev().find(|m| m.topic == "/actuator").unwrap();
-    assert_eq!(last.data["u"], serde_json::json!([0.0]));
-    assert!(msgs.iter().filter(|m| m.topic == "/loop/x").count() >= 2);
-}
-
-#[test]
-fn killing_the_emulator_mid_run_is_a_timeout_fault_with_the_valve_nulled() {
-    let dir = tempfile::tempdir().unwrap();
-    let (map, link, mut server) = serve_lenient(dir.path());
-
-    let out = dir.path().join("out");
-    let run = spawn_long_daq_run(&link, &map, &out);
+/// Starts a long run through the DAQ at `port`, kills the emulator 0.8 s into it, and
+/// checks what every fault must leave: a failed run that says its log is complete, a
+/// `fault` summary before the 60 s end, a readable log with at least two samples whose last
+/// command is the null. Returns the run's stderr and the summary's end message.
+fn kill_mid_run(map: &Path, port: &Path, mut server: Server, out: &Path) -> (String, String) {
+    let run = spawn_long_daq_run(port, map, out);
     // The run connects (writes the null, reads once) before its loop starts.
     wait_for_line(&server, "first request answered");
     std::thread::sleep(Duration::from_millis(800));
     server.child.kill().unwrap();
     server.child.wait().unwrap();
     let o = run.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
     assert!(!o.status.success(), "{err}");
-    assert!(
-        err.contains("no answer from the DAQ") && err.contains("within the 1000 ms timeout"),
-        "{err}"
-    );
     assert!(err.contains("complete up to the fault"), "{err}");
 
-    let sum = summary(&out);
+    let sum = summary(out);
     assert_eq!(sum["end"]["status"], "fault");
-    let msg = sum["end"]["message"].as_str().unwrap();
-    assert!(
-        msg.starts_with("plant: DAQ: no answer from the DAQ"),
-        "{msg}"
-    );
-    assert!(msg.contains("timeout"), "{msg}");
     assert!(sum["end"]["t_s"].as_f64().unwrap() < 59.0);
-
     // The log is readable and its last command is the null.
     let msgs = read_json_messages(&out.join("run.mcap")).unwrap();
     let last = msgs
@@ -321,6 +281,35 @@ fn killing_the_emulator_mid_run_is_a_timeout_fault_with_the_valve_nulled() {
     assert_eq!(last.data["u"], serde_json::json!([0.0]));
     let n = msgs.iter().filter(|m| m.topic == "/loop/x").count();
     assert!(n >= 2, "{n} samples before the fault");
+    (err, sum["end"]["message"].as_str().unwrap().to_string())
+}
+
+#[test]
+fn killing_the_tcp_emulator_mid_run_is_a_fault_with_the_valve_nulled() {
+    let dir = tempfile::tempdir().unwrap();
+    let (map, addr, server) = serve_lenient_tcp(dir.path());
+    let (err, _) = kill_mid_run(&map, &addr, server, &dir.path().join("out"));
+    // The peer's end of the socket closes with the process: no timeout to wait out.
+    assert!(
+        err.contains("no answer from the DAQ") && err.contains("the DAQ closed the TCP connection"),
+        "{err}"
+    );
+}
+
+#[test]
+fn killing_the_emulator_mid_run_is_a_timeout_fault_with_the_valve_nulled() {
+    let dir = tempfile::tempdir().unwrap();
+    let (map, link, server) = serve_lenient(dir.path());
+    let (err, msg) = kill_mid_run(&map, &link, server, &dir.path().join("out"));
+    assert!(
+        err.contains("no answer from the DAQ") && err.contains("within the 1000 ms timeout"),
+        "{err}"
+    );
+    assert!(
+        msg.starts_with("plant: DAQ: no answer from the DAQ"),
+        "{msg}"
+    );
+    assert!(msg.contains("timeout"), "{msg}");
 }
 
 #[test]
