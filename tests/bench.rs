@@ -24,6 +24,8 @@ fn bench_json_has_all_keys_with_positive_finite_times() {
         "ud_rls_7",
         "ud_rls_19",
         "arm_period",
+        "daq_exchange_rtu_pty",
+        "daq_exchange_tcp",
     ] {
         let e = &v[key];
         let med = e["median_ns"]
@@ -57,6 +59,8 @@ fn bench_table_lists_every_operation() {
         "ud_rls_7",
         "ud_rls_19",
         "arm_period",
+        "daq_exchange_rtu_pty",
+        "daq_exchange_tcp",
     ] {
         assert!(text.contains(key), "{key} missing from\n{text}");
     }

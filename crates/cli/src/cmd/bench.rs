@@ -13,8 +13,17 @@
 //! { "gpc_siso_n2_60": {"median_ns": 812.0, "p99_ns": 990.0, "samples": 400, "batch": 50},
 //!   "gpc_mimo_n2_27": {...}, "gpc_mimo_n2_17": {...}, "gpc_mimo_n2_17_no_overshoot": {...},
 //!   "mvc": {...},
-//!   "ud_rls_7": {...}, "ud_rls_19": {...}, "arm_period": {...} }
+//!   "ud_rls_7": {...}, "ud_rls_19": {...}, "arm_period": {...},
+//!   "daq_exchange_rtu_pty": {...}, "daq_exchange_tcp": {...} }
 //! ```
+//!
+//! The two `daq_exchange_*` rows time one Modbus exchange of the DAQ path (the master reads
+//! the sensors' input registers, as every sample does) against the emulator of `hydrac rig
+//! serve` on another thread: RTU over a pseudo-terminal through `serialport`, and Modbus
+//! TCP over the loopback. They measure hydrac's side, the kernel's and the emulator's, not
+//! a DAQ's conversion or a real line's baud rate (an RTU frame of 15 bytes takes 1.6 ms at
+//! 9600 baud, 13 µs at 115200, which a pseudo-terminal does not impose). Batch 1: an
+//! exchange is tens of microseconds, well above the clock's resolution.
 
 use std::time::Instant;
 
@@ -129,6 +138,97 @@ fn time_arm(warmup: usize, samples: usize, batch: usize) -> anyhow::Result<Timin
     Ok(t)
 }
 
+/// Where [`time_daq`] reaches the emulator.
+#[derive(Debug, Clone, Copy)]
+enum DaqTransport {
+    /// Modbus RTU on a pseudo-terminal (the serial code path).
+    Pty,
+    /// Modbus TCP on the loopback.
+    Tcp,
+}
+
+/// Times one sensor read (one Modbus exchange) of the DAQ path against an emulator served
+/// on a thread (module doc).
+fn time_daq(transport: DaqTransport, warmup: usize, samples: usize) -> anyhow::Result<Timing> {
+    use hydrac_io::daq::modbus::Request;
+    use hydrac_io::daq::serve::{serve_pty, serve_tcp, Emulator, ServeEvent};
+    use hydrac_io::daq::{Link, Master, RegisterMap, SerialLink, TcpLink};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    use std::time::Duration;
+
+    fn time_master<L: Link>(
+        m: &mut Master<L>,
+        req: &Request,
+        warmup: usize,
+        samples: usize,
+    ) -> anyhow::Result<Timing> {
+        let mut regs = [0u16; 125];
+        let mut failed = None;
+        let t = time_op(
+            || {
+                if failed.is_none() {
+                    if let Err(e) = m.transact("the bench read", req, &mut regs) {
+                        failed = Some(e);
+                    }
+                }
+            },
+            warmup,
+            samples,
+            1,
+        );
+        match failed {
+            Some(e) => Err(anyhow::anyhow!("{e}")),
+            None => Ok(t),
+        }
+    }
+
+    let map = RegisterMap::parse(
+        "scripts/daq/rig-map.toml",
+        include_str!("../../../../scripts/daq/rig-map.toml"),
+    )?;
+    let (start, count) = map.input_span();
+    let req = Request::ReadInput { start, count };
+    let emu = Emulator::new(hydrac_plant::preset("rig")?, map.clone())?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let timeout = Duration::from_secs(2);
+    let (tx, rx) = std::sync::mpsc::channel::<String>();
+    let s = stop.clone();
+    let server = match transport {
+        DaqTransport::Pty => std::thread::spawn(move || {
+            let mut on = |e: ServeEvent| {
+                if let ServeEvent::Ready { path } = e {
+                    let _ = tx.send(path.display().to_string());
+                }
+            };
+            serve_pty(emu, None, &s, &mut on).map(|_| ())
+        }),
+        DaqTransport::Tcp => {
+            let listener = std::net::TcpListener::bind("127.0.0.1:0")?;
+            let _ = tx.send(listener.local_addr()?.to_string());
+            std::thread::spawn(move || serve_tcp(emu, listener, &s, &mut |_| {}).map(|_| ()))
+        }
+    };
+    let at = rx
+        .recv_timeout(Duration::from_secs(10))
+        .map_err(|_| anyhow::anyhow!("the DAQ emulator did not start"))?;
+    let timing = match transport {
+        DaqTransport::Pty => {
+            let mut m = Master::new(SerialLink::open(&at, map.baud)?, map.slave_id, timeout);
+            time_master(&mut m, &req, warmup, samples)
+        }
+        DaqTransport::Tcp => {
+            let mut m = Master::new(TcpLink::connect(&at, timeout)?, map.slave_id, timeout);
+            time_master(&mut m, &req, warmup, samples)
+        }
+    };
+    stop.store(true, Ordering::Relaxed);
+    server
+        .join()
+        .map_err(|_| anyhow::anyhow!("the DAQ emulator panicked"))??;
+    timing
+}
+
 /// Runs `hydrac bench`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let (warm, samples) = if args.quick { (200, 30) } else { (3000, 400) };
@@ -155,6 +255,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     ];
     let arm_samples = if args.quick { 10 } else { samples / 4 };
     rows.push(("arm_period", time_arm(warm / 10, arm_samples, 10)?));
+    let (daq_warm, daq_samples) = if args.quick { (20, 30) } else { (200, 2000) };
+    rows.push((
+        "daq_exchange_rtu_pty",
+        time_daq(DaqTransport::Pty, daq_warm, daq_samples)?,
+    ));
+    rows.push((
+        "daq_exchange_tcp",
+        time_daq(DaqTransport::Tcp, daq_warm, daq_samples)?,
+    ));
     if args.json {
         let mut obj = serde_json::Map::new();
         for (k, t) in &rows {
