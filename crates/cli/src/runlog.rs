@@ -750,6 +750,62 @@ pub fn read_json_messages(path: &Path) -> anyhow::Result<Vec<LogMessage>> {
     Ok(out)
 }
 
+/// Reads the JSON messages of an MCAP file up to the first damaged record: a log cut
+/// short (a killed run, a full disk, a half-copied file) gives every message before the
+/// damage, and the damage as a warning that says where the readable part ends. A file
+/// that is not MCAP at all is an error that says so.
+pub fn read_json_prefix(path: &Path) -> anyhow::Result<(Vec<LogMessage>, Option<String>)> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    if !bytes.starts_with(mcap::MAGIC) {
+        anyhow::bail!(
+            "{}: not an MCAP file (it does not start with the MCAP magic bytes); `hydrac plot` reads MCAP logs such as a run's run.mcap",
+            path.display()
+        );
+    }
+    let mut out = Vec::new();
+    let stream = mcap::MessageStream::new(&bytes)
+        .with_context(|| format!("{} is not an MCAP file", path.display()))?;
+    for m in stream {
+        let m = match m {
+            Ok(m) => m,
+            Err(e) => {
+                let last = match out.last() {
+                    Some(LogMessage {
+                        topic, log_time_ns, ..
+                    }) => format!(
+                        "the last good message was on {topic} at t = {:.3} s",
+                        *log_time_ns as f64 * 1e-9
+                    ),
+                    None => "no message could be read before it".to_string(),
+                };
+                let warning = format!(
+                    "{} is damaged or truncated ({e}); {last}; {} messages were read before the damage",
+                    path.display(),
+                    out.len()
+                );
+                return Ok((out, Some(warning)));
+            }
+        };
+        if m.channel.message_encoding != "json" {
+            continue;
+        }
+        let data: serde_json::Value = serde_json::from_slice(&m.data).with_context(|| {
+            format!(
+                "{}: message on {} at {} ns is not JSON",
+                path.display(),
+                m.channel.topic,
+                m.log_time
+            )
+        })?;
+        out.push(LogMessage {
+            topic: m.channel.topic.clone(),
+            log_time_ns: m.log_time,
+            data,
+        });
+    }
+    Ok((out, None))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -288,6 +288,19 @@ struct LoopState {
     dither: Option<DitherState>,
 }
 
+/// Runs `f`, turning a panic into an error with the panic's message (the panic hook has
+/// already printed where it happened). No allocation unless it panics.
+fn guarded<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|payload| {
+        let what = payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic".to_string());
+        format!("panicked: {what}")
+    })
+}
+
 fn ns_since(t: Instant) -> u64 {
     t.elapsed().as_nanos() as u64
 }
@@ -363,7 +376,9 @@ pub fn run(
             ns: Vec::with_capacity(n_samples as usize),
             dither,
         });
-        loop_rows.extend(std::iter::repeat_n([0.0; 3], p));
+        // NaN (written as null) until the loop's first sample is computed, so a fault
+        // before it logs "no value", not a made-up set-point and measurement of 0.
+        loop_rows.extend(std::iter::repeat_n([f64::NAN; 3], p));
         for m in 0..l.controller.model_count() {
             if let Some(v) = l.controller.model(m) {
                 let mut name = v.name.to_string();
@@ -380,6 +395,17 @@ pub fn run(
         }
     }
     let mut theta = vec![0.0; theta_len];
+    // The models' starting estimates, so a fault before the first sample logs those.
+    let mut off = 0;
+    for l in &sc.loops {
+        for m in 0..l.controller.model_count() {
+            if let Some(v) = l.controller.model(m) {
+                let n = v.theta.len().min(theta_len - off);
+                theta[off..off + n].copy_from_slice(&v.theta[..n]);
+                off += n;
+            }
+        }
+    }
     let layout = Layout {
         plant_name: sc.plant_name.clone(),
         signal_names: signal_names.clone(),
@@ -492,10 +518,23 @@ pub fn run(
                         loop_idx,
                         name,
                         value,
-                    } => sc.loops[*loop_idx]
-                        .controller
-                        .set_param(name, *value)
-                        .map_err(|e| e.to_string()),
+                    } => {
+                        let ctrl = &mut sc.loops[*loop_idx].controller;
+                        guarded(|| ctrl.set_param(name, *value).map_err(|e| e.to_string()))
+                            .and_then(|r| r)
+                            .map(|()| {
+                                // A new N2 changes how far ahead the law reads set-points:
+                                // resize the loop's window (at the event, not in the step).
+                                let h = ctrl.horizon().max(1);
+                                let st = &mut states[*loop_idx];
+                                if h != st.horizon {
+                                    let p = st.y.len();
+                                    st.horizon = h;
+                                    st.w.resize(h * p, 0.0);
+                                    st.win.resize(h, 0.0);
+                                }
+                            })
+                    }
                     Action::Setpoint {
                         loop_idx,
                         channel,
@@ -581,7 +620,24 @@ pub fn run(
                 }
             }
             let tc = Instant::now();
-            let status = l.controller.step(&st.y, &st.w, &mut st.u);
+            // A panicking law is a fault like a failing one: the valves go to null and the
+            // log is finished, instead of the process dying with the last command applied.
+            let ctrl = &mut l.controller;
+            let status = match guarded(|| ctrl.step(&st.y, &st.w, &mut st.u)) {
+                Ok(s) => s,
+                Err(why) => {
+                    end = EndReason::Fault {
+                        t_s: t,
+                        message: format!(
+                            "the {} controller of loop {} ({}) {why}",
+                            l.kind,
+                            li,
+                            l.signals.join(", ")
+                        ),
+                    };
+                    break 'run;
+                }
+            };
             let step_ns = ns_since(tc);
             st.ns.push(step_ns);
             step_ns_total += step_ns;
@@ -726,7 +782,8 @@ pub fn run(
         })?;
     }
     for l in sc.loops.iter_mut() {
-        l.controller.stop();
+        // A law that panicked in its step may panic again here; the log is finished anyway.
+        let _ = guarded(|| l.controller.stop());
     }
     rec.finish()?;
     // The wall time includes draining a writer thread's queue and closing the file.

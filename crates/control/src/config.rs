@@ -375,10 +375,35 @@ pub(crate) fn invalid(name: &str, value: impl std::fmt::Display, expected: &str)
     }
 }
 
-/// Validates GPC horizons: N1 ≥ 1, N2 ≥ N1, 1 ≤ Nu ≤ N2 − N1 + 1. `prefix` names the channel.
+/// Largest output horizon N2 a GPC accepts, samples (10 s at 1 ms). The design's work per
+/// sample grows with N2 and every buffer is sized by it, so a mistyped horizon
+/// (`n2: 100000000`) must be an error, not a run that never ends or an allocation that
+/// aborts; the thesis' horizons are at most 80.
+pub const MAX_N2: usize = 10_000;
+
+/// Largest control horizon Nu a GPC accepts: the design solves an Nu × Nu (MIMO: p·Nu)
+/// system every sample; the thesis uses Nu = 1.
+pub const MAX_NU: usize = 100;
+
+/// Validates GPC horizons: 1 ≤ N1 ≤ N2 ≤ [`MAX_N2`], 1 ≤ Nu ≤ min(N2 − N1 + 1, [`MAX_NU`]).
+/// `prefix` names the channel.
 pub(crate) fn check_horizons(prefix: &str, n1: usize, n2: usize, nu: usize) -> Result<()> {
     if n1 < 1 {
         return Err(invalid(&format!("{prefix}n1"), n1, "N1 >= 1"));
+    }
+    if n2 > MAX_N2 {
+        return Err(invalid(
+            &format!("{prefix}n2"),
+            n2,
+            &format!("N2 <= {MAX_N2} samples (the design's work per sample grows with N2)"),
+        ));
+    }
+    if nu > MAX_NU {
+        return Err(invalid(
+            &format!("{prefix}nu"),
+            nu,
+            &format!("Nu <= {MAX_NU} (the design solves an Nu x Nu system every sample)"),
+        ));
     }
     if n2 < n1 {
         return Err(invalid(

@@ -103,8 +103,18 @@ impl OnlineModel {
             n_inputs,
             offset: cfg.offset,
         };
-        spec.validate()
-            .map_err(|e| invalid(&format!("{prefix}na/nb/delay"), e, "a valid ARX structure"))?;
+        spec.validate().map_err(|e| match e {
+            hydrac_estim::EstimError::InvalidSpec {
+                field,
+                value,
+                expected,
+            } => invalid(&format!("{prefix}{field}"), value, expected),
+            other => invalid(
+                &format!("{prefix}na/nb/delay"),
+                other,
+                "a valid ARX structure",
+            ),
+        })?;
         let n = spec.n_params();
         let theta0 = match &cfg.theta0 {
             Some(t) => {

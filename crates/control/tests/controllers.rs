@@ -742,6 +742,28 @@ fn invalid_settings_are_refused_with_the_field_name() {
     );
     assert_eq!(bad(|c| c.nu = 41), "nu");
     assert_eq!(bad(|c| c.nu = 0), "nu");
+    // A mistyped horizon or model order is refused before anything is sized by it (it
+    // used to hang the design or abort on an 80 GB allocation).
+    assert_eq!(bad(|c| c.n2 = hydrac_control::config::MAX_N2 + 1), "n2");
+    assert_eq!(bad(|c| c.n2 = 100_000_000), "n2");
+    assert_eq!(
+        bad(|c| {
+            c.n2 = 500;
+            c.nu = hydrac_control::config::MAX_NU + 1
+        }),
+        "nu"
+    );
+    assert_eq!(bad(|c| c.model.na = 100_000), "model.na");
+    assert_eq!(bad(|c| c.model.nb = 100_000_000), "model.nb");
+    assert_eq!(bad(|c| c.model.delay = usize::MAX), "model.delay");
+    assert!(GpcSiso::new(GpcConfig {
+        n2: hydrac_control::config::MAX_N2,
+        ..GpcConfig::default()
+    })
+    .is_ok());
+    let mut g = GpcSiso::new(GpcConfig::default()).unwrap();
+    assert!(g.set_param("n2", 1e12).is_err());
+    assert_eq!(g.horizon(), 40);
     assert_eq!(bad(|c| c.lambda_c = -1.0), "lambda_c");
     assert_eq!(bad(|c| c.lambda_r = f64::NAN), "lambda_r");
     assert_eq!(bad(|c| c.model.lambda_f = 0.0), "model.lambda_f");

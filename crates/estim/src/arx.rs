@@ -36,8 +36,40 @@ impl ArxSpec {
         }
     }
 
-    /// Checks `delay >= 1` and `n_inputs >= 1`.
+    /// Largest `na` and `nb` accepted. The estimators' work and memory grow with the
+    /// square of the parameter count (the U-D factors are n × n), so a mistyped order
+    /// (`na = 100000`) must be an error, not an 80 GB allocation; the thesis' models have
+    /// orders of at most 6.
+    pub const MAX_ORDER: usize = 200;
+
+    /// Largest `delay` accepted, samples (10 s at 1 ms): the regressor keeps that much
+    /// input history.
+    pub const MAX_DELAY: usize = 10_000;
+
+    /// Checks `delay >= 1`, `n_inputs >= 1`, and the orders and the delay against
+    /// [`Self::MAX_ORDER`] and [`Self::MAX_DELAY`].
     pub fn validate(&self) -> Result<()> {
+        if self.na > Self::MAX_ORDER {
+            return Err(EstimError::InvalidSpec {
+                field: "na",
+                value: self.na,
+                expected: "at most 200 (the estimator's work and memory grow with the square of the parameter count)",
+            });
+        }
+        if self.nb > Self::MAX_ORDER {
+            return Err(EstimError::InvalidSpec {
+                field: "nb",
+                value: self.nb,
+                expected: "at most 200 (the estimator's work and memory grow with the square of the parameter count)",
+            });
+        }
+        if self.delay > Self::MAX_DELAY {
+            return Err(EstimError::InvalidSpec {
+                field: "delay",
+                value: self.delay,
+                expected: "at most 10000 samples (the regressor keeps that much input history)",
+            });
+        }
         if self.delay < 1 {
             return Err(EstimError::InvalidSpec {
                 field: "delay",

@@ -271,3 +271,43 @@ fn invalid_bounds_and_specs_are_rejected() {
         })
     ));
 }
+
+/// A mistyped order or delay (`na = 100000`) is an error naming the field, not an
+/// n × n allocation that aborts the process; the largest accepted values still validate.
+#[test]
+fn huge_orders_and_delays_are_rejected_before_allocating() {
+    let ok = ArxSpec {
+        delay: ArxSpec::MAX_DELAY,
+        ..ArxSpec::siso(ArxSpec::MAX_ORDER, ArxSpec::MAX_ORDER)
+    };
+    assert!(ok.validate().is_ok());
+    for (spec, name) in [
+        (ArxSpec::siso(ArxSpec::MAX_ORDER + 1, 2), "na"),
+        (ArxSpec::siso(100_000, 2), "na"),
+        (ArxSpec::siso(3, ArxSpec::MAX_ORDER + 1), "nb"),
+        (
+            ArxSpec {
+                delay: ArxSpec::MAX_DELAY + 1,
+                ..ArxSpec::siso(3, 2)
+            },
+            "delay",
+        ),
+    ] {
+        let e = spec.validate().unwrap_err();
+        assert!(
+            matches!(e, EstimError::InvalidSpec { field, .. } if field == name),
+            "{spec:?}: {e}"
+        );
+        assert!(e.to_string().contains("at most"), "{e}");
+    }
+    // identify_series validates before it builds anything.
+    let y = vec![0.0; 10];
+    let u = vec![0.0; 10];
+    assert!(identify_series(
+        &ArxSpec::siso(1_000_000, 2),
+        &y,
+        &[&u],
+        &IdentifyMethod::Batch { lambda: 1.0 }
+    )
+    .is_err());
+}

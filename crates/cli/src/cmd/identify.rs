@@ -283,8 +283,7 @@ impl Method {
 /// Runs `hydrac identify`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let out = identify(&args)?;
-    println!("{}", serde_json::to_string_pretty(&out)?);
-    Ok(())
+    super::print_stdout(&serde_json::to_string_pretty(&out)?)
 }
 
 /// Identifies the model and returns the JSON printed by `hydrac identify`.

@@ -103,8 +103,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             PRESET_NAMES.join(", ")
         ),
     };
-    println!("{}", serde_json::to_string_pretty(&value)?);
-    Ok(())
+    super::print_stdout(&serde_json::to_string_pretty(&value)?)
 }
 
 const ARM_AT: [&str; 8] = [

@@ -1,13 +1,14 @@
 //! `hydrac plot LOG.mcap [--topics T ...] --out FILE.png|svg`: plots the numeric fields of
 //! JSON topics of any MCAP log (ours or another tool's) against log time, one panel per
-//! topic. Arrays become one line per element (named `field[i]`).
+//! topic. Arrays become one line per element (named `field[i]`). A log cut short (a
+//! killed run) is plotted up to its first damaged record, with a warning.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use anyhow::Context as _;
 
-use crate::runlog::read_json_messages;
+use crate::runlog::read_json_prefix;
 use crate::runplot::{plot_panels, Line, Panel};
 
 /// Arguments of `hydrac plot`.
@@ -44,7 +45,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.out.display()
         );
     }
-    let msgs = read_json_messages(&args.log)?;
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            anyhow::bail!(
+                "--out {}: the directory {} does not exist",
+                args.out.display(),
+                dir.display()
+            );
+        }
+    }
+    // A log cut short (a killed run) is plotted up to the damage, with a warning.
+    let (msgs, damage) = read_json_prefix(&args.log)?;
+    if let Some(w) = &damage {
+        if msgs.is_empty() {
+            anyhow::bail!("{w}");
+        }
+        eprintln!("warning: {w}; plotting those");
+    }
     let mut topics: BTreeMap<String, Columns> = BTreeMap::new();
     for m in &msgs {
         if args.topics.is_empty() {
@@ -79,8 +96,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for want in &args.topics {
         if !all.contains(want) {
             anyhow::bail!(
-                "{}: no topic `{want}`; topics in the log: {}",
+                "{}: no topic `{want}`; topics in the log{}: {}",
                 args.log.display(),
+                if damage.is_some() {
+                    " (before the damage)"
+                } else {
+                    ""
+                },
                 all.join(", ")
             );
         }

@@ -116,13 +116,23 @@ impl RunInfo {
     }
 }
 
-fn parse_sets(sets: &[String]) -> anyhow::Result<Vec<(String, String)>> {
-    sets.iter()
+/// `--set NAME=VALUE` pairs; a name given twice is an error (which one was meant?).
+pub fn parse_sets(sets: &[String]) -> anyhow::Result<Vec<(String, String)>> {
+    let pairs = sets
+        .iter()
         .map(|s| match s.split_once('=') {
             Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.to_string())),
             _ => anyhow::bail!("--set {s}: expected NAME=VALUE, e.g. --set n2=60"),
         })
-        .collect()
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    for (i, (k, v)) in pairs.iter().enumerate() {
+        if let Some((_, v0)) = pairs[..i].iter().find(|(k0, _)| k0 == k) {
+            anyhow::bail!(
+                "--set {k} is given twice ({k}={v0} and {k}={v}); give each parameter once"
+            );
+        }
+    }
+    Ok(pairs)
 }
 
 fn metrics_json(m: Option<crate::metrics::LoopMetrics>) -> Value {

@@ -336,13 +336,15 @@ impl TimeFunction for RhaiTimeFn {
             .f
             .call(&rt.engine, &rt.ast, (t_s,))
             .map_err(|e| located(&e))?;
-        num(&r, "the value of a traj_fn function").map_err(|e| e.to_string())
+        num(&r, "the value of a traj_fn function").map_err(|e| located(&e))
     }
 }
 
 struct RhaiCondition {
     f: FnPtr,
     rt: RuntimeSlot,
+    /// Where the script called `when(..)`, for error messages.
+    pos: Position,
 }
 
 impl ConditionFn for RhaiCondition {
@@ -356,20 +358,57 @@ impl ConditionFn for RhaiCondition {
         for (n, v) in names.iter().zip(values) {
             m.insert((*n).into(), Dynamic::from(*v));
         }
-        let r: Dynamic = self
-            .f
-            .call(&rt.engine, &rt.ast, (m,))
-            .map_err(|e| located(&e))?;
+        let at = match self.pos.line() {
+            Some(l) => format!(" (the when() at line {l})"),
+            None => String::new(),
+        };
+        let r: Dynamic = self.f.call(&rt.engine, &rt.ast, (m,)).map_err(|e| {
+            let mut msg = format!("{}{at}", located(&e));
+            if matches!(innermost(&e), EvalAltResult::ErrorPropertyNotFound(..)) {
+                msg.push_str(&format!(
+                    "; the condition's map has: t, {}",
+                    names.join(", ")
+                ));
+            }
+            msg
+        })?;
         r.as_bool()
-            .map_err(|t| format!("a when() condition must return true or false, got {t}"))
+            .map_err(|t| format!("a when() condition must return true or false, got {t}{at}"))
     }
 }
 
+/// The innermost error of a call chain (a closure's error is wrapped in "in closure
+/// call"), where the position and the message of what went wrong are.
+fn innermost(e: &EvalAltResult) -> &EvalAltResult {
+    let mut err = e;
+    while let EvalAltResult::ErrorInFunctionCall(_, _, inner, _) = err {
+        err = inner;
+    }
+    err
+}
+
+/// A callback's error on one line, at its line and column.
 fn located(e: &EvalAltResult) -> String {
-    let p = e.position();
+    let inner = innermost(e);
+    let p = if inner.position().is_none() {
+        e.position()
+    } else {
+        inner.position()
+    };
+    let what = match inner {
+        EvalAltResult::ErrorRuntime(d, _) => d.to_string(),
+        other => {
+            // Rhai's own text ends with " (line L, position C)"; say it once, our way.
+            let text = other.to_string();
+            match text.rfind(" (line ") {
+                Some(i) if text.ends_with(')') => text[..i].to_string(),
+                _ => text,
+            }
+        }
+    };
     match (p.line(), p.position()) {
-        (Some(l), Some(c)) => format!("{e} (line {l}, column {c})"),
-        _ => e.to_string(),
+        (Some(l), Some(c)) => format!("{what} (line {l}, column {c})"),
+        _ => what,
     }
 }
 
@@ -382,7 +421,10 @@ fn sandboxed_engine(limits: Limits, deadline_ns: Arc<AtomicU64>, t0: Instant) ->
         .set_max_array_size(limits.max_array_size)
         .set_max_map_size(limits.max_map_size)
         .set_max_expr_depths(64, 32)
-        .set_strict_variables(true);
+        .set_strict_variables(true)
+        // `s.theta22` in a when() condition (or any read of a key a map lacks) is an
+        // error, not a silent `()` that compares false forever.
+        .set_fail_on_invalid_map_property(true);
     engine.disable_symbol("eval");
     engine.on_progress(move |ops| {
         if ops % 4096 == 0 && t0.elapsed().as_nanos() as u64 > deadline_ns.load(Ordering::Relaxed) {
@@ -517,12 +559,18 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
                 None => default.clone(),
                 Some(text) => {
                     let text = text.trim();
+                    // `--set n2=40,lambda_c=500` reads as one value of n2.
+                    let hint = if text.contains(',') && text.contains('=') {
+                        "\nto set several parameters, repeat --set: --set a=1 --set b=2"
+                    } else {
+                        ""
+                    };
                     if default.is_int() {
                         match text.parse::<i64>() {
                             Ok(i) => Dynamic::from(i),
                             Err(_) => {
                                 return fail(format!(
-                                    "--set {name}={text}: `{name}` is an integer parameter (default {default})"
+                                    "--set {name}={text}: `{name}` is an integer parameter (default {default}){hint}"
                                 ))
                             }
                         }
@@ -531,7 +579,7 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
                             Ok(f) if f.is_finite() => Dynamic::from(f),
                             _ => {
                                 return fail(format!(
-                                    "--set {name}={text}: `{name}` is a number parameter (default {default})"
+                                    "--set {name}={text}: `{name}` is a number parameter (default {default}){hint}"
                                 ))
                             }
                         }
@@ -541,7 +589,7 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
                             "false" => Dynamic::from(false),
                             _ => {
                                 return fail(format!(
-                                    "--set {name}={text}: `{name}` is true or false (default {default})"
+                                    "--set {name}={text}: `{name}` is true or false (default {default}){hint}"
                                 ))
                             }
                         }
@@ -1263,13 +1311,20 @@ pub(super) fn load(
         .iter()
         .map(|(n, v, _)| (n.clone(), *v))
         .collect();
-    let mut plant = factory(&PlantRequest {
-        preset: &preq.preset,
-        seed: g.seed,
-        initial: &initial,
-    })
-    .map_err(|m| {
-        let pos = preq.initial.first().map(|i| i.2).unwrap_or(preq.pos);
+    let request = |initial: &[(String, f64)]| {
+        factory(&PlantRequest {
+            preset: &preq.preset,
+            seed: g.seed,
+            initial,
+        })
+    };
+    let mut plant = request(&initial).map_err(|m| {
+        // Point at the initial(..) call that brought in the bad entry: the first prefix
+        // of the entries the factory refuses ends with it.
+        let pos = (1..=initial.len())
+            .find(|&n| request(&initial[..n]).is_err())
+            .map(|n| preq.initial[n - 1].2)
+            .unwrap_or(preq.pos);
         at(pos, m)
     })?;
     for (name, v, pos) in &preq.sets {
@@ -1421,8 +1476,18 @@ pub(super) fn load(
     }
 
     let mut held_inputs = vec![0.0; input_names.len()];
+    let (u_lo, u_hi) = plant.input_limits();
     for (name, v, pos) in &g.holds {
         let ii = find_input(name, *pos)?;
+        if !(u_lo..=u_hi).contains(v) {
+            return Err(at(
+                *pos,
+                format!(
+                    "hold(\"{name}\", {v}): the command is outside the plant's limits [{u_lo}, {u_hi}] ({}); it would be saturated, so give a command within them",
+                    plant.input_unit()
+                ),
+            ));
+        }
         if driven[ii].is_some() {
             return Err(at(
                 *pos,
@@ -1456,7 +1521,11 @@ pub(super) fn load(
                 )
             }
             TriggerReq::Script(f) => (
-                Trigger::Script(Arc::new(RhaiCondition { f, rt: rt.clone() })),
+                Trigger::Script(Arc::new(RhaiCondition {
+                    f,
+                    rt: rt.clone(),
+                    pos,
+                })),
                 "when(condition)".to_string(),
             ),
         };

@@ -214,9 +214,48 @@ fn make_rig_spring_stiff(r: &PlantRequest<'_>) -> Result<Box<dyn Plant>, String>
     rig_from(hydrac_plant::RigConfig::with_spring(6940.0), r)
 }
 
-/// Deserializes a config, naming the path of a bad or unknown key.
-fn config<T: serde::de::DeserializeOwned>(v: serde_json::Value) -> Result<T, String> {
-    serde_json::from_value(v).map_err(|e| e.to_string())
+/// Deserializes a config, naming the path of a bad or unknown key (`model.na`,
+/// `channels[1].n2`) and the expected type in the script's words.
+pub(crate) fn config<T: serde::de::DeserializeOwned>(v: serde_json::Value) -> Result<T, String> {
+    serde_path_to_error::deserialize(v).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = plain_types(&e.inner().to_string());
+        // An unknown key is reported by the map that holds it; the path is that map's.
+        if path.is_empty() || path == "." {
+            inner
+        } else {
+            format!("{path}: {inner}")
+        }
+    })
+}
+
+/// serde's Rust type names in the words of a script: `expected usize` → `expected a
+/// non-negative integer`.
+fn plain_types(msg: &str) -> String {
+    const WORDS: &[(&str, &str)] = &[
+        ("expected usize", "expected a non-negative integer"),
+        ("expected u64", "expected a non-negative integer"),
+        ("expected u32", "expected a non-negative integer"),
+        ("expected u8", "expected a non-negative integer"),
+        ("expected i64", "expected an integer"),
+        ("expected f64", "expected a number"),
+        ("expected a boolean", "expected true or false"),
+    ];
+    let mut out = msg.to_string();
+    for (rust, plain) in WORDS {
+        if let Some(i) = out.find(rust) {
+            // Whole words only: `expected u8` must not rewrite `expected u80..`.
+            let end = i + rust.len();
+            if out[end..]
+                .chars()
+                .next()
+                .is_none_or(|c| !c.is_alphanumeric())
+            {
+                out.replace_range(i..end, plain);
+            }
+        }
+    }
+    out
 }
 
 /// The config as an object with `name` defaulted to `name`.
