@@ -611,3 +611,83 @@ fn replay_writes_estimates_that_end_at_final_json() {
     let png = std::fs::read(out_dir.join("estimates.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }
+
+/// Orders and delays too large to be meant are errors that name the field and exit 2;
+/// they used to abort the process on an allocation of gigabytes (exit 134), in identify
+/// and replay alike.
+#[test]
+fn huge_orders_are_errors_not_aborts() {
+    let dir = tempfile::tempdir().unwrap();
+    let (p, _, _, _) = two_input_csv(dir.path(), 200);
+    let log = p.to_str().unwrap();
+    let out = dir.path().join("replay");
+    let out = out.to_str().unwrap();
+    for (cmd, order, field) in [
+        ("identify", ["--na", "100000", "--nb", "1"], "na = 100000"),
+        (
+            "identify",
+            ["--na", "2", "--nb", "100000000"],
+            "nb = 100000000",
+        ),
+        ("replay", ["--na", "100000", "--nb", "1"], "na = 100000"),
+    ] {
+        let mut a = vec![cmd, log, "--u", "valve_v", "--y", "x_m"];
+        a.extend_from_slice(&order);
+        if cmd == "replay" {
+            a.extend_from_slice(&["--out", out]);
+        }
+        let o = hydrac(&a);
+        assert_eq!(o.status.code(), Some(2), "{a:?}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(err.contains(field) && err.contains("at most 200"), "{err}");
+    }
+    let mut a = vec!["identify", log, "--u", "valve_v", "--y", "x_m"];
+    a.extend_from_slice(&["--na", "2", "--nb", "1", "--delay", "99999999"]);
+    let err = hydrac_err(&a);
+    assert!(
+        err.contains("delay = 99999999") && err.contains("at most 10000"),
+        "{err}"
+    );
+}
+
+/// A missing file is named once with the system's reason once (the cause used to be
+/// printed twice: "No such file or directory (os error 2): No such file or directory").
+#[test]
+fn a_missing_log_is_reported_once() {
+    let err = hydrac_err(&[
+        "identify",
+        "/nonexistent/run.mcap",
+        "--u",
+        "/actuator.u[1]",
+        "--y",
+        "/plant.theta2",
+        "--na",
+        "3",
+        "--nb",
+        "2",
+    ]);
+    assert!(err.contains("cannot open /nonexistent/run.mcap"), "{err}");
+    assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
+}
+
+/// `hydrac identify LOG ... | head -1`: a reader that closes the pipe early ends the
+/// output quietly with success (it used to panic: "failed printing to stdout").
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let (p, _, _, _) = two_input_csv(dir.path(), 3000);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hydrac"))
+        .arg("identify")
+        .arg(&p)
+        .args(CSV_ARGS)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run hydrac");
+    // Close the read end before hydrac has read the log and printed.
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "exit {:?}: {err}", o.status.code());
+    assert!(!err.contains("panicked"), "{err}");
+}

@@ -172,3 +172,16 @@ fn bad_input_is_reported_with_the_valid_range() {
         "{err}"
     );
 }
+
+/// A name given twice in `--at` is an error naming both values (the last one used to win,
+/// and the message then spoke of the wrong value: `theta1 = -60 is out of range`).
+#[test]
+fn a_name_given_twice_is_an_error() {
+    let out = hydrac(&["linearize", "--at", "theta1=60,theta2=-60,theta1=-60"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success()
+            && err.contains("--at: `theta1` is given twice (theta1=60 and theta1=-60)"),
+        "{err}"
+    );
+}

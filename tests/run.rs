@@ -535,3 +535,112 @@ loop_siso("f", pid(#{kp: 0.0, ki: 0.0, kd: 0.0}), 40.0, #{input: "u"});
     // Tolerance: 1e-6 N over 2 s at rest (the settled rig drifts below 1e-9 N).
     assert!(max_err_n < 1e-6, "the force moved {max_err_n} N at null");
 }
+
+// --- the bad-input and fault audit (docs/errors.md): each test failed before its fix ---
+
+/// A GPC's N2 raised mid-run by an event: the run completes (the law used to index past
+/// the old set-point window and panic with the valves at their last command).
+#[test]
+fn a_longer_n2_set_mid_run_completes() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = format!("{ARM_STEP}\nat(0.15, set_controller(\"theta2\", \"n2\", 80.0));");
+    let s = write_script(dir.path(), "n2.rhai", &src);
+    let out = dir.path().join("out");
+    run_ok(&s, &out, &[]);
+    let sum: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(sum["end"]["status"], "completed", "{sum}");
+    assert_eq!(sum["samples"], 300);
+}
+
+/// Orders and horizons too large to be meant are located errors, at once (n2: 1e8 used to
+/// run for minutes; na: 100000 aborted on an 80 GB allocation).
+#[test]
+fn huge_horizons_and_orders_are_located_errors() {
+    bad(
+        &format!("{HEAD}loop_siso(\"theta2\", gpc(#{{n2: 100000000}}), -60.0);"),
+        4,
+        &["n2 = 100000000", "N2 <= 10000"],
+    );
+    bad(
+        &format!("{HEAD}loop_siso(\"theta2\", gpc(#{{model: #{{na: 100000}}}}), -60.0);"),
+        4,
+        &["model.na = 100000", "at most 200"],
+    );
+    bad(
+        &format!("{HEAD}loop_siso(\"theta2\", gpc(#{{n2: -1}}), -60.0);"),
+        4,
+        &["gpc: n2:", "expected a non-negative integer"],
+    );
+}
+
+/// `--set` with a name given twice is an error (the last one used to win silently).
+#[test]
+fn a_set_name_given_twice_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = write_script(dir.path(), "step.rhai", ARM_STEP);
+    let o = hydrac()
+        .arg("run")
+        .arg(&s)
+        .args(["--out", dir.path().join("out").to_str().unwrap(), "--quiet"])
+        .args(["--set", "target=-50", "--set", "target=-55"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--set target is given twice (target=-50 and target=-55)"),
+        "{err}"
+    );
+}
+
+/// `hydrac plot` on a log cut in half (a killed run) plots what is readable, with a
+/// warning that says where it ends; a file that is not MCAP is named as such (it used to
+/// fail on the truncated log, and call a text file a "damaged MCAP record").
+#[test]
+fn plot_reads_a_truncated_log_up_to_the_damage() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = write_script(dir.path(), "step.rhai", ARM_STEP);
+    let out = dir.path().join("out");
+    run_ok(&s, &out, &[]);
+    let bytes = std::fs::read(out.join("run.mcap")).unwrap();
+    let half = dir.path().join("half.mcap");
+    std::fs::write(&half, &bytes[..bytes.len() / 2]).unwrap();
+    let png = dir.path().join("half.png");
+    let o = hydrac()
+        .args(["plot", half.to_str().unwrap(), "--topics", "/loop/theta2"])
+        .args(["--out", png.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("is damaged or truncated") && err.contains("the last good message was on"),
+        "{err}"
+    );
+    assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+
+    let text = dir.path().join("notes.mcap");
+    std::fs::write(&text, "t,u,y\n0,1,2\n").unwrap();
+    let o = hydrac()
+        .args([
+            "plot",
+            text.to_str().unwrap(),
+            "--out",
+            png.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("not an MCAP file"), "{err}");
+
+    let o = hydrac()
+        .args(["plot", half.to_str().unwrap(), "--out"])
+        .arg(dir.path().join("no/such/dir/p.png"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("does not exist"), "{err}");
+}

@@ -72,6 +72,9 @@ fn parse_pairs(what: &str, text: &str, valid: &[&str]) -> anyhow::Result<Vec<(St
         if !x.is_finite() {
             bail!("--{what}: `{k}={v}` must be finite");
         }
+        if let Some((_, x0)) = out.iter().find(|(k0, _): &&(String, f64)| k0 == k) {
+            bail!("--{what}: `{k}` is given twice ({k}={x0} and {k}={v}); give each name once");
+        }
         out.push((k.to_string(), x));
     }
     Ok(out)

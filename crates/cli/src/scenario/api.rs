@@ -174,6 +174,18 @@ fn lock(b: &Shared) -> std::sync::MutexGuard<'_, Builder> {
     b.lock().unwrap_or_else(|p| p.into_inner())
 }
 
+/// A setting that a scenario makes once: a second call (which one was meant?) is an error
+/// that points at the first.
+fn once(what: &str, first: Option<Position>) -> RResult<()> {
+    match first {
+        None => Ok(()),
+        Some(p) => fail(format!(
+            "{what}(..) is already called at line {}; call it once",
+            p.line().unwrap_or(0)
+        )),
+    }
+}
+
 /// A number from a Rhai value (integer or float).
 fn num(d: &Dynamic, what: &str) -> RResult<f64> {
     if let Ok(f) = d.as_float() {
@@ -522,7 +534,9 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
                     "sample_time({dt}) is out of range; give the period in seconds, 0 < dt_s ≤ 1 (e.g. 0.001)"
                 ));
             }
-            lock(&bb).dt_s = Some((dt, ctx.call_position()));
+            let mut g = lock(&bb);
+            once("sample_time", g.dt_s.map(|d| d.1))?;
+            g.dt_s = Some((dt, ctx.call_position()));
             Ok(())
         },
     );
@@ -536,7 +550,9 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
                     "duration({d}) is out of range; give seconds, 0 < duration ≤ 86400"
                 ));
             }
-            lock(&bb).duration_s = Some((d, ctx.call_position()));
+            let mut g = lock(&bb);
+            once("duration", g.duration_s.map(|d| d.1))?;
+            g.duration_s = Some((d, ctx.call_position()));
             Ok(())
         },
     );
@@ -966,7 +982,9 @@ fn register(engine: &mut Engine, b: &Shared, rt: &RuntimeSlot) {
         "record",
         move |ctx: NativeCallContext, names: Array| -> RResult<()> {
             let names = strings(&Dynamic::from_array(names), "record's names")?;
-            lock(&bb).record = Some((names, ctx.call_position()));
+            let mut g = lock(&bb);
+            once("record", g.record.as_ref().map(|r| r.1))?;
+            g.record = Some((names, ctx.call_position()));
             Ok(())
         },
     );

@@ -100,10 +100,15 @@ fn make_lag(r: &PlantRequest<'_>) -> Result<Box<dyn Plant>, String> {
     Ok(Box::new(p))
 }
 
-/// u = kp (w(t+1) - y) per channel; one "model" exposing kp; Held when kp < 0.
+/// u = kp (w(t+1) - y) per channel; one "model" exposing kp; Held when kp < 0. It reads
+/// the whole set-point window of its `horizon` (settable, like a GPC's N2) and panics in
+/// its step from sample `panic_after` on, if given.
 struct Prop {
     kp: f64,
     p: usize,
+    horizon: usize,
+    steps: usize,
+    panic_after: Option<usize>,
     labels: Vec<String>,
     theta: [f64; 1],
     estimating: bool,
@@ -119,9 +124,16 @@ impl Controller for Prop {
         self.p
     }
     fn horizon(&self) -> usize {
-        3
+        self.horizon
     }
     fn step(&mut self, y: &[f64], w: &[f64], u: &mut [f64]) -> StepStatus {
+        if self.panic_after.is_some_and(|n| self.steps >= n) {
+            panic!("the test law panics at step {}", self.steps);
+        }
+        self.steps += 1;
+        // The far end of the window, as a GPC reads w(t+N2): out of bounds if the runner
+        // did not size the window to the horizon in force.
+        std::hint::black_box(w[self.horizon * self.p - 1]);
         if self.kp < 0.0 {
             return StepStatus::Held("negative gain");
         }
@@ -151,11 +163,14 @@ impl Controller for Prop {
         })
     }
     fn param_names(&self) -> Vec<String> {
-        vec!["kp".into()]
+        vec!["kp".into(), "horizon".into()]
     }
     fn set_param(&mut self, name: &str, value: f64) -> hydrac_control::Result<()> {
         if name == "kp" {
             self.kp = value;
+            Ok(())
+        } else if name == "horizon" {
+            self.horizon = value as usize;
             Ok(())
         } else {
             Err(ControlError::UnknownParam {
@@ -170,16 +185,25 @@ fn make_prop(r: &ControllerRequest<'_>) -> Result<Box<dyn Controller>, String> {
     let o = r.config.as_object().ok_or("config must be a map")?;
     let mut kp = 1.0;
     let mut gate = None;
+    let mut panic_after = None;
     for (k, v) in o {
         match k.as_str() {
             "kp" => kp = v.as_f64().ok_or("kp must be a number")?,
             "gate" => gate = v.as_f64(),
-            other => return Err(format!("unknown key `{other}`; valid keys: kp, gate")),
+            "panic_after" => panic_after = v.as_u64().map(|n| n as usize),
+            other => {
+                return Err(format!(
+                    "unknown key `{other}`; valid keys: kp, gate, panic_after"
+                ))
+            }
         }
     }
     Ok(Box::new(Prop {
         kp,
         p: r.n_outputs,
+        horizon: 3,
+        steps: 0,
+        panic_after,
         labels: vec!["steps".into()],
         theta: [0.0],
         estimating: true,
@@ -811,5 +835,227 @@ fn a_loop_without_dither_logs_none_and_bad_dithers_are_located_errors() {
         )),
         6,
         &["the prop law takes no excitation"],
+    );
+}
+
+// --- the bad-input and fault audit (docs/errors.md): each test failed before its fix ---
+
+/// `set_controller(.., "n2", ..)` with a longer horizon mid-run: the runner resizes the
+/// loop's set-point window at the event (it used to hand the law the old window, and
+/// GPC's step indexed past its end and panicked with the valve at its last command).
+#[test]
+fn a_longer_horizon_set_mid_run_resizes_the_setpoint_window() {
+    let src = format!(
+        "{BASE}\nloop_siso(\"theta2\", prop(#{{kp: 1.0}}), steps([[0.0, -60.0], [0.5, -50.0]]));\nat(0.2, set_controller(\"theta2\", \"horizon\", 50.0));"
+    );
+    let mut rec = MemRec::default();
+    let out = runner::run(
+        load_str(&src).unwrap(),
+        &mut rec,
+        &RunConfig::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert_eq!(out.end, runner::EndReason::Completed);
+    assert_eq!(out.samples, 100);
+    // The law still sees w(t+1) first: at 0.49 s the step at 0.5 s is one sample ahead.
+    let k = 49;
+    assert_eq!(rec.samples[k].2[0][0], -60.0);
+    assert!((rec.samples[k].3[1] - 1.0 * (-50.0 - rec.samples[k].1[1])).abs() < 1e-12);
+}
+
+/// A law that panics in its step is a fault like a failing one: the valves go to null
+/// (logged), the log is finished, the reason names the loop and the panic.
+#[test]
+fn a_panicking_law_is_a_fault_with_the_valves_nulled() {
+    let src = format!("{BASE}\nloop_siso(\"theta2\", prop(#{{kp: 1.0, panic_after: 10}}), 0.0);");
+    let mut rec = MemRec::default();
+    let out = runner::run(
+        load_str(&src).unwrap(),
+        &mut rec,
+        &RunConfig::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    match &out.end {
+        runner::EndReason::Fault { t_s, message } => {
+            assert!((t_s - 0.10).abs() < 1e-9, "{t_s}");
+            assert!(
+                message.contains("loop 0 (theta2) panicked: the test law panics at step 10"),
+                "{message}"
+            );
+        }
+        e => panic!("expected a fault, got {e:?}"),
+    }
+    assert!(rec.finished);
+    assert_eq!(out.samples, 10);
+    // Ten samples, then the null command.
+    assert_eq!(rec.samples.len(), 11);
+    assert_eq!(rec.samples.last().unwrap().3, vec![0.0, 0.0]);
+}
+
+/// A fault before a loop's first sample logs its row as null (NaN), not a made-up
+/// set-point and measurement of 0, and the estimates as the model's start.
+#[test]
+fn a_fault_before_the_first_sample_logs_no_made_up_values() {
+    let src = format!(
+        "{BASE}\nloop_siso(\"theta2\", prop(#{{kp: 1.0}}), -50.0);\nwhen(|s| s.theta2, set_plant(\"gain\", 2.0));"
+    );
+    let mut rec = MemRec::default();
+    let out = runner::run(
+        load_str(&src).unwrap(),
+        &mut rec,
+        &RunConfig::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert!(matches!(out.end, runner::EndReason::Fault { t_s, .. } if t_s == 0.0));
+    assert_eq!(rec.samples.len(), 1);
+    let (_, plant, loops, u, _) = &rec.samples[0];
+    assert_eq!(plant[1], -60.0);
+    assert!(loops[0].iter().all(|v| v.is_nan()), "{loops:?}");
+    assert_eq!(u, &vec![0.0, 0.0]);
+}
+
+/// `s.theta22` in a when() condition is a fault that names the property and the names
+/// the condition's map has (it used to read as `()`, compare false and never fire).
+#[test]
+fn a_misspelled_signal_in_a_when_condition_is_a_fault_not_a_silent_false() {
+    let src = format!(
+        "{BASE}\nloop_siso(\"theta2\", prop(#{{kp: 1.0}}), -50.0);\nwhen(|s| s.theta22 > -55.0, set_plant(\"gain\", 2.0));"
+    );
+    let mut rec = MemRec::default();
+    let out = runner::run(
+        load_str(&src).unwrap(),
+        &mut rec,
+        &RunConfig::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    match &out.end {
+        runner::EndReason::Fault { t_s, message } => {
+            assert_eq!(*t_s, 0.0);
+            for needle in [
+                "Property not found: theta22",
+                "the when() at line 8",
+                "t, theta1, theta2",
+            ] {
+                assert!(message.contains(needle), "missing `{needle}` in {message}");
+            }
+            assert!(!message.contains('\n'), "{message}");
+        }
+        e => panic!("expected a fault, got {e:?}"),
+    }
+    // Reading a key a map lacks is an error while building too, at its line.
+    assert_at(
+        &load_err(&format!("{BASE}let m = #{{a: 1.0}};\nlet b = m.aa + 1.0;")),
+        7,
+        &["aa"],
+    );
+}
+
+/// An initial(..) entry the plant refuses is reported at the call that gave it, not at
+/// the first initial(..) call.
+#[test]
+fn a_bad_initial_entry_points_at_its_own_call() {
+    assert_at(
+        &load_err(&format!("{BASE}p.initial(#{{theta9: 1.0}});")),
+        6,
+        &["theta9", "theta1, theta2"],
+    );
+}
+
+/// hold(INPUT, COMMAND) beyond the plant's command limits is an error (it would be
+/// saturated without a word; 100 for a spool in metres is a units mistake).
+#[test]
+fn a_hold_outside_the_command_limits_is_an_error() {
+    assert_at(
+        &load_err(&format!(
+            "{BASE}loop_siso(\"theta2\", prop(#{{}}), 0.0);\nhold(\"u1\", 500.0);"
+        )),
+        7,
+        &["hold(\"u1\", 500)", "[-100, 100]", "spool_m"],
+    );
+    assert!(load_str(&format!(
+        "{BASE}loop_siso(\"theta2\", prop(#{{}}), 0.0);\nhold(\"u1\", -100.0);"
+    ))
+    .is_ok());
+}
+
+/// A bad value deep in a controller's map names its path and the expected type in the
+/// script's words (it used to say only "invalid value: integer `-3`, expected usize").
+#[test]
+fn a_bad_config_value_names_its_path() {
+    let e = load(
+        "test.rhai",
+        &GPC_DITHER
+            .replace("n2: 10", "n2: -3")
+            .replace("DITHER", "#{}"),
+        &[],
+        &registry_with_gpc(),
+        Limits::default(),
+    )
+    .err()
+    .unwrap();
+    assert_at(
+        &e,
+        7,
+        &["channels[0].n2", "expected a non-negative integer"],
+    );
+    let e = load(
+        "test.rhai",
+        &GPC_DITHER
+            .replace("lambda_f: 0.98", "lambda_f: \"high\"")
+            .replace("DITHER", "#{}"),
+        &[],
+        &registry_with_gpc(),
+        Limits::default(),
+    )
+    .err()
+    .unwrap();
+    assert_at(&e, 7, &["channels[0].model.lambda_f", "expected a number"]);
+}
+
+/// `--set a=1,b=2` is one value of `a`; the error says to repeat --set.
+#[test]
+fn a_comma_separated_set_says_to_repeat_set() {
+    let src = format!(
+        "{BASE}\nlet kp = param(\"kp\", 1.5);\nloop_siso(\"theta2\", prop(#{{kp: kp}}), 0.0);"
+    );
+    let e = load(
+        "t.rhai",
+        &src,
+        &[("kp".into(), "2,kq=3".into())],
+        &registry(),
+        Limits::default(),
+    )
+    .err()
+    .unwrap();
+    assert!(
+        e.to_string().contains("repeat --set: --set a=1 --set b=2"),
+        "{e}"
+    );
+}
+
+/// duration, sample_time and record are set once; a second call is an error that points
+/// at the first (the last one used to win without a word).
+#[test]
+fn settings_made_twice_are_errors() {
+    assert_at(
+        &load_err(&format!("{BASE}duration(0.5);")),
+        6,
+        &["duration(..) is already called at line 5"],
+    );
+    assert_at(
+        &load_err(&format!("{BASE}sample_time(0.02);")),
+        6,
+        &["sample_time(..) is already called at line 4"],
+    );
+    assert_at(
+        &load_err(&format!(
+            "{BASE}record([\"theta1\"]);\nrecord([\"theta2\"]);"
+        )),
+        7,
+        &["record(..) is already called at line 6"],
     );
 }
