@@ -644,3 +644,22 @@ fn plot_reads_a_truncated_log_up_to_the_damage() {
     assert!(!o.status.success());
     assert!(err.contains("does not exist"), "{err}");
 }
+
+/// `--out` naming an existing file says so (it used to say "cannot create F: File exists").
+#[test]
+fn an_out_that_is_a_file_is_named_as_such() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = write_script(dir.path(), "step.rhai", ARM_STEP);
+    let file = write_script(dir.path(), "taken", "x");
+    let o = hydrac()
+        .arg("run")
+        .arg(&s)
+        .arg("--out")
+        .arg(&file)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("a file of that name exists"), "{err}");
+}

@@ -22,9 +22,11 @@
 //!    (`plant.advance`).
 //!
 //! Faults (a non-finite plant state, a controller holding its command more than
-//! `held_limit` samples in a row, a failing script callback, a stop request such as
-//! Ctrl-C) null the valves (u = 0, logged), stop the run and leave the log finished and
-//! readable up to that point. Everything is deterministic for a given scenario and seed,
+//! `held_limit` samples in a row, a controller that fails or panics in its step, a failing
+//! script callback or event, a stop request such as Ctrl-C) null the valves (u = 0,
+//! logged), stop the run and leave the log finished and readable up to that point. An
+//! event that changes a law's horizon (N2) resizes the loop's set-point window then, at
+//! the event, never inside a step. Everything is deterministic for a given scenario and seed,
 //! except the measured compute times, which only go to `/timing` and the profile.
 
 use std::sync::atomic::{AtomicBool, Ordering};

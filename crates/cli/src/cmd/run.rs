@@ -462,6 +462,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs").join(&stem));
+    if dir.exists() && !dir.is_dir() {
+        anyhow::bail!(
+            "--out {}: a file of that name exists; the output is a directory (run.mcap, summary.json, plots)",
+            dir.display()
+        );
+    }
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
 
     let mut sc = sc;

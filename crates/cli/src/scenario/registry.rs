@@ -218,9 +218,20 @@ fn make_rig_spring_stiff(r: &PlantRequest<'_>) -> Result<Box<dyn Plant>, String>
 /// `channels[1].n2`) and the expected type in the script's words.
 pub(crate) fn config<T: serde::de::DeserializeOwned>(v: serde_json::Value) -> Result<T, String> {
     serde_path_to_error::deserialize(v).map_err(|e| {
-        let path = e.path().to_string();
+        let mut path = e.path().to_string();
         let inner = plain_types(&e.inner().to_string());
-        // An unknown key is reported by the map that holds it; the path is that map's.
+        // An unknown key's path ends in the key, which the message names already: say
+        // the map that holds it (`model: unknown field `lamda_f``).
+        if let Some(key) = inner
+            .strip_prefix("unknown field `")
+            .and_then(|r| r.split('`').next())
+        {
+            if path == key {
+                path.clear();
+            } else if let Some(parent) = path.strip_suffix(&format!(".{key}")) {
+                path = parent.to_string();
+            }
+        }
         if path.is_empty() || path == "." {
             inner
         } else {

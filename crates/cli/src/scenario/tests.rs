@@ -1014,6 +1014,26 @@ fn a_bad_config_value_names_its_path() {
     .err()
     .unwrap();
     assert_at(&e, 7, &["channels[0].model.lambda_f", "expected a number"]);
+    // An unknown key is named once, with the map that holds it.
+    let e = load(
+        "test.rhai",
+        &GPC_DITHER
+            .replace("lambda_f: 0.98", "lamda_f: 0.98")
+            .replace("DITHER", "#{}"),
+        &[],
+        &registry_with_gpc(),
+        Limits::default(),
+    )
+    .err()
+    .unwrap();
+    assert_at(
+        &e,
+        7,
+        &[
+            "mimo_gpc: channels[0].model: unknown field `lamda_f`",
+            "lambda_f",
+        ],
+    );
 }
 
 /// `--set a=1,b=2` is one value of `a`; the error says to repeat --set.
