@@ -127,13 +127,23 @@ impl RunInfo {
     }
 }
 
-fn parse_sets(sets: &[String]) -> anyhow::Result<Vec<(String, String)>> {
-    sets.iter()
+/// `--set NAME=VALUE` pairs; a name given twice is an error (which one was meant?).
+pub fn parse_sets(sets: &[String]) -> anyhow::Result<Vec<(String, String)>> {
+    let pairs = sets
+        .iter()
         .map(|s| match s.split_once('=') {
             Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.to_string())),
             _ => anyhow::bail!("--set {s}: expected NAME=VALUE, e.g. --set n2=60"),
         })
-        .collect()
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    for (i, (k, v)) in pairs.iter().enumerate() {
+        if let Some((_, v0)) = pairs[..i].iter().find(|(k0, _)| k0 == k) {
+            anyhow::bail!(
+                "--set {k} is given twice ({k}={v0} and {k}={v}); give each parameter once"
+            );
+        }
+    }
+    Ok(pairs)
 }
 
 fn metrics_json(m: Option<crate::metrics::LoopMetrics>) -> Value {
@@ -606,6 +616,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs").join(&stem));
+    if dir.exists() && !dir.is_dir() {
+        anyhow::bail!(
+            "--out {}: a file of that name exists; the output is a directory (run.mcap, summary.json, plots)",
+            dir.display()
+        );
+    }
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
 
     let mut sc = sc;
