@@ -409,6 +409,8 @@ fn located(e: &EvalAltResult) -> String {
     };
     let what = match inner {
         EvalAltResult::ErrorRuntime(d, _) => d.to_string(),
+        // The token says which limit stopped it (`sandboxed_engine`).
+        EvalAltResult::ErrorTerminated(token, _) => format!("script terminated: {token}"),
         other => {
             // Rhai's own text ends with " (line L, position C)"; say it once, our way.
             let text = other.to_string();
@@ -438,9 +440,14 @@ fn sandboxed_engine(limits: Limits, deadline_ns: Arc<AtomicU64>, t0: Instant) ->
         // error, not a silent `()` that compares false forever.
         .set_fail_on_invalid_map_property(true);
     engine.disable_symbol("eval");
+    let token = format!(
+        "wall-clock limit (building a scenario may take {} s; its traj_fn and when() callbacks \
+         may run until {} s + {} × the scenario's duration after that)",
+        limits.max_build_time_s, limits.run_wall_base_s, limits.run_wall_per_scenario_s
+    );
     engine.on_progress(move |ops| {
         if ops % 4096 == 0 && t0.elapsed().as_nanos() as u64 > deadline_ns.load(Ordering::Relaxed) {
-            Some(Dynamic::from("wall-clock limit"))
+            Some(Dynamic::from(token.clone()))
         } else {
             None
         }
@@ -1276,8 +1283,7 @@ pub(super) fn load(
         .map_err(|e| script_error(file, source, &e))?;
 
     let mut g = std::mem::take(&mut *lock(&b));
-    // The sandbox's wall-clock limit applies to building only; each callback during the
-    // run is still bounded by the operations limit.
+    // The build's wall-clock limit is over; the run's is set below, from its duration.
     deadline.store(u64::MAX, Ordering::Relaxed);
     let runtime = Arc::new(ScriptRuntime { engine, ast });
     let _ = rt.set(runtime.clone());
@@ -1321,6 +1327,14 @@ pub(super) fn load(
             format!("duration({duration_s}) is shorter than one sample ({dt_s} s)"),
         ));
     }
+    // Callbacks during the run: each is bounded by the operations limit, all of them by
+    // this wall-clock deadline (Limits::run_wall_base_s).
+    let run_wall_s = limits.run_wall_base_s + limits.run_wall_per_scenario_s * duration_s;
+    let run_deadline_ns = t0.elapsed().as_nanos() as f64 + run_wall_s * 1e9;
+    deadline.store(
+        run_deadline_ns.min(u64::MAX as f64) as u64,
+        Ordering::Relaxed,
+    );
     let factory = registry
         .plant(&preq.preset)
         .ok_or_else(|| at(preq.pos, format!("unknown plant `{}`", preq.preset)))?;

@@ -52,6 +52,14 @@ pub struct Limits {
     pub max_map_size: usize,
     /// Wall-clock limit of building the scenario, s.
     pub max_build_time_s: f64,
+    /// Wall-clock limit of the run, for its script callbacks (`traj_fn`, `when`): a
+    /// callback that starts later than `run_wall_base_s + run_wall_per_scenario_s ×
+    /// duration` after the build is stopped, so per-call work within the operations limit
+    /// cannot stretch a run without end. Base, s.
+    pub run_wall_base_s: f64,
+    /// The same limit's share per second of scenario time (2: twice real time, so a DAQ
+    /// run, which takes its duration, stays well inside it).
+    pub run_wall_per_scenario_s: f64,
 }
 
 impl Default for Limits {
@@ -63,6 +71,8 @@ impl Default for Limits {
             max_array_size: 1_000_000,
             max_map_size: 10_000,
             max_build_time_s: 5.0,
+            run_wall_base_s: 60.0,
+            run_wall_per_scenario_s: 2.0,
         }
     }
 }

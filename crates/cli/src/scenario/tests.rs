@@ -622,6 +622,38 @@ fn build_wall_clock_limit_stops_slow_scripts() {
 }
 
 #[test]
+fn run_wall_clock_limit_stops_a_run_whose_callbacks_are_slow() {
+    // Each set-point call spins 20 000 operations (within the per-call limit), 1000 calls
+    // per second of scenario time over 100 s: without the run's limit this would take
+    // minutes. With a 0.2 s budget the run ends as a fault, naming the limit, early.
+    let limits = Limits {
+        run_wall_base_s: 0.2,
+        run_wall_per_scenario_s: 0.0,
+        ..Limits::default()
+    };
+    let src = "let p = plant(\"lag\");\np.initial(#{theta2: 0.0});\nsample_time(0.001);\n\
+               duration(100.0);\nloop_siso(\"theta2\", prop(#{kp: 0.1}), \
+               traj_fn(|t| { let x = 0; for i in 0..20000 { x += i; } t * 0.0 }));";
+    let sc = load("t.rhai", src, &[], &registry(), limits).unwrap();
+    let mut rec = MemRec::default();
+    let t0 = std::time::Instant::now();
+    let out = runner::run(sc, &mut rec, &RunConfig::default(), &mut |_, _| {}).unwrap();
+    let wall = t0.elapsed().as_secs_f64();
+    match &out.end {
+        runner::EndReason::Fault { t_s, message } => {
+            assert!(message.contains("wall-clock limit"), "{message}");
+            assert!(message.contains("0.2 s + 0 ×"), "{message}");
+            assert!(*t_s < 99.0, "stopped at {t_s} s");
+        }
+        other => panic!("expected a fault, got {other:?}"),
+    }
+    assert!(wall < 30.0, "the run took {wall} s");
+    // The default budget for this scenario would be 60 s + 2 × 100 s.
+    let d = Limits::default();
+    assert_eq!(d.run_wall_base_s + d.run_wall_per_scenario_s * 100.0, 260.0);
+}
+
+#[test]
 fn dead_band_compensation_shapes_every_command_the_plant_gets() {
     // P control with kp = 0.02 of a lag at rest at its set-point 0 (the law's command 0,
     // inside the smoothing band) until a step to -10 at 0.5 s (0.02·10 = 0.2, outside):
