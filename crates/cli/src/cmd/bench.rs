@@ -21,9 +21,10 @@
 //! the sensors' input registers, as every sample does) against the emulator of `hydrac rig
 //! serve` on another thread: RTU over a pseudo-terminal through `serialport`, and Modbus
 //! TCP over the loopback. They measure hydrac's side, the kernel's and the emulator's, not
-//! a DAQ's conversion or a real line's baud rate (an RTU frame of 15 bytes takes 1.6 ms at
-//! 9600 baud, 13 µs at 115200, which a pseudo-terminal does not impose). Batch 1: an
-//! exchange is tens of microseconds, well above the clock's resolution.
+//! a DAQ's conversion or a real line's baud rate (an RTU answer of 15 bytes, 150 bits on
+//! the line, takes 15.6 ms at 9600 baud and 1.3 ms at 115200, which a pseudo-terminal
+//! does not impose). Batch 1: an exchange takes microseconds to tens of microseconds
+//! (BENCHMARKS.md), well above the clock's resolution.
 
 use std::time::Instant;
 
