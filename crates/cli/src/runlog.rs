@@ -722,6 +722,27 @@ pub struct LogMessage {
     pub data: serde_json::Value,
 }
 
+/// One MCAP message as a [`LogMessage`], `None` if it is not JSON-encoded; an error
+/// naming the topic and time if its payload is not JSON.
+fn decode(path: &Path, m: &mcap::Message<'_>) -> anyhow::Result<Option<LogMessage>> {
+    if m.channel.message_encoding != "json" {
+        return Ok(None);
+    }
+    let data: serde_json::Value = serde_json::from_slice(&m.data).with_context(|| {
+        format!(
+            "{}: message on {} at {} ns is not JSON",
+            path.display(),
+            m.channel.topic,
+            m.log_time
+        )
+    })?;
+    Ok(Some(LogMessage {
+        topic: m.channel.topic.clone(),
+        log_time_ns: m.log_time,
+        data,
+    }))
+}
+
 /// Reads every JSON message of an MCAP file (any source), in file order.
 pub fn read_json_messages(path: &Path) -> anyhow::Result<Vec<LogMessage>> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
@@ -730,22 +751,9 @@ pub fn read_json_messages(path: &Path) -> anyhow::Result<Vec<LogMessage>> {
         .with_context(|| format!("{} is not an MCAP file", path.display()))?
     {
         let m = m.with_context(|| format!("{}: damaged MCAP record", path.display()))?;
-        if m.channel.message_encoding != "json" {
-            continue;
+        if let Some(msg) = decode(path, &m)? {
+            out.push(msg);
         }
-        let data: serde_json::Value = serde_json::from_slice(&m.data).with_context(|| {
-            format!(
-                "{}: message on {} at {} ns is not JSON",
-                path.display(),
-                m.channel.topic,
-                m.log_time
-            )
-        })?;
-        out.push(LogMessage {
-            topic: m.channel.topic.clone(),
-            log_time_ns: m.log_time,
-            data,
-        });
     }
     Ok(out)
 }
@@ -786,22 +794,9 @@ pub fn read_json_prefix(path: &Path) -> anyhow::Result<(Vec<LogMessage>, Option<
                 return Ok((out, Some(warning)));
             }
         };
-        if m.channel.message_encoding != "json" {
-            continue;
+        if let Some(msg) = decode(path, &m)? {
+            out.push(msg);
         }
-        let data: serde_json::Value = serde_json::from_slice(&m.data).with_context(|| {
-            format!(
-                "{}: message on {} at {} ns is not JSON",
-                path.display(),
-                m.channel.topic,
-                m.log_time
-            )
-        })?;
-        out.push(LogMessage {
-            topic: m.channel.topic.clone(),
-            log_time_ns: m.log_time,
-            data,
-        });
     }
     Ok((out, None))
 }

@@ -625,18 +625,18 @@ pub fn run(
             // A panicking law is a fault like a failing one: the valves go to null and the
             // log is finished, instead of the process dying with the last command applied.
             let ctrl = &mut l.controller;
+            let law = |what: String| EndReason::Fault {
+                t_s: t,
+                message: format!(
+                    "the {} controller of loop {li} ({}) {what}",
+                    l.kind,
+                    l.signals.join(", ")
+                ),
+            };
             let status = match guarded(|| ctrl.step(&st.y, &st.w, &mut st.u)) {
                 Ok(s) => s,
                 Err(why) => {
-                    end = EndReason::Fault {
-                        t_s: t,
-                        message: format!(
-                            "the {} controller of loop {} ({}) {why}",
-                            l.kind,
-                            li,
-                            l.signals.join(", ")
-                        ),
-                    };
+                    end = law(why);
                     break 'run;
                 }
             };
@@ -646,31 +646,17 @@ pub fn run(
             match status {
                 StepStatus::Ok => st.held_run = 0,
                 StepStatus::Failed(why) => {
-                    end = EndReason::Fault {
-                        t_s: t,
-                        message: format!(
-                            "the {} controller of loop {} ({}) failed: {why}",
-                            l.kind,
-                            li,
-                            l.signals.join(", ")
-                        ),
-                    };
+                    end = law(format!("failed: {why}"));
                     break 'run;
                 }
                 StepStatus::Held(why) => {
                     st.held_run += 1;
                     st.held_total += 1;
                     if st.held_run > cfg.held_limit {
-                        end = EndReason::Fault {
-                            t_s: t,
-                            message: format!(
-                                "the {} controller of loop {} ({}) held its command for {} samples in a row: {why}",
-                                l.kind,
-                                li,
-                                l.signals.join(", "),
-                                st.held_run
-                            ),
-                        };
+                        end = law(format!(
+                            "held its command for {} samples in a row: {why}",
+                            st.held_run
+                        ));
                         break 'run;
                     }
                 }
