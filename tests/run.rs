@@ -536,7 +536,7 @@ loop_siso("f", pid(#{kp: 0.0, ki: 0.0, kd: 0.0}), 40.0, #{input: "u"});
     assert!(max_err_n < 1e-6, "the force moved {max_err_n} N at null");
 }
 
-// --- the bad-input and fault audit (docs/errors.md): each test failed before its fix ---
+// --- the bad-input and fault audit (docs/errors.md): each test checks a defect the audit saw before its fix ---
 
 /// A GPC's N2 raised mid-run by an event: the run completes (the law used to index past
 /// the old set-point window and panic with the valves at their last command).

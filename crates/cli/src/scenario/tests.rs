@@ -870,7 +870,7 @@ fn a_loop_without_dither_logs_none_and_bad_dithers_are_located_errors() {
     );
 }
 
-// --- the bad-input and fault audit (docs/errors.md): each test failed before its fix ---
+// --- the bad-input and fault audit (docs/errors.md): each test checks a defect the audit saw before its fix ---
 
 /// `set_controller(.., "n2", ..)` with a longer horizon mid-run: the runner resizes the
 /// loop's set-point window at the event (it used to hand the law the old window, and
