@@ -41,6 +41,8 @@ pub enum Command {
     Bench(cmd::bench::Args),
     /// Run a Rhai scenario: write an MCAP log, summary.json and plots.
     Run(cmd::run::Args),
+    /// Run a scenario over a grid of parameter values, in parallel; write sweep.csv and sweep.json.
+    Sweep(cmd::sweep::Args),
     /// Plot topics of an MCAP log (from any source) to PNG or SVG.
     Plot(cmd::plot::Args),
     /// The real rig's serial DAQ: `rig serve` emulates it on a pseudo-terminal.
@@ -58,6 +60,7 @@ pub fn cli_main() -> std::process::ExitCode {
         Command::Replay(a) => cmd::replay::run(a),
         Command::Bench(a) => cmd::bench::run(a),
         Command::Run(a) => cmd::run::run(a),
+        Command::Sweep(a) => cmd::sweep::run(a),
         Command::Plot(a) => cmd::plot::run(a),
         Command::Thesis(a) => cmd::thesis::run(a),
         Command::Rig(a) => cmd::rig::run(a),

@@ -8,6 +8,7 @@ pub mod plot;
 pub mod replay;
 pub mod rig;
 pub mod run;
+pub mod sweep;
 pub mod thesis;
 
 /// Prints `text` and a newline to stdout. A reader that went away (`hydrac identify .. |

@@ -598,15 +598,32 @@ impl ReplayInfo {
     }
 }
 
+/// Reads a scenario script: its name as summaries record it (the path as given) and its
+/// source text.
+pub fn read_script(path: &Path) -> anyhow::Result<(String, String)> {
+    let file = path.display().to_string();
+    let source = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read the scenario {file}"))?;
+    Ok((file, source))
+}
+
+/// Loads a scenario from its source with `--set` overrides, as `hydrac run` does (built-in
+/// registry, default limits).
+pub fn load_scenario(
+    file: &str,
+    source: &str,
+    overrides: &[(String, String)],
+) -> anyhow::Result<scenario::Scenario> {
+    let registry = Registry::builtin();
+    scenario::load(file, source, overrides, &registry, Limits::default())
+        .map_err(|e| anyhow::anyhow!("{e}"))
+}
+
 /// Runs `hydrac run`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let overrides = parse_sets(&args.set)?;
-    let file = args.script.display().to_string();
-    let source = std::fs::read_to_string(&args.script)
-        .with_context(|| format!("cannot read the scenario {file}"))?;
-    let registry = Registry::builtin();
-    let sc = scenario::load(&file, &source, &overrides, &registry, Limits::default())
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let (file, source) = read_script(&args.script)?;
+    let sc = load_scenario(&file, &source, &overrides)?;
     let stem = args
         .script
         .file_stem()
