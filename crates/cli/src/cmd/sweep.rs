@@ -546,20 +546,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// The rows shown on stdout; sweep.csv has them all.
 const TABLE_ROWS: usize = 40;
 
-/// Prints the table: the CSV columns without `message`, numbers to 6 significant digits,
-/// the default metrics' columns without `loops.` and `.whole_run`.
+/// Prints the table: the CSV columns without `message`, numbers to 6 decimals (or in
+/// exponent form when tiny or huge), metric columns without `loops`, `whole_run` and
+/// `windows` (`theta2.iae`, `theta2/step loaded/iae`).
 fn print_table(header: &[String], rows: &[Vec<String>], n_grid: usize) -> anyhow::Result<()> {
     let msg_col = n_grid + 2;
     let short = |h: &str| {
-        h.strip_prefix("loops.")
-            .map(|r| r.replace(".whole_run.", "."))
-            .unwrap_or_else(|| h.to_string())
+        let sep = metric_sep(h);
+        match h.strip_prefix(&format!("loops{sep}")) {
+            Some(rest) => rest
+                .replace(&format!("{sep}whole_run{sep}"), &sep.to_string())
+                .replace(&format!("{sep}windows{sep}"), &sep.to_string()),
+            None => h.to_string(),
+        }
     };
     let fmt = |i: usize, v: &str| {
         if i > msg_col {
             match v.parse::<f64>() {
                 Ok(x) if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e6) => format!("{x:.5e}"),
-                Ok(x) => format!("{}", (x * 1e6).round() / 1e6),
+                Ok(x) => format!("{x:.6}"),
                 Err(_) => v.to_string(),
             }
         } else {
