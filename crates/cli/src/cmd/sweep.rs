@@ -69,6 +69,9 @@ pub struct Args {
     pub quiet: bool,
 }
 
+/// `NAME=VALUE` pairs.
+type Sets = Vec<(String, String)>;
+
 /// A recorder that keeps nothing.
 struct NullRecorder;
 
@@ -345,7 +348,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             dir.display()
         );
     }
-    let overrides_of = |k: usize| -> (Vec<(String, String)>, Vec<(String, String)>) {
+    let overrides_of = |k: usize| -> (Sets, Sets) {
         let params = point_params(&grids, k);
         let mut all = sets.clone();
         all.extend(params.iter().cloned());
