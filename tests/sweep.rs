@@ -202,16 +202,15 @@ fn jobs_1_and_jobs_2_give_the_same_csv_and_the_default_metrics() {
     }
     assert_eq!(csv[0], csv[1]);
     let header = csv[0].lines().next().unwrap();
-    let mut want = vec!["index", "target", "lambda_c", "status", "message"];
-    for l in ["theta2", "theta1"] {
+    // The loops in summary.json's order (by name), three metrics each.
+    let mut want: Vec<String> = ["index", "target", "lambda_c", "status", "message"]
+        .map(String::from)
+        .to_vec();
+    for l in ["theta1", "theta2"] {
         for m in ["iae", "max_abs_error", "overshoot_pct"] {
-            want.push(Box::leak(
-                format!("loops.{l}.whole_run.{m}").into_boxed_str(),
-            ));
+            want.push(format!("loops.{l}.whole_run.{m}"));
         }
     }
-    // The loops in summary.json's order (by name).
-    want[5..].sort_by_key(|c| !c.contains("theta1"));
     assert_eq!(header, want.join(","));
     assert_eq!(csv[0].lines().count(), 5);
 }
