@@ -19,7 +19,10 @@
 //!    estimates, the dither with the law's own command, and the compute time, all stamped
 //!    t_k;
 //! 6. **write**: the commands, saturated to the plant's limits, are held over one period
-//!    (`plant.advance`).
+//!    (`plant.advance`); before the record, each law is told what its inputs got
+//!    (`Controller::set_applied`: the saturated command, or with `dead_band_comp` the
+//!    law's command that the saturated voltage stands for), so its estimator regresses on
+//!    that.
 //!
 //! Faults (a non-finite plant state, a controller holding its command more than
 //! `held_limit` samples in a row, a controller that fails or panics in its step, a failing
@@ -281,6 +284,8 @@ struct LoopState {
     w: Vec<f64>,
     win: Vec<f64>,
     u: Vec<f64>,
+    /// The commands the loop's inputs got, in the law's units (`Controller::set_applied`).
+    applied: Vec<f64>,
     horizon: usize,
     gate: Option<f64>,
     estimating: bool,
@@ -370,6 +375,7 @@ pub fn run(
             w: vec![0.0; h * p],
             win: vec![0.0; h],
             u: vec![0.0; l.inputs.len()],
+            applied: vec![0.0; l.inputs.len()],
             horizon: h,
             gate: l.controller.estimation_gate_band(),
             estimating: true,
@@ -675,6 +681,19 @@ pub fn run(
             } else {
                 0.0
             };
+        }
+        // Each law learns what its inputs got (`Controller::set_applied`): the clamped
+        // command, or with a dead-band compensator the law's command that the clamped
+        // voltage stands for (its own whenever the voltage was not clamped).
+        for (l, st) in sc.loops.iter_mut().zip(&mut states) {
+            for (j, &ii) in l.input_idx.iter().enumerate() {
+                st.applied[j] = match &l.dead_band {
+                    Some(c) if u[ii] == c.apply(st.u[j]) => st.u[j],
+                    Some(c) => c.invert(u[ii]),
+                    None => u[ii],
+                };
+            }
+            l.controller.set_applied(&st.applied);
         }
 
         // 5. record

@@ -10,6 +10,7 @@ use crate::{ControlError, ModelView, Result, StepStatus};
 /// 2. [`Controller::start`] once, before the first sample;
 /// 3. every sample: [`Controller::set_estimation_enabled`] if the runner gates estimation
 ///    (e.g. the last command was inside the valve dead-band), then [`Controller::step`];
+///    then [`Controller::set_applied`] with the commands the plant got;
 ///    [`Controller::set_param`] may be called between samples by scenario events;
 /// 4. [`Controller::stop`] once, at the end (also after a fault).
 ///
@@ -61,6 +62,25 @@ pub trait Controller: Send {
     fn law_commands(&self) -> Option<&[f64]> {
         None
     }
+    /// Tells the law the commands its plant inputs actually got for the step just taken
+    /// (length m, in the law's command units): the runner calls it after every step, once
+    /// the commands are clamped to the plant's limits. An adaptive law's estimator then
+    /// regresses on these at its next update instead of on the commands it wrote, while
+    /// the law's own state (u(t−1) of Δu, the predictor's past increments) keeps its own
+    /// commands, as with [`Controller::set_excitation`]. With the thesis' settings
+    /// (`u_limits` within the plant's limits) the values equal the law's and the run is
+    /// bit-identical to one without the call.
+    ///
+    /// A loop with a dead-band compensator passes the law's command limited to what the
+    /// valve could take (the compensator's inverse of the clamped voltage, which is the
+    /// law's own command whenever the voltage was not clamped), not the compensated
+    /// voltage: the law's model includes the compensator. `hydrac run --replay` with
+    /// `--replay-estimate-on-log` passes the logged commands instead.
+    ///
+    /// Must be called between a step and the next one, at most once per step;
+    /// allocation-free. Default: ignored (PID, and every plugin: the plugin ABI has no
+    /// such entry, so a plugin's estimator keeps its own commands).
+    fn set_applied(&mut self, _u: &[f64]) {}
     /// Number of on-line models exposed by [`Controller::model`].
     fn model_count(&self) -> usize {
         0

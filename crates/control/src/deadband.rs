@@ -54,6 +54,19 @@ impl DeadBandInverse {
             u + u * (self.band / self.smooth)
         }
     }
+
+    /// The law's command whose compensation is the voltage `v`: the inverse of
+    /// [`DeadBandInverse::apply`] (both are odd and strictly increasing). The runner uses
+    /// it to tell a law which command a clamped voltage stands for
+    /// (`Controller::set_applied`).
+    #[inline]
+    pub fn invert(&self, v: f64) -> f64 {
+        if v.abs() >= self.smooth + self.band {
+            v - self.band.copysign(v)
+        } else {
+            v / (1.0 + self.band / self.smooth)
+        }
+    }
 }
 
 #[cfg(test)]
@@ -100,6 +113,19 @@ mod tests {
             assert!(c.apply(u) > last);
             last = c.apply(u);
         }
+    }
+
+    #[test]
+    fn invert_undoes_apply() {
+        let c = DeadBandInverse::new(0.4, 0.05).unwrap();
+        for i in -3000..=3000 {
+            let u = i as f64 * 1e-3;
+            let back = c.invert(c.apply(u));
+            assert!((back - u).abs() <= 1e-15, "u {u}: {back}");
+        }
+        // A voltage clamped at the valve's 10 V stands for the law's 9.6 V.
+        assert!((c.invert(10.0) - 9.6).abs() <= 1e-15);
+        assert!((c.invert(-10.0) + 9.6).abs() <= 1e-15);
     }
 
     #[test]

@@ -29,6 +29,7 @@ pub mod deadband;
 pub mod gpc;
 pub mod model;
 pub mod mvc;
+mod pending;
 pub mod pid;
 pub mod plugin;
 pub mod stability;

@@ -27,9 +27,16 @@
 //! tell b0 from b1 and h on such data, and the hold never ended; Fig. 4-21 faulted that way
 //! at rest.) It holds only on a genuinely undefined step: a non-finite measurement,
 //! estimate or command, or b0 = 0.
+//!
+//! **Applied command** ([`Controller::set_applied`]): the regressor gets the command the
+//! runner says the plant got (after its saturation) instead of the law's. The law's
+//! bracket reads its past commands u(t−i) from that regressor, so they are the applied
+//! ones too: the one-step prediction is of the plant, which got them; the hold keeps the
+//! law's own u(t−1).
 
 use crate::config::{check_forgetting, check_limits, check_nonneg, invalid, MvcConfig, MvcMode};
 use crate::model::OnlineModel;
+use crate::pending::PendingPush;
 use crate::{Controller, ModelView, Result, StepStatus};
 
 /// Adaptive minimum variance controller, position (4-13) or force (5-8).
@@ -45,6 +52,9 @@ pub struct Mvc {
     w_tm1: f64,
     /// 1/T of the position mode (multiplications instead of three divisions per step).
     inv_dt: f64,
+    /// This sample's model output and command, pushed into the regressor once
+    /// [`Controller::set_applied`] (or the next step) says what the plant got.
+    pending: PendingPush,
 }
 
 impl std::fmt::Debug for Mvc {
@@ -90,6 +100,7 @@ impl Mvc {
             w_t: 0.0,
             w_tm1: 0.0,
             inv_dt,
+            pending: PendingPush::new(1, 1),
         })
     }
 
@@ -118,8 +129,15 @@ impl Mvc {
 
     fn hold(&mut self, yv: f64, u: &mut [f64], why: &'static str) -> StepStatus {
         u[0] = self.u_prev;
-        self.model.push(yv, &[self.u_prev]);
+        self.pending.hold(&[yv], &[self.u_prev]);
         StepStatus::Held(why)
+    }
+
+    /// Pushes the pending y(t−1), u(t−1) into the model's regressor.
+    fn flush(&mut self) {
+        if let Some((y, u)) = self.pending.take() {
+            self.model.push(y[0], u);
+        }
     }
 }
 
@@ -141,6 +159,7 @@ impl Controller for Mvc {
     }
     fn start(&mut self, y0: &[f64], u0: &[f64]) {
         let p0 = y0.first().copied().unwrap_or(0.0);
+        self.pending.clear();
         self.u_prev = u0.first().copied().unwrap_or(0.0);
         match self.cfg.mode {
             MvcMode::Position { velocity_input, .. } => {
@@ -162,6 +181,7 @@ impl Controller for Mvc {
     }
 
     fn step(&mut self, y: &[f64], w: &[f64], u: &mut [f64]) -> StepStatus {
+        self.flush();
         let w_next = w[0];
         // The model output y(t) and the target y_d(t+1).
         let (yt, yd) = match self.cfg.mode {
@@ -232,12 +252,16 @@ impl Controller for Mvc {
         if !ut.is_finite() {
             return self.hold(yt, u, "non-finite command");
         }
-        self.model.push(yt, &[ut]);
+        self.pending.hold(&[yt], &[ut]);
         self.u_prev = ut;
         u[0] = ut;
         StepStatus::Ok
     }
 
+    fn set_applied(&mut self, u: &[f64]) {
+        self.pending.replace_commands(u);
+        self.flush();
+    }
     fn set_estimation_enabled(&mut self, enabled: bool) {
         self.model.set_enabled(enabled);
     }

@@ -13,6 +13,7 @@ use crate::config::{
     MimoGpcConfig,
 };
 use crate::model::OnlineModel;
+use crate::pending::PendingPush;
 use crate::stability::roots_within;
 use crate::{Controller, ModelView, Result, StepStatus};
 
@@ -45,6 +46,11 @@ use crate::{Controller, ModelView, Result, StepStatus};
 /// problem for two; otherwise (Nu > 1 or more than two channels) as a QP with clarabel,
 /// which allocates, when the plan breaks a limit. Without constraints the law is the
 /// thesis' unchanged.
+///
+/// **Applied commands** ([`Controller::set_applied`]): every channel's estimator regresses
+/// on the commands the runner says the plant got (after its saturation) instead of the
+/// written ones; u(t−1) and the predictors' histories keep the law's, as with the
+/// excitation.
 pub struct GpcMimo {
     cfg: MimoGpcConfig,
     p: usize,
@@ -82,6 +88,9 @@ pub struct GpcMimo {
     qp_solves: u64,
     /// The excitation added to the law's commands ([`Controller::set_excitation`]).
     excitation: Excitation,
+    /// This sample's outputs and written commands, pushed into every channel's estimator
+    /// once [`Controller::set_applied`] (or the next step) says what the plant got.
+    pending: PendingPush,
 }
 
 impl std::fmt::Debug for GpcMimo {
@@ -171,6 +180,7 @@ impl GpcMimo {
             pole_scratch: vec![0.0; cfg.channels.iter().map(|c| c.model.na).max().unwrap_or(0) + 1],
             inadmissible_steps: vec![0; p],
             excitation: Excitation::new(p),
+            pending: PendingPush::new(p, p),
             cfg,
         })
     }
@@ -287,25 +297,30 @@ impl GpcMimo {
         StepStatus::Held(why)
     }
 
-    /// Records the sample's increments (`du_buf`) in every channel's design and pushes y and
-    /// the applied commands (`u_buf` plus the excitation, or `u_prev` when the command was
-    /// `held`) into its design and model.
+    /// Records the sample's increments (`du_buf`) in every channel's design and holds back
+    /// y and the written commands (`u_buf` plus the excitation, or `u_prev` when the
+    /// command was `held`) for the push into each channel's design and model
+    /// ([`GpcMimo::flush`]).
     fn record_sample(&mut self, y: &[f64], held: bool) {
-        let applied = if held {
+        for i in 0..self.p {
+            self.designs[i].record_increments(&self.du_buf);
+        }
+        let written = if held {
             &self.u_prev[..]
         } else {
             self.excitation.written(&self.u_buf)
         };
-        for i in 0..self.p {
-            self.designs[i].record_increments(&self.du_buf);
-            let filtered = self.cfg.channels[i].t_filter_estimation;
-            feed::push(
-                &mut self.designs[i],
-                &mut self.models[i],
-                filtered,
-                y[i],
-                applied,
-            );
+        self.pending.hold(&y[..self.p], written);
+    }
+
+    /// Pushes the pending y(t−1) and commands u(t−1) into every channel's regressors (with
+    /// `t_filter_estimation`, through its design's input filter).
+    fn flush(&mut self) {
+        if let Some((y, u)) = self.pending.take() {
+            for i in 0..self.p {
+                let filtered = self.cfg.channels[i].t_filter_estimation;
+                feed::push(&mut self.designs[i], &mut self.models[i], filtered, y[i], u);
+            }
         }
     }
 }
@@ -321,6 +336,7 @@ impl Controller for GpcMimo {
         self.n2max
     }
     fn start(&mut self, y0: &[f64], u0: &[f64]) {
+        self.pending.clear();
         for i in 0..self.p {
             self.u_prev[i] = u0.get(i).copied().unwrap_or(0.0);
             self.no_overshoot[i].reset();
@@ -339,6 +355,7 @@ impl Controller for GpcMimo {
     }
 
     fn step(&mut self, y: &[f64], w: &[f64], u: &mut [f64]) -> StepStatus {
+        self.flush();
         let p = self.p;
         for i in 0..p {
             if self.cons[i].y_no_overshoot {
@@ -432,6 +449,10 @@ impl Controller for GpcMimo {
     }
     fn set_excitation(&mut self, d: &[f64]) {
         self.excitation.set(d);
+    }
+    fn set_applied(&mut self, u: &[f64]) {
+        self.pending.replace_commands(u);
+        self.flush();
     }
     fn law_commands(&self) -> Option<&[f64]> {
         // After a normal step u_prev is that step's law command; after a held one, the

@@ -12,6 +12,7 @@ use crate::config::{
     GpcConstraints,
 };
 use crate::model::OnlineModel;
+use crate::pending::PendingPush;
 use crate::{Controller, ModelView, Result, StepStatus};
 
 /// SISO adaptive Generalized Predictive Control.
@@ -51,6 +52,10 @@ use crate::{Controller, ModelView, Result, StepStatus};
 /// and the predictor's past increments keep the law's own u(t): d is not integrated, and
 /// its effect on y is a disturbance to the law. A held step writes u(t−1) without d. The
 /// same semantics as [`super::GpcMimo`]'s, with the same code (`excite.rs`).
+///
+/// **Applied command** ([`Controller::set_applied`]): the estimator regresses on the
+/// command the runner says the plant got (after its saturation) instead of the written
+/// one; u(t−1) and the predictor's history keep the law's, as with the excitation.
 pub struct GpcSiso {
     cfg: GpcConfig,
     model: OnlineModel,
@@ -68,6 +73,9 @@ pub struct GpcSiso {
     no_overshoot: NoOvershoot,
     /// The excitation added to the law's command ([`Controller::set_excitation`]).
     excitation: Excitation,
+    /// This sample's y and written command, pushed into the estimator's regressors once
+    /// [`Controller::set_applied`] (or the next step) says what the plant got.
+    pending: PendingPush,
 }
 
 impl std::fmt::Debug for GpcSiso {
@@ -168,6 +176,7 @@ impl GpcSiso {
             qp_solves: 0,
             no_overshoot: NoOvershoot::new(n2),
             excitation: Excitation::new(1),
+            pending: PendingPush::new(1, 1),
         })
     }
 
@@ -205,15 +214,17 @@ impl GpcSiso {
         u[0] = self.u_prev;
         self.last_du = 0.0;
         self.design.record_increments(&[0.0]);
-        let filtered = self.cfg.t_filter_estimation;
-        feed::push(
-            &mut self.design,
-            &mut self.model,
-            filtered,
-            y,
-            &[self.u_prev],
-        );
+        self.pending.hold(&[y], &[self.u_prev]);
         StepStatus::Held(why)
+    }
+
+    /// Pushes the pending y(t−1), u(t−1) into the estimator's regressors (with
+    /// `t_filter_estimation`, through the design's input filter).
+    fn flush(&mut self) {
+        if let Some((y, u)) = self.pending.take() {
+            let filtered = self.cfg.t_filter_estimation;
+            feed::push(&mut self.design, &mut self.model, filtered, y[0], u);
+        }
     }
 
     fn model_degenerate(&self) -> Option<&'static str> {
@@ -334,9 +345,11 @@ impl Controller for GpcSiso {
         self.u_prev = u0;
         self.last_du = 0.0;
         self.no_overshoot.reset();
+        self.pending.clear();
     }
 
     fn step(&mut self, y: &[f64], w: &[f64], u: &mut [f64]) -> StepStatus {
+        self.flush();
         let yt = y[0];
         let no_overshoot = self.cfg.constraints.is_some_and(|c| c.y_no_overshoot);
         if no_overshoot {
@@ -452,7 +465,7 @@ impl Controller for GpcSiso {
         let law = [ut];
         self.excitation.apply(&law, self.cfg.u_limits);
         let written = self.excitation.written(&law)[0];
-        feed::push(&mut self.design, &mut self.model, filtered, yt, &[written]);
+        self.pending.hold(&[yt], &[written]);
         self.u_prev = ut;
         u[0] = written;
         StepStatus::Ok
@@ -463,6 +476,10 @@ impl Controller for GpcSiso {
     }
     fn set_excitation(&mut self, d: &[f64]) {
         self.excitation.set(d);
+    }
+    fn set_applied(&mut self, u: &[f64]) {
+        self.pending.replace_commands(u);
+        self.flush();
     }
     fn law_commands(&self) -> Option<&[f64]> {
         // After a normal step u_prev is that step's law command; after a held one, the
