@@ -10,7 +10,8 @@
 //! 3. **set-points**: each loop's trajectories give w(t_k) (logged) and the window
 //!    w(t_k+1) .. w(t_k+N) (given to the controller), scaled to controller units;
 //! 4. **control**: the dead-band gate switches estimation off when every command of the
-//!    loop's previous sample lay inside `estimation_gate_band()`; a dithered loop (the loop
+//!    loop's previous sample lay inside `estimation_gate_band()` (the commands its inputs
+//!    got, as told to `Controller::set_applied`); a dithered loop (the loop
 //!    option `dither`) draws its PRBS sample and hands it to the law
 //!    (`Controller::set_excitation`: the law writes its command plus the dither and its
 //!    estimator regresses on that), until `until_s`; then `controller.step`, timed alone
@@ -32,7 +33,7 @@
 //! the event, never inside a step. Everything is deterministic for a given scenario and seed,
 //! except the measured compute times, which only go to `/timing` and the profile.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -157,6 +158,13 @@ pub struct RunConfig {
     pub held_limit: u32,
     /// Set to stop the run at the next sample (Ctrl-C).
     pub stop: Arc<AtomicBool>,
+    /// When set, the commands the laws are told their inputs got
+    /// (`Controller::set_applied`), one per plant input as f64 bits, in place of the
+    /// clamped commands of the run: the shadow replay (`hydrac run --replay LOG
+    /// --replay-estimate-on-log`) keeps the log's commands of the current sample here, so
+    /// the replayed laws' estimators regress on what the logged plant really got. A NaN
+    /// (an input without a logged command) leaves the law's own command.
+    pub applied_override: Option<Arc<[AtomicU64]>>,
 }
 
 impl Default for RunConfig {
@@ -165,6 +173,7 @@ impl Default for RunConfig {
             profile: false,
             held_limit: 1000,
             stop: Arc::new(AtomicBool::new(false)),
+            applied_override: None,
         }
     }
 }
@@ -608,7 +617,10 @@ pub fn run(
                 prof.setpoints_ns += ns_since(ts);
             }
             if let Some(band) = st.gate {
-                let want = !st.u.iter().all(|v| v.abs() < band);
+                // On the commands the inputs got (what the estimator regresses on), which
+                // are the law's own unless the plant clamped them or a shadow replay
+                // substitutes the log's.
+                let want = !st.applied.iter().all(|v| v.abs() < band);
                 if want != st.estimating {
                     l.controller.set_estimation_enabled(want);
                     st.estimating = want;
@@ -687,10 +699,14 @@ pub fn run(
         // voltage stands for (its own whenever the voltage was not clamped).
         for (l, st) in sc.loops.iter_mut().zip(&mut states) {
             for (j, &ii) in l.input_idx.iter().enumerate() {
-                st.applied[j] = match &l.dead_band {
-                    Some(c) if u[ii] == c.apply(st.u[j]) => st.u[j],
-                    Some(c) => c.invert(u[ii]),
+                let got = match &cfg.applied_override {
+                    Some(o) => f64::from_bits(o[ii].load(Ordering::Relaxed)),
                     None => u[ii],
+                };
+                st.applied[j] = match &l.dead_band {
+                    Some(c) if got == c.apply(st.u[j]) => st.u[j],
+                    Some(c) => c.invert(got),
+                    None => got,
                 };
             }
             l.controller.set_applied(&st.applied);

@@ -1,5 +1,6 @@
 //! Asserts that 1000 steps of each controller (unconstrained path, and the closed-form
-//! Nu = 1 constrained paths; the second 500 with an excitation where the law takes one)
+//! Nu = 1 constrained paths; the second 500 with an excitation where the law takes one;
+//! every other step followed by an applied command, `Controller::set_applied`)
 //! allocate nothing, with a counting global allocator that counts only on the thread that
 //! asks.
 
@@ -25,6 +26,11 @@ fn allocations_in_1000_steps(c: Box<dyn Controller>) -> u64 {
             lp.controller_mut().set_excitation(&[d, -d]);
         }
         lp.step();
+        // Every other sample the runner's report of a saturated command
+        // (`Controller::set_applied`): the estimator's deferred push takes it.
+        if t % 2 == 1 {
+            lp.controller_mut().set_applied(&[0.01, -0.01]);
+        }
         if t % 100 == 0 {
             lp.controller_mut().set_estimation_enabled(t % 200 == 0);
         }

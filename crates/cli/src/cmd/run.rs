@@ -66,6 +66,12 @@ pub struct Args {
     /// inputs). The log must be sampled at the scenario's sample_time.
     #[arg(long, value_name = "LOG", conflicts_with = "daq")]
     pub replay: Option<PathBuf>,
+    /// Shadow replay (with --replay): the replayed laws' estimators regress on the log's
+    /// commands (what the logged plant really got) instead of on their own, so they learn
+    /// from the data as the logged run did while their laws run on their own commands.
+    /// Needs a log with the commands.
+    #[arg(long, requires = "replay")]
+    pub replay_estimate_on_log: bool,
 }
 
 /// `--log-compression` values.
@@ -481,13 +487,19 @@ struct ReplayInfo {
     stats: std::sync::Arc<hydrac_io::replay::ReplayStats>,
     removed_events: Vec<String>,
     shortened_from_s: Option<f64>,
+    /// The log's commands of the current sample, with `--replay-estimate-on-log`.
+    logged_commands: Option<std::sync::Arc<[std::sync::atomic::AtomicU64]>>,
 }
 
 /// Replaces the scenario's plant by the log at `log` (module doc of `hydrac_io::replay`):
 /// checks that the log has every signal a loop or a signal trigger reads, removes
 /// plant-parameter actions from the events (the recorded plant already went through
 /// them), and ends the run with the log if it is shorter than the script.
-fn attach_replay(sc: &mut crate::scenario::Scenario, log: &Path) -> anyhow::Result<ReplayInfo> {
+fn attach_replay(
+    sc: &mut crate::scenario::Scenario,
+    log: &Path,
+    estimate_on_log: bool,
+) -> anyhow::Result<ReplayInfo> {
     use hydrac_io::replay::{PlantShape, ReplayPlan, ReplayPlant};
     let shape = PlantShape::of(sc.plant.as_ref());
     let plan =
@@ -555,14 +567,156 @@ fn attach_replay(sc: &mut crate::scenario::Scenario, log: &Path) -> anyhow::Resu
     let plant = ReplayPlant::open(plan.clone(), shape, sc.dt_s)
         .map_err(|e| anyhow::anyhow!("--replay: {e}"))?;
     let stats = plant.stats();
-    sc.plant = Box::new(plant);
+    let mut logged_commands = None;
+    if estimate_on_log {
+        if !plan.has_command.iter().any(|&h| h) {
+            anyhow::bail!(
+                "--replay-estimate-on-log: the log {} has no commands ({}) to estimate on",
+                log.display(),
+                match plan.format {
+                    hydrac_io::read::Format::Mcap => "/actuator",
+                    hydrac_io::read::Format::Csv => "columns named as the inputs",
+                }
+            );
+        }
+        let shadow = LoggedCommands::open(plant, &plan, &inputs, sc.dt_s)?;
+        logged_commands = Some(shadow.now.clone());
+        sc.plant = Box::new(shadow);
+    } else {
+        sc.plant = Box::new(plant);
+    }
     Ok(ReplayInfo {
         plan,
         inputs,
         stats,
         removed_events,
         shortened_from_s,
+        logged_commands,
     })
+}
+
+/// The shadow replay's plant (`--replay-estimate-on-log`): the log standing in for the
+/// plant, and a second reader of the same log's commands that keeps the current sample's
+/// in `now` (f64 bits per input, NaN where the log has none), for the runner's
+/// `RunConfig::applied_override`.
+struct LoggedCommands {
+    inner: hydrac_io::replay::ReplayPlant,
+    reader: hydrac_io::read::SignalReader,
+    /// For each input, its column in `reader`'s samples.
+    col: Vec<Option<usize>>,
+    now: std::sync::Arc<[std::sync::atomic::AtomicU64]>,
+    samples: u64,
+    k: u64,
+}
+
+impl LoggedCommands {
+    fn open(
+        inner: hydrac_io::replay::ReplayPlant,
+        plan: &hydrac_io::replay::ReplayPlan,
+        inputs: &[&'static str],
+        dt_s: f64,
+    ) -> anyhow::Result<Self> {
+        use hydrac_io::read::{Format, ReaderConfig, SignalReader};
+        let mut names = Vec::new();
+        let mut col = Vec::new();
+        for (i, (u, &has)) in inputs.iter().zip(&plan.has_command).enumerate() {
+            col.push(has.then_some(names.len()));
+            if has {
+                names.push(match plan.format {
+                    Format::Mcap => format!("/actuator.u[{i}]"),
+                    Format::Csv => u.to_string(),
+                });
+            }
+        }
+        let config = ReaderConfig {
+            format: Some(plan.format),
+            ..ReaderConfig::default()
+        };
+        let reader = SignalReader::open(&plan.path, &names, &config)
+            .map_err(|e| anyhow::anyhow!("--replay-estimate-on-log: {e}"))?;
+        let now = (0..inputs.len())
+            .map(|_| std::sync::atomic::AtomicU64::new(f64::NAN.to_bits()))
+            .collect();
+        let mut p = Self {
+            inner,
+            reader,
+            col,
+            now,
+            samples: plan.samples,
+            k: 0,
+        };
+        p.load(plan.t0_s, dt_s)
+            .map_err(|e| anyhow::anyhow!("--replay-estimate-on-log: {e}"))?;
+        Ok(p)
+    }
+
+    /// Reads sample `self.k`'s commands into `now` (the replay plant checks the times of
+    /// the same log's samples; this reader follows it sample for sample).
+    fn load(&mut self, t0_s: f64, dt_s: f64) -> hydrac_plant::Result<()> {
+        let fail = |message: String| hydrac_plant::PlantError::Backend {
+            backend: "replay",
+            message,
+        };
+        let s = match self.reader.next_sample() {
+            Ok(Some(s)) => s,
+            Ok(None) => return Err(fail(format!("the log's commands end before sample {}", self.k))),
+            Err(e) => return Err(fail(e.to_string())),
+        };
+        let expected = t0_s + self.k as f64 * dt_s;
+        if (s.time_s - expected).abs() > 1e-3 * dt_s {
+            return Err(fail(format!(
+                "the logged command of sample {} is at t = {} s, expected {expected} s",
+                self.k, s.time_s
+            )));
+        }
+        for (now, c) in self.now.iter().zip(&self.col) {
+            let v = c.map_or(f64::NAN, |c| s.values[c]);
+            now.store(v.to_bits(), std::sync::atomic::Ordering::Relaxed);
+        }
+        Ok(())
+    }
+}
+
+impl hydrac_plant::Plant for LoggedCommands {
+    fn signal_names(&self) -> &[&'static str] {
+        self.inner.signal_names()
+    }
+    fn input_names(&self) -> &[&'static str] {
+        self.inner.input_names()
+    }
+    fn input_unit(&self) -> &'static str {
+        self.inner.input_unit()
+    }
+    fn input_limits(&self) -> (f64, f64) {
+        self.inner.input_limits()
+    }
+    fn measure(&mut self, out: &mut [f64]) {
+        self.inner.measure(out)
+    }
+    fn advance(&mut self, u: &[f64], dt_s: f64) -> hydrac_plant::Result<()> {
+        self.inner.advance(u, dt_s)?;
+        self.k += 1;
+        if self.k < self.samples {
+            let t0_s = self.inner.plan().t0_s;
+            self.load(t0_s, dt_s)?;
+        }
+        Ok(())
+    }
+    fn time_s(&self) -> f64 {
+        self.inner.time_s()
+    }
+    fn param_names(&self) -> &[&'static str] {
+        self.inner.param_names()
+    }
+    fn param(&self, name: &str) -> hydrac_plant::Result<f64> {
+        self.inner.param(name)
+    }
+    fn set_param(&mut self, name: &str, value: f64) -> hydrac_plant::Result<()> {
+        self.inner.set_param(name, value)
+    }
+    fn settle_start(&mut self) -> hydrac_plant::Result<()> {
+        self.inner.settle_start()
+    }
 }
 
 impl ReplayInfo {
@@ -631,7 +785,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let replay = match &args.replay {
         Some(log) => {
-            let r = attach_replay(&mut sc, log)?;
+            let r = attach_replay(&mut sc, log, args.replay_estimate_on_log)?;
             if !args.quiet {
                 if let Some(why) = &r.plan.stopped_early {
                     eprintln!(
@@ -661,6 +815,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let cfg = RunConfig {
         profile: args.profile,
         held_limit: args.held_limit,
+        applied_override: replay.as_ref().and_then(|r| r.logged_commands.clone()),
         ..RunConfig::default()
     };
     let stop = cfg.stop.clone();
