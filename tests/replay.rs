@@ -286,3 +286,160 @@ fn logs_that_cannot_stand_in_for_the_plant_are_refused_with_the_reason() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("junk.mcap"), "{err}");
 }
+
+/// A GPC on link 2 of the arm that does not know the ±5 mm spool limit (`u_limits` of
+/// ±1 m, wider than the plant's, and no estimation gate), on 15° steps: its commands are
+/// clamped by the runner. `duration_s`, `lambda_c` can be set.
+const SATURATING_GPC: &str = r#"
+let arm = plant("arm");
+arm.initial(#{theta1: 60.0, theta2: -60.0});
+arm.set("payload_kg", 0.0);
+sample_time(0.001);
+duration(param("duration_s", 3.0));
+seed(1);
+let model = #{na: 3, nb: 2, lambda_f: 0.99, p0_diag: 1000.0};
+let law = gpc(#{n1: 1, n2: 40, nu: 1, lambda_c: param("lambda_c", 1000.0), lambda_r: 0.4,
+                u_limits: [-1.0, 1.0], model: model});
+let sp = steps([[0.0, -60.0], [0.5, -75.0], [2.0, -60.0]]);
+loop_siso("theta2", law, sp, #{input: "u2", scale: PI() / 180.0});
+hold("u1", 0.0);
+"#;
+
+/// The model of [`SATURATING_GPC`].
+fn saturating_gpc_model() -> hydrac_control::OnlineModel {
+    let cfg = hydrac_control::ModelConfig {
+        na: 3,
+        nb: 2,
+        lambda_f: 0.99,
+        p0_diag: 1000.0,
+        ..hydrac_control::ModelConfig::default()
+    };
+    hydrac_control::OnlineModel::new("theta2", &cfg, 1, "model.").unwrap()
+}
+
+/// Per sample, the estimate of an estimator run by hand over a log's link-2 measurement (in
+/// radians, as the loop scales it) and its logged command u2, as the law feeds its own:
+/// start at rest, then per sample update with y(t) and push y(t), u(t).
+fn estimates_over_log(log: &Path) -> Vec<Vec<f64>> {
+    let m = by_topic(log);
+    let scale = std::f64::consts::PI / 180.0;
+    let y: Vec<f64> = m["/loop/theta2"]
+        .iter()
+        .map(|(_, v)| v["measured"].as_f64().unwrap() * scale)
+        .collect();
+    let u: Vec<f64> = m["/actuator"].iter().map(|(_, v)| u_of(v)[1]).collect();
+    let mut model = saturating_gpc_model();
+    model.start(y[0], &[0.0]);
+    let mut out = Vec::new();
+    for (&yk, &uk) in y.iter().zip(&u) {
+        model.update(yk);
+        out.push(model.theta().to_vec());
+        model.push(yk, &[uk]);
+    }
+    out
+}
+
+fn logged_estimates(log: &Path) -> Vec<Vec<f64>> {
+    by_topic(log)["/estimator/theta2"]
+        .iter()
+        .map(|(_, v)| {
+            v["theta"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn a_saturated_gpc_regresses_on_the_commands_the_plant_got() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("sat.rhai");
+    std::fs::write(&script, SATURATING_GPC).unwrap();
+    let out = dir.path().join("run");
+    run_ok(&script, &out, &[]);
+    let log = out.join("run.mcap");
+    // The runner clamped the law's commands: many samples sit at the spool limit.
+    let at_limit = by_topic(&log)["/actuator"]
+        .iter()
+        .filter(|(_, v)| u_of(v)[1].abs() == 0.005)
+        .count();
+    assert!(at_limit >= 100, "{at_limit} samples at the limit");
+    // The law's estimator, sample for sample, is an estimator run over the logged
+    // (clamped) commands, bit for bit (`Controller::set_applied`; before it, the law
+    // regressed on its unclamped commands and diverged: see docs/replay.md).
+    let logged = logged_estimates(&log);
+    let reference = estimates_over_log(&log);
+    assert_eq!(logged.len(), 3000);
+    assert_eq!(reference.len(), 3000);
+    for (k, (a, b)) in logged.iter().zip(&reference).enumerate() {
+        assert_eq!(a, b, "sample {k}");
+    }
+}
+
+#[test]
+fn a_shadow_replay_estimates_on_the_logged_commands() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("sat.rhai");
+    std::fs::write(&script, SATURATING_GPC).unwrap();
+    let orig = dir.path().join("orig");
+    run_ok(&script, &orig, &[]);
+    let log = orig.join("run.mcap");
+    let replay = |name: &str, shadow: bool| {
+        let out = dir.path().join(name);
+        let mut args = vec!["--set", "lambda_c=100", "--replay", log.to_str().unwrap()];
+        if shadow {
+            args.push("--replay-estimate-on-log");
+        }
+        let sum = run_ok(&script, &out, &args);
+        (sum, out.join("run.mcap"))
+    };
+    let (sum, shadow) = replay("shadow", true);
+    // The replayed law (λc = 100) commands differently ...
+    let first = sum["replay"]["first_difference"]["sample"].as_u64();
+    assert!(first.is_some_and(|k| k < 1000), "{}", sum["replay"]);
+    // ... but its estimator learns from what the logged plant got: every sample's estimate
+    // is the logged run's, and an estimator run over the log's (y, u), bit for bit.
+    let logged = logged_estimates(&log);
+    let reference = estimates_over_log(&log);
+    let got = logged_estimates(&shadow);
+    assert_eq!(got.len(), 3000);
+    for k in 0..3000 {
+        assert_eq!(got[k], reference[k], "sample {k}");
+        assert_eq!(got[k], logged[k], "sample {k}");
+    }
+    // The plain replay's estimator regresses the log's measurements on its own commands.
+    let (_, open) = replay("open", false);
+    let plain = logged_estimates(&open);
+    let gap = plain[2999]
+        .iter()
+        .zip(&reference[2999])
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(gap > 1e-6, "{gap}");
+}
+
+#[test]
+fn a_shadow_replay_needs_the_logged_commands() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("no-u.csv");
+    let mut text = String::from("t,theta1,theta2\n");
+    for k in 0..100 {
+        text.push_str(&format!("{},60,-60\n", k as f64 * 0.001));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let o = run(
+        &thesis_script("fig4-9.rhai"),
+        &dir.path().join("out"),
+        &[
+            "--replay",
+            csv.to_str().unwrap(),
+            "--replay-estimate-on-log",
+        ],
+    );
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("has no commands"), "{err}");
+}

@@ -10,8 +10,8 @@ mod common;
 
 use common::{ArxPlant, A47, B47};
 use hydrac_control::{
-    Controller, GpcConfig, GpcMimo, GpcSiso, MimoChannelConfig, MimoGpcConfig, ModelConfig,
-    Mvc, MvcConfig, MvcMode, OnlineModel,
+    Controller, GpcConfig, GpcMimo, GpcSiso, MimoChannelConfig, MimoGpcConfig, ModelConfig, Mvc,
+    MvcConfig, MvcMode, OnlineModel,
 };
 
 /// What one closed-loop run gives: per sample y(t), the law's u(t), the applied u(t), and
@@ -44,7 +44,10 @@ fn run(mut c: Box<dyn Controller>, w: f64, limit: f64, feedback: bool) -> Trace 
             *v = if ((k + j + 1) / 100) % 2 == 0 { w } else { -w };
         }
         let st = c.step(&[y], &win, &mut u);
-        assert!(matches!(st, hydrac_control::StepStatus::Ok), "sample {k}: {st:?}");
+        assert!(
+            matches!(st, hydrac_control::StepStatus::Ok),
+            "sample {k}: {st:?}"
+        );
         let got = u[0].clamp(-limit, limit);
         if feedback {
             c.set_applied(&[got]);

@@ -659,7 +659,12 @@ impl LoggedCommands {
         };
         let s = match self.reader.next_sample() {
             Ok(Some(s)) => s,
-            Ok(None) => return Err(fail(format!("the log's commands end before sample {}", self.k))),
+            Ok(None) => {
+                return Err(fail(format!(
+                    "the log's commands end before sample {}",
+                    self.k
+                )))
+            }
             Err(e) => return Err(fail(e.to_string())),
         };
         let expected = t0_s + self.k as f64 * dt_s;
