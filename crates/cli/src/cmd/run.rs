@@ -7,6 +7,9 @@
 //! With `--replay LOG` the scenario's controllers run on a recorded log's measurements
 //! instead of the plant (`hydrac_io::replay`), open loop; `summary.json` then has a
 //! `replay` entry (samples, and per input the largest difference from the logged command).
+//! With `--replay-estimate-on-log` as well (the shadow replay) the laws' estimators regress
+//! on the log's commands instead of their own (`LoggedCommands`, the runner's
+//! `RunConfig::applied_override`; docs/replay.md).
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
