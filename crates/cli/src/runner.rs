@@ -10,7 +10,8 @@
 //! 3. **set-points**: each loop's trajectories give w(t_k) (logged) and the window
 //!    w(t_k+1) .. w(t_k+N) (given to the controller), scaled to controller units;
 //! 4. **control**: the dead-band gate switches estimation off when every command of the
-//!    loop's previous sample lay inside `estimation_gate_band()`; a dithered loop (the loop
+//!    loop's previous sample lay inside `estimation_gate_band()` (the commands its inputs
+//!    got, as told to `Controller::set_applied`); a dithered loop (the loop
 //!    option `dither`) draws its PRBS sample and hands it to the law
 //!    (`Controller::set_excitation`: the law writes its command plus the dither and its
 //!    estimator regresses on that), until `until_s`; then `controller.step`, timed alone
@@ -19,7 +20,10 @@
 //!    estimates, the dither with the law's own command, and the compute time, all stamped
 //!    t_k;
 //! 6. **write**: the commands, saturated to the plant's limits, are held over one period
-//!    (`plant.advance`).
+//!    (`plant.advance`); before the record, each law is told what its inputs got
+//!    (`Controller::set_applied`: the saturated command, or with `dead_band_comp` the
+//!    law's command that the saturated voltage stands for), so its estimator regresses on
+//!    that.
 //!
 //! Faults (a non-finite plant state, a controller holding its command more than
 //! `held_limit` samples in a row, a controller that fails or panics in its step, a failing
@@ -29,7 +33,7 @@
 //! the event, never inside a step. Everything is deterministic for a given scenario and seed,
 //! except the measured compute times, which only go to `/timing` and the profile.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -154,6 +158,13 @@ pub struct RunConfig {
     pub held_limit: u32,
     /// Set to stop the run at the next sample (Ctrl-C).
     pub stop: Arc<AtomicBool>,
+    /// When set, the commands the laws are told their inputs got
+    /// (`Controller::set_applied`), one per plant input as f64 bits, in place of the
+    /// clamped commands of the run: the shadow replay (`hydrac run --replay LOG
+    /// --replay-estimate-on-log`) keeps the log's commands of the current sample here, so
+    /// the replayed laws' estimators regress on what the logged plant really got. A NaN
+    /// (an input without a logged command) leaves the law's own command.
+    pub applied_override: Option<Arc<[AtomicU64]>>,
 }
 
 impl Default for RunConfig {
@@ -162,6 +173,7 @@ impl Default for RunConfig {
             profile: false,
             held_limit: 1000,
             stop: Arc::new(AtomicBool::new(false)),
+            applied_override: None,
         }
     }
 }
@@ -281,6 +293,8 @@ struct LoopState {
     w: Vec<f64>,
     win: Vec<f64>,
     u: Vec<f64>,
+    /// The commands the loop's inputs got, in the law's units (`Controller::set_applied`).
+    applied: Vec<f64>,
     horizon: usize,
     gate: Option<f64>,
     estimating: bool,
@@ -370,6 +384,7 @@ pub fn run(
             w: vec![0.0; h * p],
             win: vec![0.0; h],
             u: vec![0.0; l.inputs.len()],
+            applied: vec![0.0; l.inputs.len()],
             horizon: h,
             gate: l.controller.estimation_gate_band(),
             estimating: true,
@@ -602,7 +617,10 @@ pub fn run(
                 prof.setpoints_ns += ns_since(ts);
             }
             if let Some(band) = st.gate {
-                let want = !st.u.iter().all(|v| v.abs() < band);
+                // On the commands the inputs got (what the estimator regresses on), which
+                // are the law's own unless the plant clamped them or a shadow replay
+                // substitutes the log's.
+                let want = !st.applied.iter().all(|v| v.abs() < band);
                 if want != st.estimating {
                     l.controller.set_estimation_enabled(want);
                     st.estimating = want;
@@ -675,6 +693,23 @@ pub fn run(
             } else {
                 0.0
             };
+        }
+        // Each law learns what its inputs got (`Controller::set_applied`): the clamped
+        // command, or with a dead-band compensator the law's command that the clamped
+        // voltage stands for (its own whenever the voltage was not clamped).
+        for (l, st) in sc.loops.iter_mut().zip(&mut states) {
+            for (j, &ii) in l.input_idx.iter().enumerate() {
+                let got = match &cfg.applied_override {
+                    Some(o) => f64::from_bits(o[ii].load(Ordering::Relaxed)),
+                    None => u[ii],
+                };
+                st.applied[j] = match &l.dead_band {
+                    Some(c) if got == c.apply(st.u[j]) => st.u[j],
+                    Some(c) => c.invert(got),
+                    None => got,
+                };
+            }
+            l.controller.set_applied(&st.applied);
         }
 
         // 5. record
