@@ -452,9 +452,11 @@ pub fn notes() -> &'static str {
      one output is (3-8)) and the two agree step for step (a control-crate test); the scripts \
      chose it when `gpc` still held its command on a b0 sign flip, which faulted the (4-8a) \
      start. `gpc` now holds only on a genuinely undefined law.\n\
-     - **The controllers know the ±5 mm spool limit** (`u_limits`). Without it the runner \
-     saturates the command but the estimator regresses on the unsaturated one, and the model \
-     diverges on the first large step.\n\
+     - **The controllers know the ±5 mm spool limit** (`u_limits`). The runner saturates \
+     every command and tells each law what its valve got (`Controller::set_applied`), so the \
+     estimators regress on the applied command either way; but a law that does not know the \
+     limit winds its own last command up beyond it, and responds worse (measured in \
+     docs/replay.md).\n\
      - **MVC uses the measured joint velocity** (the thesis allows a measurement or a \
      calculation); with the backward difference, its b0 estimate changes sign while learning \
      (hydrac's MVC then held its command until the run faulted; it no longer holds on a b0 \
