@@ -112,6 +112,22 @@ pub trait Recorder {
     }
 }
 
+/// A recorder that keeps nothing (`hydrac sweep` without `--logs`, `hydrac thesis
+/// --no-log`): the run's metrics come from its [`Outcome`], not from a log.
+pub struct NullRecorder;
+
+impl Recorder for NullRecorder {
+    fn start(&mut self, _layout: &Layout) -> anyhow::Result<()> {
+        Ok(())
+    }
+    fn record(&mut self, _s: &Sample<'_>) -> anyhow::Result<()> {
+        Ok(())
+    }
+    fn finish(&mut self) -> anyhow::Result<()> {
+        Ok(())
+    }
+}
+
 /// Work a [`Recorder`] did on its own thread.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct OffloadStats {
@@ -317,6 +333,21 @@ fn guarded<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     })
 }
 
+/// Copies every loop's current model estimates into `theta`, in layout order (what the
+/// `/estimator/*` topics and the estimate series record). Allocation-free.
+fn copy_estimates(loops: &[crate::scenario::LoopSpec], theta: &mut [f64]) {
+    let mut off = 0;
+    for l in loops {
+        for m in 0..l.controller.model_count() {
+            if let Some(v) = l.controller.model(m) {
+                let n = v.theta.len().min(theta.len() - off);
+                theta[off..off + n].copy_from_slice(&v.theta[..n]);
+                off += n;
+            }
+        }
+    }
+}
+
 fn ns_since(t: Instant) -> u64 {
     t.elapsed().as_nanos() as u64
 }
@@ -413,16 +444,7 @@ pub fn run(
     }
     let mut theta = vec![0.0; theta_len];
     // The models' starting estimates, so a fault before the first sample logs those.
-    let mut off = 0;
-    for l in &sc.loops {
-        for m in 0..l.controller.model_count() {
-            if let Some(v) = l.controller.model(m) {
-                let n = v.theta.len().min(theta_len - off);
-                theta[off..off + n].copy_from_slice(&v.theta[..n]);
-                off += n;
-            }
-        }
-    }
+    copy_estimates(&sc.loops, &mut theta);
     let layout = Layout {
         plant_name: sc.plant_name.clone(),
         signal_names: signal_names.clone(),
@@ -714,16 +736,7 @@ pub fn run(
 
         // 5. record
         let tl = profile.then(Instant::now);
-        let mut off = 0;
-        for l in &sc.loops {
-            for m in 0..l.controller.model_count() {
-                if let Some(v) = l.controller.model(m) {
-                    let n = v.theta.len().min(theta_len - off);
-                    theta[off..off + n].copy_from_slice(&v.theta[..n]);
-                    off += n;
-                }
-            }
-        }
+        copy_estimates(&sc.loops, &mut theta);
         t_series.push(t);
         for (sr, r) in series.iter_mut().zip(&loop_rows) {
             sr.setpoint.push(r[0]);

@@ -33,7 +33,7 @@ use serde_json::{json, Value};
 
 use crate::cmd::run::{self, summary, RunInfo};
 use crate::runlog::McapRecorder;
-use crate::runner::{self, EndReason, Layout, Recorder, RunConfig, Sample};
+use crate::runner::{self, EndReason, NullRecorder, RunConfig};
 
 /// Arguments of `hydrac sweep`.
 #[derive(Debug, clap::Args)]
@@ -71,21 +71,6 @@ pub struct Args {
 
 /// `NAME=VALUE` pairs.
 type Sets = Vec<(String, String)>;
-
-/// A recorder that keeps nothing.
-struct NullRecorder;
-
-impl Recorder for NullRecorder {
-    fn start(&mut self, _layout: &Layout) -> anyhow::Result<()> {
-        Ok(())
-    }
-    fn record(&mut self, _s: &Sample<'_>) -> anyhow::Result<()> {
-        Ok(())
-    }
-    fn finish(&mut self) -> anyhow::Result<()> {
-        Ok(())
-    }
-}
 
 /// One `--grid`: a parameter and its values.
 #[derive(Debug, Clone, PartialEq, Eq)]

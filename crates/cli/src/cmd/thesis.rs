@@ -14,7 +14,7 @@ use serde_json::{json, Value};
 
 use crate::cmd::run::{summary, RunInfo};
 use crate::runlog::McapRecorder;
-use crate::runner::{self, EndReason, Layout, Outcome, Recorder, RunConfig, Sample};
+use crate::runner::{self, EndReason, NullRecorder, Outcome, RunConfig};
 use crate::scenario::{self, Limits, Registry};
 use crate::thesis::{figures, runs, Ctx, RunDef, RunResult, Verdict};
 
@@ -40,21 +40,6 @@ pub struct Args {
     /// DOCS/thesis-report/ (e.g. `--docs docs`).
     #[arg(long)]
     pub docs: Option<PathBuf>,
-}
-
-/// A recorder that keeps nothing (for `--no-log`).
-struct NullRecorder;
-
-impl Recorder for NullRecorder {
-    fn start(&mut self, _layout: &Layout) -> anyhow::Result<()> {
-        Ok(())
-    }
-    fn record(&mut self, _s: &Sample<'_>) -> anyhow::Result<()> {
-        Ok(())
-    }
-    fn finish(&mut self) -> anyhow::Result<()> {
-        Ok(())
-    }
 }
 
 /// Runs one scenario of the table into `dir`.
