@@ -492,9 +492,14 @@ fn force_claims_hold_in_a_shortened_run() {
     }
 
     // Fig. 5-11: GPC follows the 25 N/s force ramp with a mean error below 0.1 N (0.1 % of
-    // its rise).
+    // its rise) and below 1 % of MVC's (issue 6's ramp claim), before the ramp's end.
     assert!(
         num(&v, "fig5-11", "gpc_ramp_sse_n").abs() < 0.1,
+        "{}",
+        fig("fig5-11")
+    );
+    assert!(
+        num(&v, "fig5-11", "gpc_mvc_ramp_ratio_pct") < 1.0,
         "{}",
         fig("fig5-11")
     );

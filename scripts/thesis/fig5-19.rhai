@@ -37,5 +37,10 @@ arm.set("lock1", param("lock1", 1.0));
 
 window("learning", 0.0, 2.9);
 window("ramp", 4.0, 7.0);
+// The ramp before its end: GPC previews the set-point N2 samples ahead and levels off
+// before 7 s, its answer to the ramp's end, not an error in following it; the last 0.1 s
+// are left out of the steady-state ramp error (fig4-9.rhai starts its windows 0.1 s early
+// for the same preview).
+window("ramp steady", 4.0, 6.9);
 window("hold", 7.0, 9.0);
 record(["theta1", "theta2", "x", "y", "fx", "p_i2", "p_o2"]);

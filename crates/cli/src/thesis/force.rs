@@ -354,7 +354,7 @@ pub fn force_figures() -> Vec<Figure> {
                     for comparison (Fig. 5-19).",
             setting: "`fig5-11.rhai` (GPC, (5-6)) and `fig5-19.rhai` (MVC, (5-9)): 100 N from \
                       0.5 s, then 25 N/s up to 200 N over [3, 7] s; steady-state error = mean \
-                      error over [4, 7) s.",
+                      error over the window `ramp steady`, [4, 6.9) s.",
             runs: &["fig5-11", "fig5-19"],
             eval: eval_force_ramp,
             plot: compare_plot!(
@@ -1200,43 +1200,93 @@ fn eval_cart_ramp(c: &Ctx<'_>) -> Eval {
 }
 
 fn eval_force_ramp(c: &Ctx<'_>) -> Eval {
-    let crit = "|GPC's steady-state (mean) error over the ramp [4, 7) s| below 0.1 % of the \
-                ramp's 100 N rise (0.1 N); MVC's shown for comparison.";
-    let Some(g) = c.wnum("fig5-11", "fx", "ramp", "steady_state_error") else {
+    let crit = "over the ramp before its end, [4, 6.9) s (GPC previews the set-point N2 = 60 \
+                samples ahead and levels off before the ramp ends at 7 s, its answer to the \
+                end, not a following error): |GPC's steady-state (mean) error| below 0.1 % of \
+                the ramp's 100 N rise (0.1 N), and below 1 % of MVC's (issue 6's ramp claim). \
+                The whole ramp window [4, 7) s is shown too.";
+    let (Some(g), Some(m)) = (
+        c.wnum("fig5-11", "fx", "ramp steady", "steady_state_error"),
+        c.wnum("fig5-19", "fx", "ramp steady", "steady_state_error"),
+    ) else {
         return Eval::missing(crit, &c.why_missing("fig5-11"));
     };
     let mut e = Eval::new(crit);
-    e.num("gpc_ramp_sse_n", "GPC mean error on the ramp", g, "N");
-    if let Some(x) = c.wnum("fig5-11", "fx", "ramp", "max_abs_error") {
-        e.num("gpc_ramp_max_err_n", "GPC max |error| on the ramp", x, "N");
+    e.num(
+        "gpc_ramp_sse_n",
+        "GPC mean error on the ramp before its end",
+        g,
+        "N",
+    );
+    e.num(
+        "mvc_ramp_sse_n",
+        "MVC mean error on the ramp before its end",
+        m,
+        "N",
+    );
+    let ratio_pct = 100.0 * g.abs() / m.abs();
+    e.num("gpc_mvc_ramp_ratio_pct", "GPC's / MVC's", ratio_pct, "%");
+    for (run, who) in [("fig5-11", "GPC"), ("fig5-19", "MVC")] {
+        if let Some(x) = c.wnum(run, "fx", "ramp steady", "max_abs_error") {
+            e.num(
+                &format!("{}_ramp_max_err_n", who.to_lowercase()),
+                &format!("{who} max |error| on the ramp before its end"),
+                x,
+                "N",
+            );
+        }
+        if let Some(x) = c.wnum(run, "fx", "ramp", "steady_state_error") {
+            e.num(
+                &format!("{}_ramp_whole_sse_n", who.to_lowercase()),
+                &format!("{who} mean error over the whole ramp window [4, 7) s"),
+                x,
+                "N",
+            );
+        }
+        if let Some(x) = c.wnum(run, "fx", "ramp", "max_abs_error") {
+            e.num(
+                &format!("{}_ramp_whole_max_n", who.to_lowercase()),
+                &format!("{who} max |error| over [4, 7) s"),
+                x,
+                "N",
+            );
+        }
     }
-    let m = c.wnum("fig5-19", "fx", "ramp", "steady_state_error");
-    if let Some(m) = m {
-        e.num("mvc_ramp_sse_n", "MVC mean error on the ramp", m, "N");
-    }
-    if let Some(x) = c.wnum("fig5-19", "fx", "ramp", "max_abs_error") {
-        e.num("mvc_ramp_max_err_n", "MVC max |error| on the ramp", x, "N");
-    }
-    let ok = g.abs() < 0.1;
+    let whole = (
+        c.wnum("fig5-11", "fx", "ramp", "steady_state_error"),
+        c.wnum("fig5-19", "fx", "ramp", "steady_state_error"),
+    );
+    let whole_note = match whole {
+        (Some(gw), Some(mw)) => format!(
+            " Over the whole window [4, 7) s, levelling-off included, GPC's mean error is {} N, \
+             {} % of MVC's.",
+            sig(gw),
+            sig(100.0 * gw.abs() / mw.abs())
+        ),
+        _ => String::new(),
+    };
+    let ok = g.abs() < 0.1 && ratio_pct < 1.0;
     e.verdict = Verdict::from(ok, false);
     e.headline = format!(
-        "ramp error GPC {} N, MVC {} N",
+        "ramp error GPC {} N, MVC {} N ({}%)",
         sig(g),
-        m.map_or("-".into(), sig)
+        sig(m),
+        sig(ratio_pct)
     );
     e.why = if ok {
         format!(
-            "GPC's mean ramp error is {} N, a fraction of a per mille of the rise{}.",
+            "GPC's mean ramp error is {} N, {} % of MVC's {} N, which lags the ramp.{whole_note}",
             sig(g),
-            m.map_or(String::new(), |m| format!(
-                "; MVC lags the ramp by {} N",
-                sig(m)
-            ))
+            sig(ratio_pct),
+            sig(m)
         )
     } else {
         format!(
-            "GPC's mean ramp error is {} N, above the 0.1 N bound.",
-            sig(g)
+            "GPC's mean ramp error is {} N ({} % of MVC's {} N): above the 0.1 N or the 1 % \
+             bound.{whole_note}",
+            sig(g),
+            sig(ratio_pct),
+            sig(m)
         )
     };
     e
