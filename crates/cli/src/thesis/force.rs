@@ -353,8 +353,8 @@ pub fn force_figures() -> Vec<Figure> {
                     steady-state error; the thesis shows MVC on the same kind of set-point \
                     for comparison (Fig. 5-19).",
             setting: "`fig5-11.rhai` (GPC, (5-6)) and `fig5-19.rhai` (MVC, (5-9)): 100 N from \
-                      0.5 s, then 25 N/s up to 200 N over [3, 7] s; steady-state error = mean \
-                      error over the window `ramp steady`, [4, 6.9) s.",
+                      0.5 s, then 25 N/s up to 200 N over [3, 7] s; steady-state error = the \
+                      mean error over the last 10 % of the window `ramp steady`, [4, 6.9) s.",
             runs: &["fig5-11", "fig5-19"],
             eval: eval_force_ramp,
             plot: compare_plot!(
@@ -1202,8 +1202,8 @@ fn eval_cart_ramp(c: &Ctx<'_>) -> Eval {
 fn eval_force_ramp(c: &Ctx<'_>) -> Eval {
     let crit = "over the ramp before its end, [4, 6.9) s (GPC previews the set-point N2 = 60 \
                 samples ahead and levels off before the ramp ends at 7 s, its answer to the \
-                end, not a following error): |GPC's steady-state (mean) error| below 0.1 % of \
-                the ramp's 100 N rise (0.1 N), and below 1 % of MVC's (issue 6's ramp claim). \
+                end, not a following error): |GPC's steady-state error| (the mean over the window's \
+                last 10 %) below 0.1 % of the ramp's 100 N rise (0.1 N), and below 1 % of MVC's (issue 6's ramp claim). \
                 The whole ramp window [4, 7) s is shown too.";
     let (Some(g), Some(m)) = (
         c.wnum("fig5-11", "fx", "ramp steady", "steady_state_error"),
@@ -1214,13 +1214,13 @@ fn eval_force_ramp(c: &Ctx<'_>) -> Eval {
     let mut e = Eval::new(crit);
     e.num(
         "gpc_ramp_sse_n",
-        "GPC mean error on the ramp before its end",
+        "GPC steady-state error on the ramp before its end",
         g,
         "N",
     );
     e.num(
         "mvc_ramp_sse_n",
-        "MVC mean error on the ramp before its end",
+        "MVC steady-state error on the ramp before its end",
         m,
         "N",
     );
@@ -1238,7 +1238,7 @@ fn eval_force_ramp(c: &Ctx<'_>) -> Eval {
         if let Some(x) = c.wnum(run, "fx", "ramp", "steady_state_error") {
             e.num(
                 &format!("{}_ramp_whole_sse_n", who.to_lowercase()),
-                &format!("{who} mean error over the whole ramp window [4, 7) s"),
+                &format!("{who} steady-state error of the whole ramp window [4, 7) s"),
                 x,
                 "N",
             );
@@ -1258,7 +1258,7 @@ fn eval_force_ramp(c: &Ctx<'_>) -> Eval {
     );
     let whole_note = match whole {
         (Some(gw), Some(mw)) => format!(
-            " Over the whole window [4, 7) s, levelling-off included, GPC's mean error is {} N, \
+            " Over the whole window [4, 7) s, levelling-off included, GPC's steady-state error is {} N, \
              {} % of MVC's.",
             sig(gw),
             sig(100.0 * gw.abs() / mw.abs())
@@ -1275,14 +1275,14 @@ fn eval_force_ramp(c: &Ctx<'_>) -> Eval {
     );
     e.why = if ok {
         format!(
-            "GPC's mean ramp error is {} N, {} % of MVC's {} N, which lags the ramp.{whole_note}",
+            "GPC's steady-state ramp error is {} N, {} % of MVC's {} N, which lags the ramp.{whole_note}",
             sig(g),
             sig(ratio_pct),
             sig(m)
         )
     } else {
         format!(
-            "GPC's mean ramp error is {} N ({} % of MVC's {} N): above the 0.1 N or the 1 % \
+            "GPC's steady-state ramp error is {} N ({} % of MVC's {} N): above the 0.1 N or the 1 % \
              bound.{whole_note}",
             sig(g),
             sig(ratio_pct),
