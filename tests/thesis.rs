@@ -303,6 +303,13 @@ fn key_claims_hold_in_a_shortened_run() {
     let siso = num(&v, "fig4-25", "siso_rms_mm");
     assert!(mimo < siso, "MIMO {mimo} mm not below SISO {siso} mm");
     assert!(mimo < 5.0, "MIMO RMS tip error {mimo} mm");
+    // ... and also below the SISO pair's when that pair learns first (fig4-16-learn), so
+    // the verdict does not rest on the SISO run's link 1 sitting on its stop.
+    let siso_learn = num(&v, "fig4-25", "siso_learn_rms_mm");
+    assert!(
+        mimo < siso_learn,
+        "MIMO {mimo} mm not below the learning SISO pair's {siso_learn} mm"
+    );
 
     // Fig. 5-31: after t = 5 s, |fx - 1500 N| <= 20 N and |y - y_ref| <= 1 mm.
     assert!(

@@ -135,6 +135,8 @@ pub fn runs() -> Vec<RunDef> {
         r("fig4-13", "fig4-13.rhai", &[], 11.0),
         r("fig4-23", "fig4-23.rhai", &[], 11.0),
         r("fig4-16", "fig4-16.rhai", &[], 14.0),
+        // The SISO pair with joint learning steps before the square (fig4-25's note).
+        r("fig4-16-learn", "fig4-16.rhai", &[("learn", "1")], 14.0),
         r("fig4-25", "fig4-25.rhai", &[], 14.0),
         r("fig4-22", "fig4-22.rhai", &[], 9.0),
         // Table 4-3: one setting of (4-8) changed at a time.
@@ -557,7 +559,7 @@ pub fn figures() -> Vec<Figure> {
                       `fig4-25.rhai` (MIMO on x, y); RMS of the Euclidean tip error over \
                       [3, 22) s (the SISO reference is the forward kinematics of its joint \
                       set-points).",
-            runs: &["fig4-16", "fig4-25"],
+            runs: &["fig4-16", "fig4-25", "fig4-16-learn"],
             eval: eval_square,
             plot: compare_plot!(
                 "Fig. 4-25: MIMO GPC on the square (y)",
@@ -3188,14 +3190,38 @@ fn eval_square(c: &Ctx<'_>) -> Eval {
 }
 
 fn siso_rms(c: &Ctx<'_>) -> Option<f64> {
-    {
-        let j1 = c.loop_view("fig4-16", "theta1")?;
-        let j2 = c.loop_view("fig4-16", "theta2")?;
-        let (xr, yr): (Vec<f64>, Vec<f64>) =
-            j1.sp.iter().zip(j2.sp).map(|(a, b)| fk(*a, *b)).unzip();
-        let (x, y) = (c.plant("fig4-16", "x")?, c.plant("fig4-16", "y")?);
-        rms_xy(j1.t_s, &xr, &yr, x, y, 3.0, 22.0)
+    siso_rms_of(c, "fig4-16")
+}
+
+/// The RMS tip error over [3, 22) s of a SISO joint run, against the forward kinematics
+/// of its joint set-points.
+fn siso_rms_of(c: &Ctx<'_>, id: &str) -> Option<f64> {
+    let j1 = c.loop_view(id, "theta1")?;
+    let j2 = c.loop_view(id, "theta2")?;
+    let (xr, yr): (Vec<f64>, Vec<f64>) = j1.sp.iter().zip(j2.sp).map(|(a, b)| fk(*a, *b)).unzip();
+    let (x, y) = (c.plant(id, "x")?, c.plant(id, "y")?);
+    rms_xy(j1.t_s, &xr, &yr, x, y, 3.0, 22.0)
+}
+
+/// Link 1 of a run at a joint stop (Table 4-1's 33.26° or 115.6°, within 0.1°): the first
+/// time it gets to one and the share of [3, 22) s it spends there.
+fn link1_at_stop(c: &Ctx<'_>, id: &str) -> Option<(f64, f64)> {
+    let j1 = c.loop_view(id, "theta1")?;
+    let at = |y: f64| !(33.36..115.5).contains(&y);
+    let first = j1
+        .t_s
+        .iter()
+        .zip(j1.y)
+        .find(|(_, y)| at(**y))
+        .map(|(t, _)| *t)?;
+    let (mut n, mut k) = (0usize, 0usize);
+    for (t, y) in j1.t_s.iter().zip(j1.y) {
+        if (3.0..22.0).contains(t) {
+            n += 1;
+            k += at(*y) as usize;
+        }
     }
+    Some((first, 100.0 * k as f64 / n.max(1) as f64))
 }
 
 fn mimo_rms(c: &Ctx<'_>) -> Option<f64> {
@@ -3235,19 +3261,77 @@ fn eval_square_rest(c: &Ctx<'_>, crit: &str, s: f64, m: f64) -> Eval {
             );
         }
     }
+    let stop = link1_at_stop(c, "fig4-16");
+    if let Some((first, share)) = stop {
+        e.row(
+            "fig4-16 link 1 at a joint stop: first at / share of [3, 22) s",
+            format!("{} s / {} %", sig(first), sig(share)),
+        );
+    }
+    let learn_stop = link1_at_stop(c, "fig4-16-learn");
+    if let Some((first, share)) = learn_stop {
+        e.row(
+            "fig4-16-learn link 1 at a joint stop: first at / share of [3, 22) s",
+            format!("{} s / {} %", sig(first), sig(share)),
+        );
+    }
+    let learn = siso_rms_of(c, "fig4-16-learn");
+    if let Some(l) = learn {
+        e.num(
+            "siso_learn_rms_mm",
+            "SISO with joint learning steps first (fig4-16-learn) RMS tip error",
+            1000.0 * l,
+            "mm",
+        );
+        if let Some(v) = c.wnum("fig4-16-learn", "theta1", "tracking", "max_abs_error") {
+            e.row(
+                "fig4-16-learn theta1 max |error|",
+                format!("{} deg", sig(v)),
+            );
+        }
+    }
     e.verdict = Verdict::from(m < s, false);
     e.headline = format!(
         "RMS tip error SISO {} mm, MIMO {} mm",
         sig(1000.0 * s),
         sig(1000.0 * m)
     );
+    let stop_note = match stop {
+        Some((first, share)) => format!(
+            " In our arm the SISO pair never holds link 1: the run opens with a 17.2° step of \
+             link 1 under the (4-9a) start (no model), and link 1 runs onto a joint stop by \
+             {} s and spends {} % of [3, 22) s there.",
+            sig(first),
+            sig(share)
+        ),
+        None => String::new(),
+    };
+    let learn_note = match learn {
+        Some(l) => format!(
+            " With ±5° learning steps on both joints first (fig4-16-learn, started at the \
+             square's corner) link 1 {} (largest link-1 error in [3, 22) s: {} deg), and the \
+             SISO pair's RMS tip error is {} mm, {} the MIMO GPC's {} mm.",
+            match learn_stop {
+                Some((first, share)) => format!(
+                    "still reaches a joint stop, first at {} s, and spends {} % of \
+                     [3, 22) s there",
+                    sig(first),
+                    sig(share)
+                ),
+                None => "stays off its stops".to_string(),
+            },
+            c.wnum("fig4-16-learn", "theta1", "tracking", "max_abs_error")
+                .map_or("-".into(), sig),
+            sig(1000.0 * l),
+            if m < l { "still above" } else { "not above" },
+            sig(1000.0 * m)
+        ),
+        None => String::new(),
+    };
     e.why = if m < s {
-        "the MIMO GPC's tip error is the smaller. Note that in our arm the SISO link-1 loop \
-         (4-9b) loses the path (see the theta1 row), so the margin is larger than the \
-         thesis' coupling argument alone would give."
-            .into()
+        format!("the MIMO GPC's tip error is the smaller.{stop_note}{learn_note}")
     } else {
-        "the SISO pair tracks no worse than the MIMO GPC here.".into()
+        format!("the SISO pair tracks no worse than the MIMO GPC here.{stop_note}{learn_note}")
     };
     e
 }
