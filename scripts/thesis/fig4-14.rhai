@@ -29,7 +29,7 @@
 //   independent: the learning steps move u1 and u2 together, and only an excitation that
 //   is uncorrelated between the inputs lets each estimator tell its own input's effect
 //   from the other link's reaction (see the fig4-14 report text).
-// - `--set na_theta1=N,nb_theta1=M` (and `na_theta2`, `nb_theta2`; beyond the thesis when
+// - `--set na_theta1=N --set nb_theta1=M` (and `na_theta2`, `nb_theta2`; beyond the thesis when
 //   changed): the order of each link's model, A of order na and B with nb + 1 coefficients
 //   (plus h). The defaults, 3 and 2 on both links, are (4-4) / (4-9a), so the thesis runs
 //   are unchanged. Link 1's response with link 2 hydraulically coupled is fifth order, so

@@ -531,7 +531,7 @@ pub fn figures() -> Vec<Figure> {
                       between (θ1 60 → 70 (2.2 s) → 55 (5 s) → 65° (8 s), θ2 −60 → −80 \
                       (2.2 s) → −65 (6.5 s) → −75° (8 s)); both links free. The model-order \
                       rows (beyond the thesis) change only the models' orders: `--set \
-                      na_theta1=N,nb_theta1=M` (and `na_theta2`, `nb_theta2` for link 2).",
+                      na_theta1=N --set nb_theta1=M` (and `na_theta2`, `nb_theta2` for link 2).",
             runs: &[
                 "fig4-14",
                 "fig4-14-l1-o43",
@@ -648,8 +648,8 @@ pub fn figures() -> Vec<Figure> {
                     43.96 %), and the earlier best-fig4-2, N2 = 60 and λc = 500 without \
                     dither (kept below as best-fig4-2-n2-60), met the bound on one tuning only \
                     (λc = 400 → 6.6 %, 600 → 11 %, N2 = 55 → 17 %, N2 = 65 → 38 % worst). \
-                    Chosen by sweeps on the thesis tuning (`--set dither_mm=A,dither_until_s=T,\
-                    dither_clock=C,dither_seed=S,n2=N`; worst estimate over seeds 1–5). At \
+                    Chosen by sweeps on the thesis tuning (`--set dither_mm=A --set dither_until_s=T \
+                    --set dither_clock=C --set dither_seed=S --set n2=N`; worst estimate over seeds 1–5). At \
                     N2 = 40, a new bit every sample, until 2 s, at 2 s: 0.05 mm → 31 %, 0.1 → \
                     15.6 %, 0.2 → 6.7 %, 0.3 → 4.3 %, 0.4 → 4.3 %, 0.5 → 4.5 %, 0.6 → 4.8 %, \
                     0.7 → 5.2 %, 0.8 → 5.7 %, 1.0 → 6.9 %; bits held 2, 5, 10 or 20 samples do \
