@@ -231,6 +231,20 @@ fn load_str(src: &str) -> Result<Scenario, ScenarioError> {
     load("test.rhai", src, &[], &registry(), Limits::default())
 }
 
+/// Loads `src` and runs it to its end with the default run configuration, recording in
+/// memory.
+fn run_src(src: &str) -> (runner::Outcome, MemRec) {
+    let mut rec = MemRec::default();
+    let out = runner::run(
+        load_str(src).unwrap(),
+        &mut rec,
+        &RunConfig::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    (out, rec)
+}
+
 fn load_err(src: &str) -> ScenarioError {
     match load_str(src) {
         Ok(_) => panic!("expected an error for:\n{src}"),
@@ -880,14 +894,7 @@ fn a_longer_horizon_set_mid_run_resizes_the_setpoint_window() {
     let src = format!(
         "{BASE}\nloop_siso(\"theta2\", prop(#{{kp: 1.0}}), steps([[0.0, -60.0], [0.5, -50.0]]));\nat(0.2, set_controller(\"theta2\", \"horizon\", 50.0));"
     );
-    let mut rec = MemRec::default();
-    let out = runner::run(
-        load_str(&src).unwrap(),
-        &mut rec,
-        &RunConfig::default(),
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let (out, rec) = run_src(&src);
     assert_eq!(out.end, runner::EndReason::Completed);
     assert_eq!(out.samples, 100);
     // The law still sees w(t+1) first: at 0.49 s the step at 0.5 s is one sample ahead.
@@ -901,14 +908,7 @@ fn a_longer_horizon_set_mid_run_resizes_the_setpoint_window() {
 #[test]
 fn a_panicking_law_is_a_fault_with_the_valves_nulled() {
     let src = format!("{BASE}\nloop_siso(\"theta2\", prop(#{{kp: 1.0, panic_after: 10}}), 0.0);");
-    let mut rec = MemRec::default();
-    let out = runner::run(
-        load_str(&src).unwrap(),
-        &mut rec,
-        &RunConfig::default(),
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let (out, rec) = run_src(&src);
     match &out.end {
         runner::EndReason::Fault { t_s, message } => {
             assert!((t_s - 0.10).abs() < 1e-9, "{t_s}");
@@ -933,14 +933,7 @@ fn a_fault_before_the_first_sample_logs_no_made_up_values() {
     let src = format!(
         "{BASE}\nloop_siso(\"theta2\", prop(#{{kp: 1.0}}), -50.0);\nwhen(|s| s.theta2, set_plant(\"gain\", 2.0));"
     );
-    let mut rec = MemRec::default();
-    let out = runner::run(
-        load_str(&src).unwrap(),
-        &mut rec,
-        &RunConfig::default(),
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let (out, rec) = run_src(&src);
     assert!(matches!(out.end, runner::EndReason::Fault { t_s, .. } if t_s == 0.0));
     assert_eq!(rec.samples.len(), 1);
     let (_, plant, loops, u, _) = &rec.samples[0];
@@ -956,14 +949,7 @@ fn a_misspelled_signal_in_a_when_condition_is_a_fault_not_a_silent_false() {
     let src = format!(
         "{BASE}\nloop_siso(\"theta2\", prop(#{{kp: 1.0}}), -50.0);\nwhen(|s| s.theta22 > -55.0, set_plant(\"gain\", 2.0));"
     );
-    let mut rec = MemRec::default();
-    let out = runner::run(
-        load_str(&src).unwrap(),
-        &mut rec,
-        &RunConfig::default(),
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let (out, _rec) = run_src(&src);
     match &out.end {
         runner::EndReason::Fault { t_s, message } => {
             assert_eq!(*t_s, 0.0);
