@@ -33,7 +33,7 @@
 //! the event, never inside a step. Everything is deterministic for a given scenario and seed,
 //! except the measured compute times, which only go to `/timing` and the profile.
 
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -174,13 +174,6 @@ pub struct RunConfig {
     pub held_limit: u32,
     /// Set to stop the run at the next sample (Ctrl-C).
     pub stop: Arc<AtomicBool>,
-    /// When set, the commands the laws are told their inputs got
-    /// (`Controller::set_applied`), one per plant input as f64 bits, in place of the
-    /// clamped commands of the run: the shadow replay (`hydrac run --replay LOG
-    /// --replay-estimate-on-log`) keeps the log's commands of the current sample here, so
-    /// the replayed laws' estimators regress on what the logged plant really got. A NaN
-    /// (an input without a logged command) leaves the law's own command.
-    pub applied_override: Option<Arc<[AtomicU64]>>,
 }
 
 impl Default for RunConfig {
@@ -189,7 +182,6 @@ impl Default for RunConfig {
             profile: false,
             held_limit: 1000,
             stop: Arc::new(AtomicBool::new(false)),
-            applied_override: None,
         }
     }
 }
@@ -717,14 +709,13 @@ pub fn run(
             };
         }
         // Each law learns what its inputs got (`Controller::set_applied`): the clamped
-        // command, or with a dead-band compensator the law's command that the clamped
-        // voltage stands for (its own whenever the voltage was not clamped).
+        // command (or what the plant says it got, `Plant::commands_applied`), or with a
+        // dead-band compensator the law's command that voltage stands for (its own
+        // whenever the voltage was not clamped).
+        let by_plant = sc.plant.commands_applied();
         for (l, st) in sc.loops.iter_mut().zip(&mut states) {
             for (j, &ii) in l.input_idx.iter().enumerate() {
-                let got = match &cfg.applied_override {
-                    Some(o) => f64::from_bits(o[ii].load(Ordering::Relaxed)),
-                    None => u[ii],
-                };
+                let got = by_plant.map_or(u[ii], |a| a[ii]);
                 st.applied[j] = match &l.dead_band {
                     Some(c) if got == c.apply(st.u[j]) => st.u[j],
                     Some(c) => c.invert(got),

@@ -26,6 +26,9 @@
 //! ([`ReplayPlan::stopped_early`]). The run then streams the log a second time: memory does
 //! not grow with its length.
 //!
+//! In shadow mode ([`ReplayPlant::set_estimate_on_log`]) the plant reports the logged
+//! commands as the applied ones ([`Plant::commands_applied`]).
+//!
 //! A replayed plant cannot change its parameters (they are in the data): `set_param` is an
 //! error, and the runner's caller removes parameter events before the run. Signals the log
 //! does not have measure as NaN; the caller checks that no loop needs one.
@@ -369,6 +372,8 @@ pub struct ReplayPlant {
     k: u64,
     y: Vec<f64>,
     u_logged: Vec<f64>,
+    /// Shadow mode: report the logged commands as the applied ones.
+    estimate_on_log: bool,
     stats: Arc<ReplayStats>,
 }
 
@@ -406,6 +411,7 @@ impl ReplayPlant {
             cmd_col,
             dt_s,
             k: 0,
+            estimate_on_log: false,
             stats,
         };
         p.load().map_err(|e| ReplayError::Empty {
@@ -423,6 +429,13 @@ impl ReplayPlant {
     /// The plan it replays.
     pub fn plan(&self) -> &ReplayPlan {
         &self.plan
+    }
+
+    /// Shadow mode: [`Plant::commands_applied`] reports the log's commands of the current
+    /// sample (NaN for an input the log has none for), so the replayed laws' estimators
+    /// regress on what the logged plant really got.
+    pub fn set_estimate_on_log(&mut self, on: bool) {
+        self.estimate_on_log = on;
     }
 
     fn backend(&self, message: String) -> PlantError {
@@ -479,6 +492,9 @@ impl Plant for ReplayPlant {
     }
     fn measure(&mut self, out: &mut [f64]) {
         out.copy_from_slice(&self.y);
+    }
+    fn commands_applied(&self) -> Option<&[f64]> {
+        self.estimate_on_log.then_some(&self.u_logged[..])
     }
     /// Compares `u` with the log's command of this sample, then moves to the next sample.
     /// Past the plan's last sample it is an error naming where the log ends.

@@ -154,6 +154,16 @@ pub trait Plant: Send {
         Ok(())
     }
 
+    /// The commands the plant got on the current sample, where it knows them better than
+    /// the runner's clamp of what it is given: a replayed log in shadow mode (`hydrac run
+    /// --replay LOG --replay-estimate-on-log`) returns the logged commands, NaN for an
+    /// input the log has none for. The runner tells the laws these
+    /// (`Controller::set_applied`). Default `None`: the runner's clamped commands are what
+    /// the plant gets.
+    fn commands_applied(&self) -> Option<&[f64]> {
+        None
+    }
+
     /// Index of a signal in [`Plant::signal_names`] (default method), or an error naming
     /// the valid signals.
     fn signal_index(&self, name: &str) -> Result<usize> {

@@ -8,8 +8,8 @@
 //! instead of the plant (`hydrac_io::replay`), open loop; `summary.json` then has a
 //! `replay` entry (samples, and per input the largest difference from the logged command).
 //! With `--replay-estimate-on-log` as well (the shadow replay) the laws' estimators regress
-//! on the log's commands instead of their own (`LoggedCommands`, the runner's
-//! `RunConfig::applied_override`; docs/replay.md).
+//! on the log's commands instead of their own (the replay plant reports them through
+//! `Plant::commands_applied`; docs/replay.md).
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -490,8 +490,6 @@ struct ReplayInfo {
     stats: std::sync::Arc<hydrac_io::replay::ReplayStats>,
     removed_events: Vec<String>,
     shortened_from_s: Option<f64>,
-    /// The log's commands of the current sample, with `--replay-estimate-on-log`.
-    logged_commands: Option<std::sync::Arc<[std::sync::atomic::AtomicU64]>>,
 }
 
 /// Replaces the scenario's plant by the log at `log` (module doc of `hydrac_io::replay`):
@@ -567,10 +565,8 @@ fn attach_replay(
     // Signals the log lacks measure as NaN: keep them out of /plant.
     sc.record_signals.retain(|&i| plan.has_signal[i]);
     let inputs = shape.inputs.clone();
-    let plant = ReplayPlant::open(plan.clone(), shape, sc.dt_s)
+    let mut plant = ReplayPlant::open(plan.clone(), shape, sc.dt_s)
         .map_err(|e| anyhow::anyhow!("--replay: {e}"))?;
-    let stats = plant.stats();
-    let mut logged_commands = None;
     if estimate_on_log {
         if !plan.has_command.iter().any(|&h| h) {
             anyhow::bail!(
@@ -582,149 +578,17 @@ fn attach_replay(
                 }
             );
         }
-        let shadow = LoggedCommands::open(plant, &plan, &inputs, sc.dt_s)?;
-        logged_commands = Some(shadow.now.clone());
-        sc.plant = Box::new(shadow);
-    } else {
-        sc.plant = Box::new(plant);
+        plant.set_estimate_on_log(true);
     }
+    let stats = plant.stats();
+    sc.plant = Box::new(plant);
     Ok(ReplayInfo {
         plan,
         inputs,
         stats,
         removed_events,
         shortened_from_s,
-        logged_commands,
     })
-}
-
-/// The shadow replay's plant (`--replay-estimate-on-log`): the log standing in for the
-/// plant, and a second reader of the same log's commands that keeps the current sample's
-/// in `now` (f64 bits per input, NaN where the log has none), for the runner's
-/// `RunConfig::applied_override`.
-struct LoggedCommands {
-    inner: hydrac_io::replay::ReplayPlant,
-    reader: hydrac_io::read::SignalReader,
-    /// For each input, its column in `reader`'s samples.
-    col: Vec<Option<usize>>,
-    now: std::sync::Arc<[std::sync::atomic::AtomicU64]>,
-    samples: u64,
-    k: u64,
-}
-
-impl LoggedCommands {
-    fn open(
-        inner: hydrac_io::replay::ReplayPlant,
-        plan: &hydrac_io::replay::ReplayPlan,
-        inputs: &[&'static str],
-        dt_s: f64,
-    ) -> anyhow::Result<Self> {
-        use hydrac_io::read::{Format, ReaderConfig, SignalReader};
-        let mut names = Vec::new();
-        let mut col = Vec::new();
-        for (i, (u, &has)) in inputs.iter().zip(&plan.has_command).enumerate() {
-            col.push(has.then_some(names.len()));
-            if has {
-                names.push(match plan.format {
-                    Format::Mcap => format!("/actuator.u[{i}]"),
-                    Format::Csv => u.to_string(),
-                });
-            }
-        }
-        let config = ReaderConfig {
-            format: Some(plan.format),
-            ..ReaderConfig::default()
-        };
-        let reader = SignalReader::open(&plan.path, &names, &config)
-            .map_err(|e| anyhow::anyhow!("--replay-estimate-on-log: {e}"))?;
-        let now = (0..inputs.len())
-            .map(|_| std::sync::atomic::AtomicU64::new(f64::NAN.to_bits()))
-            .collect();
-        let mut p = Self {
-            inner,
-            reader,
-            col,
-            now,
-            samples: plan.samples,
-            k: 0,
-        };
-        p.load(plan.t0_s, dt_s)
-            .map_err(|e| anyhow::anyhow!("--replay-estimate-on-log: {e}"))?;
-        Ok(p)
-    }
-
-    /// Reads sample `self.k`'s commands into `now` (the replay plant checks the times of
-    /// the same log's samples; this reader follows it sample for sample).
-    fn load(&mut self, t0_s: f64, dt_s: f64) -> hydrac_plant::Result<()> {
-        let fail = |message: String| hydrac_plant::PlantError::Backend {
-            backend: "replay",
-            message,
-        };
-        let s = match self.reader.next_sample() {
-            Ok(Some(s)) => s,
-            Ok(None) => {
-                return Err(fail(format!(
-                    "the log's commands end before sample {}",
-                    self.k
-                )))
-            }
-            Err(e) => return Err(fail(e.to_string())),
-        };
-        let expected = t0_s + self.k as f64 * dt_s;
-        if (s.time_s - expected).abs() > 1e-3 * dt_s {
-            return Err(fail(format!(
-                "the logged command of sample {} is at t = {} s, expected {expected} s",
-                self.k, s.time_s
-            )));
-        }
-        for (now, c) in self.now.iter().zip(&self.col) {
-            let v = c.map_or(f64::NAN, |c| s.values[c]);
-            now.store(v.to_bits(), std::sync::atomic::Ordering::Relaxed);
-        }
-        Ok(())
-    }
-}
-
-impl hydrac_plant::Plant for LoggedCommands {
-    fn signal_names(&self) -> &[&'static str] {
-        self.inner.signal_names()
-    }
-    fn input_names(&self) -> &[&'static str] {
-        self.inner.input_names()
-    }
-    fn input_unit(&self) -> &'static str {
-        self.inner.input_unit()
-    }
-    fn input_limits(&self) -> (f64, f64) {
-        self.inner.input_limits()
-    }
-    fn measure(&mut self, out: &mut [f64]) {
-        self.inner.measure(out)
-    }
-    fn advance(&mut self, u: &[f64], dt_s: f64) -> hydrac_plant::Result<()> {
-        self.inner.advance(u, dt_s)?;
-        self.k += 1;
-        if self.k < self.samples {
-            let t0_s = self.inner.plan().t0_s;
-            self.load(t0_s, dt_s)?;
-        }
-        Ok(())
-    }
-    fn time_s(&self) -> f64 {
-        self.inner.time_s()
-    }
-    fn param_names(&self) -> &[&'static str] {
-        self.inner.param_names()
-    }
-    fn param(&self, name: &str) -> hydrac_plant::Result<f64> {
-        self.inner.param(name)
-    }
-    fn set_param(&mut self, name: &str, value: f64) -> hydrac_plant::Result<()> {
-        self.inner.set_param(name, value)
-    }
-    fn settle_start(&mut self) -> hydrac_plant::Result<()> {
-        self.inner.settle_start()
-    }
 }
 
 impl ReplayInfo {
@@ -840,7 +704,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let cfg = RunConfig {
         profile: args.profile,
         held_limit: args.held_limit,
-        applied_override: replay.as_ref().and_then(|r| r.logged_commands.clone()),
         ..RunConfig::default()
     };
     let stop = cfg.stop.clone();
