@@ -499,23 +499,13 @@ impl Plant for ReplayPlant {
     /// Compares `u` with the log's command of this sample, then moves to the next sample.
     /// Past the plan's last sample it is an error naming where the log ends.
     fn advance(&mut self, u: &[f64], dt_s: f64) -> hydrac_plant::Result<()> {
-        if u.len() != self.shape.inputs.len() {
-            return Err(PlantError::Dimension {
-                what: "inputs",
-                expected: self.shape.inputs.len(),
-                got: u.len(),
-            });
-        }
-        if (dt_s - self.dt_s).abs() > 1e-12 {
-            return Err(PlantError::OutOfRange {
-                name: "dt_s".into(),
-                value: dt_s,
-                valid: format!(
-                    "the sample time the replay was scanned with, {} s",
-                    self.dt_s
-                ),
-            });
-        }
+        hydrac_plant::check_fixed_period_args(
+            u,
+            self.shape.inputs.len(),
+            dt_s,
+            self.dt_s,
+            "the sample time the replay was scanned with",
+        )?;
         let mut differs = false;
         for (i, (&a, &b)) in u.iter().zip(&self.u_logged).enumerate() {
             if self.cmd_col[i].is_some() {

@@ -191,6 +191,33 @@ pub(crate) fn check_settle_at_start(t_s: f64) -> Result<()> {
     })
 }
 
+/// The argument checks of a plant that runs at one fixed period (the DAQ's rig, a
+/// replayed log): `expected` inputs and `dt_s` equal to `period_s`, which `whose` names
+/// in the error (e.g. "the sample time the DAQ was connected with").
+pub fn check_fixed_period_args(
+    u: &[f64],
+    expected: usize,
+    dt_s: f64,
+    period_s: f64,
+    whose: &str,
+) -> Result<()> {
+    if u.len() != expected {
+        return Err(PlantError::Dimension {
+            what: "inputs",
+            expected,
+            got: u.len(),
+        });
+    }
+    if (dt_s - period_s).abs() > 1e-12 {
+        return Err(PlantError::OutOfRange {
+            name: "dt_s".into(),
+            value: dt_s,
+            valid: format!("{whose}, {period_s} s"),
+        });
+    }
+    Ok(())
+}
+
 /// The argument checks every [`Plant::advance`] starts with: `expected` inputs and a
 /// finite, positive period.
 pub(crate) fn check_advance_args(u: &[f64], expected: usize, dt_s: f64) -> Result<()> {

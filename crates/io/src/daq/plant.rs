@@ -214,23 +214,13 @@ impl<L: Link> Plant for DaqPlant<L> {
         }
     }
     fn advance(&mut self, u: &[f64], dt_s: f64) -> hydrac_plant::Result<()> {
-        if u.len() != 1 {
-            return Err(PlantError::Dimension {
-                what: "inputs",
-                expected: 1,
-                got: u.len(),
-            });
-        }
-        if (dt_s - self.dt_s).abs() > 1e-12 {
-            return Err(PlantError::OutOfRange {
-                name: "dt_s".into(),
-                value: dt_s,
-                valid: format!(
-                    "the sample time the DAQ was connected with, {} s",
-                    self.dt_s
-                ),
-            });
-        }
+        hydrac_plant::check_fixed_period_args(
+            u,
+            1,
+            dt_s,
+            self.dt_s,
+            "the sample time the DAQ was connected with",
+        )?;
         let r = if u[0].is_finite() {
             self.sample(u[0])
         } else {
