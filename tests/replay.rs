@@ -8,14 +8,13 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use hydrac::runlog::read_json_messages;
 use serde_json::Value;
 
-fn hydrac() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_hydrac"))
-}
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{expect_ok, run_quiet};
 
 fn thesis_script(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -23,28 +22,21 @@ fn thesis_script(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn run(script: &Path, out: &Path, extra: &[&str]) -> Output {
-    hydrac()
-        .arg("run")
-        .arg(script)
-        .arg("--out")
-        .arg(out)
-        .args(["--quiet", "--no-plots"])
-        .args(extra)
-        .output()
-        .unwrap()
-}
-
 fn run_ok(script: &Path, out: &Path, extra: &[&str]) -> Value {
-    let o = run(script, out, extra);
-    assert!(
-        o.status.success(),
-        "hydrac run failed:\n{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
+    expect_ok("hydrac run", run_quiet(script, out, extra));
     let s = std::fs::read_to_string(out.join("summary.json")).unwrap();
     serde_json::from_str(&s).unwrap()
+}
+
+/// The stderr of a `hydrac run SCRIPT --replay LOG` that must fail.
+fn replay_err(script: &Path, log: &Path, out: &Path) -> String {
+    let o = run_quiet(script, out, &["--replay", log.to_str().unwrap()]);
+    assert!(
+        !o.status.success(),
+        "the replay of {} succeeded",
+        log.display()
+    );
+    String::from_utf8_lossy(&o.stderr).to_string()
 }
 
 /// Per topic, the (log time, message) pairs of a log.
@@ -238,13 +230,7 @@ fn logs_that_cannot_stand_in_for_the_plant_are_refused_with_the_reason() {
     let o2 = dir.path().join("o2");
     run_ok(&every2, &o2, &["--set", "duration_s=1"]);
     let log2 = o2.join("run.mcap");
-    let out = run(
-        &script,
-        &dir.path().join("r2"),
-        &["--replay", log2.to_str().unwrap()],
-    );
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = replay_err(&script, &log2, &dir.path().join("r2"));
     assert!(
         err.contains("sample 1 is at t = 0.002 s") && err.contains("every 0.001 s"),
         "{err}"
@@ -263,13 +249,7 @@ fn logs_that_cannot_stand_in_for_the_plant_are_refused_with_the_reason() {
     let o3 = dir.path().join("o3");
     run_ok(&no_theta2, &o3, &["--set", "duration_s=1"]);
     let log3 = o3.join("run.mcap");
-    let out = run(
-        &script,
-        &dir.path().join("r3"),
-        &["--replay", log3.to_str().unwrap()],
-    );
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = replay_err(&script, &log3, &dir.path().join("r3"));
     assert!(
         err.contains("the loop `theta2` reads the signal `theta2`, which the log does not have; it has theta1, omega2"),
         "{err}"
@@ -277,13 +257,7 @@ fn logs_that_cannot_stand_in_for_the_plant_are_refused_with_the_reason() {
     // Not a log.
     let junk = dir.path().join("junk.mcap");
     std::fs::write(&junk, "not a log").unwrap();
-    let out = run(
-        &script,
-        &dir.path().join("r4"),
-        &["--replay", junk.to_str().unwrap()],
-    );
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = replay_err(&script, &junk, &dir.path().join("r4"));
     assert!(err.contains("junk.mcap"), "{err}");
 }
 
@@ -430,7 +404,7 @@ fn a_shadow_replay_needs_the_logged_commands() {
         text.push_str(&format!("{},60,-60\n", k as f64 * 0.001));
     }
     std::fs::write(&csv, text).unwrap();
-    let o = run(
+    let o = run_quiet(
         &thesis_script("fig4-9.rhai"),
         &dir.path().join("out"),
         &[

@@ -10,9 +10,9 @@ use std::process::{Command, Output};
 use hydrac::metrics::{loop_metrics, Series};
 use hydrac::runlog::read_json_messages;
 
-fn hydrac() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_hydrac"))
-}
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{expect_ok, hydrac, run_quiet};
 
 fn write_script(dir: &Path, name: &str, src: &str) -> PathBuf {
     let p = dir.join(name);
@@ -21,22 +21,7 @@ fn write_script(dir: &Path, name: &str, src: &str) -> PathBuf {
 }
 
 fn run_ok(script: &Path, out: &Path, extra: &[&str]) -> Output {
-    let o = hydrac()
-        .arg("run")
-        .arg(script)
-        .arg("--out")
-        .arg(out)
-        .args(["--quiet", "--no-plots"])
-        .args(extra)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "hydrac run failed:\n{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
+    expect_ok("hydrac run", run_quiet(script, out, extra))
 }
 
 /// A short link-2 GPC step on the arm: 0.3 s at 1 kHz, link 1 held.

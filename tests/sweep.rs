@@ -5,13 +5,13 @@
 //! faulting point is a row, not an abort; `--logs` writes one MCAP per point.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use serde_json::Value;
 
-fn hydrac() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_hydrac"))
-}
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{expect_ok, hydrac, run_quiet};
 
 /// A short link-2 GPC step on the arm, 0.3 s at 1 kHz, with two sweepable settings and
 /// a set-point function that throws after `fault_at_s` (a fault when it is inside the run).
@@ -50,14 +50,7 @@ fn sweep(script: &Path, out: &Path, args: &[&str]) -> Output {
 }
 
 fn sweep_ok(script: &Path, out: &Path, args: &[&str]) -> Output {
-    let o = sweep(script, out, args);
-    assert!(
-        o.status.success(),
-        "hydrac sweep failed:\n{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
+    expect_ok("hydrac sweep", sweep(script, out, args))
 }
 
 fn sweep_err(script: &Path, out: &Path, args: &[&str]) -> String {
@@ -139,16 +132,19 @@ fn each_row_equals_hydrac_run_with_the_same_sets_bit_for_bit() {
         );
         // The reference: `hydrac run` with the fixed --set and this point's values.
         let out = dir.path().join(format!("run{k}"));
-        let o = hydrac()
-            .arg("run")
-            .arg(&s)
-            .arg("--out")
-            .arg(&out)
-            .args(["--quiet", "--no-plots", "--set", "duration_s=0.25"])
-            .args(["--set", &format!("target={target}")])
-            .args(["--set", &format!("lambda_c={lc}")])
-            .output()
-            .unwrap();
+        let (t_set, lc_set) = (format!("target={target}"), format!("lambda_c={lc}"));
+        let o = run_quiet(
+            &s,
+            &out,
+            &[
+                "--set",
+                "duration_s=0.25",
+                "--set",
+                &t_set,
+                "--set",
+                &lc_set,
+            ],
+        );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let reference: Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
