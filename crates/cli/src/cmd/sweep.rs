@@ -246,13 +246,13 @@ fn cell(v: Option<&Value>) -> String {
     }
 }
 
-/// Quotes a CSV field when it needs it (RFC 4180).
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
+/// The CSV text of `rows` (RFC 4180 quoting, by the `csv` crate that also reads logs).
+fn csv_text<'a>(rows: impl IntoIterator<Item = &'a Vec<String>>) -> anyhow::Result<String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.write_record(r)?;
     }
+    Ok(String::from_utf8(w.into_inner()?)?)
 }
 
 /// Runs `f(k)` for k in 0..n on `jobs` threads; results by index. Stops handing out
@@ -469,11 +469,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         rows.push(row);
     }
-    let mut csv = String::new();
-    for r in std::iter::once(&header).chain(&rows) {
-        csv.push_str(&r.iter().map(|f| csv_field(f)).collect::<Vec<_>>().join(","));
-        csv.push('\n');
-    }
+    let csv = csv_text(std::iter::once(&header).chain(&rows))?;
     std::fs::write(dir.join("sweep.csv"), csv)
         .with_context(|| format!("cannot write {}/sweep.csv", dir.display()))?;
 
@@ -661,7 +657,7 @@ mod tests {
 
     #[test]
     fn csv_fields_are_quoted_when_needed() {
-        assert_eq!(csv_field("1.5"), "1.5");
-        assert_eq!(csv_field("a, \"b\""), "\"a, \"\"b\"\"\"");
+        let rows = [s(&["1.5", "a, \"b\""])];
+        assert_eq!(csv_text(&rows).unwrap(), "1.5,\"a, \"\"b\"\"\"\n");
     }
 }
