@@ -24,7 +24,8 @@
 //! time), and counts the samples. A log damaged or truncated after some samples is
 //! replayed up to the damage, and the plan says why it stops there
 //! ([`ReplayPlan::stopped_early`]). The run then streams the log a second time: memory does
-//! not grow with its length.
+//! not grow with its length. Reading a sample parses its JSON messages, which allocates:
+//! a replay is not real time, and the controllers' steps stay allocation-free.
 //!
 //! In shadow mode ([`ReplayPlant::set_estimate_on_log`]) the plant reports the logged
 //! commands as the applied ones ([`Plant::commands_applied`]).
@@ -326,9 +327,6 @@ fn classify(e: Error, samples_before: u64) -> Missing {
             Missing::Names(available)
         }
         Error::MissingTopic { topic, .. } if topic == "/actuator" => Missing::NoActuator,
-        Error::MissingTopic { ref topic, .. } if topic == "/plant" => {
-            Missing::Fatal(ReplayError::Read(e))
-        }
         e => Missing::Fatal(ReplayError::Read(e)),
     }
 }
