@@ -645,20 +645,23 @@ pub fn load_scenario(
         .map_err(|e| anyhow::anyhow!("{e}"))
 }
 
+/// The output directory: `out` if given, else `runs/<script stem><suffix>/`.
+pub fn out_dir(out: &Option<PathBuf>, script: &Path, suffix: &str) -> PathBuf {
+    out.clone().unwrap_or_else(|| {
+        let stem = script
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| "run".into());
+        PathBuf::from("runs").join(format!("{stem}{suffix}"))
+    })
+}
+
 /// Runs `hydrac run`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let overrides = parse_sets(&args.set)?;
     let (file, source) = read_script(&args.script)?;
     let sc = load_scenario(&file, &source, &overrides)?;
-    let stem = args
-        .script
-        .file_stem()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_else(|| "run".into());
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(&stem));
+    let dir = out_dir(&args.out, &args.script, "");
     if dir.exists() && !dir.is_dir() {
         anyhow::bail!(
             "--out {}: a file of that name exists; the output is a directory (run.mcap, summary.json, plots)",

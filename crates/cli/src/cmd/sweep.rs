@@ -318,15 +318,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         })
         .collect::<anyhow::Result<_>>()?;
     let (file, source) = run::read_script(&args.script)?;
-    let stem = args
-        .script
-        .file_stem()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_else(|| "sweep".into());
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(format!("{stem}-sweep")));
+    let dir = run::out_dir(&args.out, &args.script, "-sweep");
     if dir.exists() && !dir.is_dir() {
         anyhow::bail!(
             "--out {}: a file of that name exists; the output is a directory (sweep.csv, sweep.json)",

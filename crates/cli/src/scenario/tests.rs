@@ -745,13 +745,28 @@ loop_siso("theta2", law, steps([[0.0, 0.0], [0.3, 5.0], [1.2, -5.0]]), DITHER);
 
 /// [`GPC_DITHER`] loaded with `opts` as its loop options.
 fn load_dithered(opts: &str) -> Result<Scenario, ScenarioError> {
+    load_dithered_src(GPC_DITHER, opts)
+}
+
+/// `src` (a variant of [`GPC_DITHER`]) loaded with `opts` as its loop options.
+fn load_dithered_src(src: &str, opts: &str) -> Result<Scenario, ScenarioError> {
     load(
         "test.rhai",
-        &GPC_DITHER.replace("DITHER", opts),
+        &src.replace("DITHER", opts),
         &[],
         &registry_with_gpc(),
         Limits::default(),
     )
+}
+
+/// The error of [`GPC_DITHER`] with `from` replaced by `to`, without loop options.
+fn gpc_load_err(from: &str, to: &str) -> ScenarioError {
+    let src = GPC_DITHER.replace(from, to);
+    assert_ne!(src, GPC_DITHER, "`{from}` is not in the script");
+    match load_dithered_src(&src, "#{}") {
+        Ok(_) => panic!("expected an error with `{to}`"),
+        Err(e) => e,
+    }
 }
 
 #[test]
@@ -1004,46 +1019,16 @@ fn a_hold_outside_the_command_limits_is_an_error() {
 /// script's words (it used to say only "invalid value: integer `-3`, expected usize").
 #[test]
 fn a_bad_config_value_names_its_path() {
-    let e = load(
-        "test.rhai",
-        &GPC_DITHER
-            .replace("n2: 10", "n2: -3")
-            .replace("DITHER", "#{}"),
-        &[],
-        &registry_with_gpc(),
-        Limits::default(),
-    )
-    .err()
-    .unwrap();
+    let e = gpc_load_err("n2: 10", "n2: -3");
     assert_at(
         &e,
         7,
         &["channels[0].n2", "expected a non-negative integer"],
     );
-    let e = load(
-        "test.rhai",
-        &GPC_DITHER
-            .replace("lambda_f: 0.98", "lambda_f: \"high\"")
-            .replace("DITHER", "#{}"),
-        &[],
-        &registry_with_gpc(),
-        Limits::default(),
-    )
-    .err()
-    .unwrap();
+    let e = gpc_load_err("lambda_f: 0.98", "lambda_f: \"high\"");
     assert_at(&e, 7, &["channels[0].model.lambda_f", "expected a number"]);
     // An unknown key is named once, with the map that holds it.
-    let e = load(
-        "test.rhai",
-        &GPC_DITHER
-            .replace("lambda_f: 0.98", "lamda_f: 0.98")
-            .replace("DITHER", "#{}"),
-        &[],
-        &registry_with_gpc(),
-        Limits::default(),
-    )
-    .err()
-    .unwrap();
+    let e = gpc_load_err("lambda_f: 0.98", "lamda_f: 0.98");
     assert_at(
         &e,
         7,
