@@ -180,6 +180,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         evals.push((f, e));
     }
     md.push('\n');
+    let verdicts: BTreeMap<&str, Verdict> = evals.iter().map(|(f, e)| (f.id, e.verdict)).collect();
+    let (targets_md, target_rows) = crate::thesis::targets::section(&verdicts);
+    md.push_str(&targets_md);
     md.push_str(crate::thesis::notes());
 
     let mut json_figs = serde_json::Map::new();
@@ -246,6 +249,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(docs) = &args.docs {
         write_docs(docs, &args.out, &md)?;
     }
+    let targets_json: Vec<Value> = target_rows
+        .iter()
+        .map(|(figs, claim, st)| json!({"figures": figs, "claim": claim, "status": st.key()}))
+        .collect();
     let mut runs_json = serde_json::Map::new();
     for (id, r) in &results {
         runs_json.insert(
@@ -256,17 +263,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     std::fs::write(
         args.out.join("results.json"),
         serde_json::to_string_pretty(
-            &json!({"quick": args.quick, "figures": json_figs, "runs": runs_json}),
+            &json!({"quick": args.quick, "figures": json_figs, "targets": targets_json, "runs": runs_json}),
         )? + "\n",
     )?;
     let worse = evals
         .iter()
         .filter(|(_, e)| e.verdict == Verdict::Worse)
         .count();
+    let with =
+        |st: crate::thesis::targets::Status| target_rows.iter().filter(|r| r.2 == st).count();
     println!(
-        "thesis: {} figures, {} worse; wrote {}/REPORT.md",
+        "thesis: {} figures, {} worse; target claims: {} met with the thesis' settings, {} with hydrac's only, {} not met; wrote {}/REPORT.md",
         evals.len(),
         worse,
+        with(crate::thesis::targets::Status::MetThesis),
+        with(crate::thesis::targets::Status::MetHydrac),
+        with(crate::thesis::targets::Status::NotMet),
         args.out.display()
     );
     Ok(())

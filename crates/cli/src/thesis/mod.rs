@@ -17,6 +17,7 @@ macro_rules! compare_plot {
 mod figs;
 mod force;
 mod rig;
+pub mod targets;
 
 use std::collections::BTreeMap;
 use std::path::Path;
