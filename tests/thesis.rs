@@ -712,7 +712,7 @@ fn rig_claims_hold_in_a_shortened_run() {
 
     // Fig. 6-40's tail of 10 N steps: on the 6940 N/m spring MVC misses at least one
     // (the settled force moves under 5 N: 0 N measured at 20 and 23 s); on 3404 N/m it
-    // follows all four (9.6 to 16.4 N measured), which is why fig6-40 stays "worse".
+    // follows all four (9.6 to 16.4 N measured): they all go the way the valve opens.
     let moves = |id: &str| {
         ["step_11_s", "step_17_s", "step_20_s", "step_23_s"]
             .map(|w| num(&v, "fig6-40", &format!("{id}_moved_{w}")).abs())
@@ -727,6 +727,43 @@ fn rig_claims_hold_in_a_shortened_run() {
         "{}",
         fig("fig6-40")
     );
+
+    // The activation band: from the 80 N step's settled state (7.6 N above its set-point)
+    // a rise must exceed 10 N to open the valve (16.07 N computed), and the probe's +10 N
+    // at 17 s leaves the force where it was (3e-8 N measured). The band, computed from the
+    // logged command and estimates alone, calls every tested 10 N change right (5 of 5):
+    // a wrong gain (λr / 2 b0), a wrong recursion or a mis-read sample breaks this.
+    assert!(
+        num(&v, "fig6-40", "band_up_n_17") > 10.0,
+        "{}",
+        fig("fig6-40")
+    );
+    assert!(
+        num(&v, "fig6-40", "probe_moved_n").abs() < 5.0,
+        "{}",
+        fig("fig6-40")
+    );
+    assert_eq!(
+        num(&v, "fig6-40", "band_predicted"),
+        5.0,
+        "{}",
+        fig("fig6-40")
+    );
+    assert_eq!(
+        num(&v, "fig6-40", "band_agree"),
+        num(&v, "fig6-40", "band_predicted"),
+        "{}",
+        fig("fig6-40")
+    );
+    // The target table's line for it is computed from fig6-40's verdict.
+    let mvc_target = v["targets"]
+        .as_array()
+        .expect("targets in results.json")
+        .iter()
+        .find(|t| t["figures"] == "6-27, 6-40" && t["claim"].as_str().unwrap().contains("MVC"))
+        .expect("the 6-40 target claim")
+        .clone();
+    assert_eq!(mvc_target["status"], "met_thesis_settings", "{mvc_target}");
 
     // best-fig6-36: on the 6940 N/m spring, set before the run, the start rests under it:
     // the preload holds within 0.1 N (7e-14 N measured; 2.4 N when the start pressures
