@@ -730,28 +730,34 @@ fn rig_claims_hold_in_a_shortened_run() {
 
     // The activation band: from the 80 N step's settled state (7.6 N above its set-point)
     // a rise must exceed 10 N to open the valve (16.07 N computed), and the probe's +10 N
-    // at 17 s leaves the force where it was (3e-8 N measured). The band, computed from the
-    // logged command and estimates alone, calls every tested 10 N change right (5 of 5):
-    // a wrong gain (λr / 2 b0), a wrong recursion or a mis-read sample breaks this.
+    // at 17 s leaves the force where it was (1e-8 N measured). Over all 14 probes (+10 and
+    // -10 N from each of the 7 settled states) the band, computed from the logged command
+    // and estimates alone, tells right whether the force moves at all (14 of 14): a wrong
+    // gain (λr / 2 b0), a wrong recursion or a mis-read sample breaks this.
     assert!(
         num(&v, "fig6-40", "band_up_n_17") > 10.0,
         "{}",
         fig("fig6-40")
     );
     assert!(
-        num(&v, "fig6-40", "probe_moved_n").abs() < 5.0,
+        num(&v, "fig6-40", "probe_up_moved_n_17").abs() < 1e-3,
         "{}",
         fig("fig6-40")
     );
     assert_eq!(
         num(&v, "fig6-40", "band_predicted"),
-        5.0,
+        14.0,
         "{}",
         fig("fig6-40")
     );
     assert_eq!(
         num(&v, "fig6-40", "band_agree"),
         num(&v, "fig6-40", "band_predicted"),
+        "{}",
+        fig("fig6-40")
+    );
+    assert!(
+        num(&v, "fig6-40", "probes_still") >= 1.0,
         "{}",
         fig("fig6-40")
     );

@@ -15,12 +15,11 @@
 // - `--set ten_n_tail=1` (for the report's check of "a 10 N step can fail to move the
 //   piston"): three more 10 N steps, 70, 80 and 70 N at 17, 20 and 23 s (the run then
 //   lasts 26 s), so 10 N steps also follow offsets of both signs. Off by default.
-// - `--set probe_step_n=D` (for the report's check of the same claim in the other
-//   direction): one more set-point change of D N at 17 s, from the 80 N of the step at
-//   14 s, and the run ends at 20 s. The report predicts from the log which 10 N changes
-//   the law's frozen model leaves inside the dead-band; this run tests one. Off (0) by
-//   default; not together with ten_n_tail.
-
+// - `--set probe_at_s=T --set probe_step_n=D` (for the report's test of the same claim
+//   in both directions): the set-points of the run with the 10 N tail up to T, then a
+//   change of D N at T, and the run ends at T + 3 s. The report runs +10 and -10 N from
+//   each settled state (T = 5, 8, 11, 14, 17, 20, 23) and checks each outcome against
+//   the band it computes from the log. Off (0) by default; not together with ten_n_tail.
 let k_env = param("k_env", 3404.0);
 let rig = plant("rig_spring");
 rig.set("k_env", k_env);
@@ -29,11 +28,16 @@ rig.set("dead_band_v", param("dead_band_v", 0.4));
 rig.initial(#{x: 0.15 + 40.0 / k_env});
 sample_time(0.01);
 let ten_n_tail = param("ten_n_tail", 0) != 0;
+let probe_at_s = param("probe_at_s", 0.0);
 let probe_step_n = param("probe_step_n", 0.0);
-if ten_n_tail && probe_step_n != 0.0 {
-    throw "probe_step_n and ten_n_tail both add steps from 17 s: set one of them";
+let probing = probe_at_s != 0.0;
+if probing && ten_n_tail {
+    throw "probe_at_s and ten_n_tail both set the steps after 17 s: set one of them";
 }
-duration(param("duration_s", if ten_n_tail { 26.0 } else if probe_step_n != 0.0 { 20.0 } else { 17.0 }));
+if probing && (probe_at_s < 1.0 || probe_at_s > 23.0 || probe_step_n == 0.0) {
+    throw `probe_at_s must lie in [1, 23] s and probe_step_n must not be 0, got ${probe_at_s} s and ${probe_step_n} N`;
+}
+duration(param("duration_s", if ten_n_tail { 26.0 } else if probing { probe_at_s + 3.0 } else { 17.0 }));
 seed(1);
 
 let lambda_r = param("lambda_r", 0.03);
@@ -55,8 +59,13 @@ if gate_band_v > 0.0 { cfg.gate_band = gate_band_v; }
 let law = mvc(cfg);
 
 let points = [[0.0, 40.0], [5.0, 60.0], [8.0, 30.0], [11.0, 40.0], [14.0, 80.0]];
-if ten_n_tail { points += [[17.0, 70.0], [20.0, 80.0], [23.0, 70.0]]; }
-if probe_step_n != 0.0 { points += [[17.0, 80.0 + probe_step_n]]; }
+if ten_n_tail || probing { points += [[17.0, 70.0], [20.0, 80.0], [23.0, 70.0]]; }
+if probing {
+    let kept = [];
+    for p in points { if p[0] < probe_at_s { kept.push(p); } }
+    kept.push([probe_at_s, kept[kept.len() - 1][1] + probe_step_n]);
+    points = kept;
+}
 loop_siso("f", law, steps(points), #{input: "u"});
 
 window("preload", 0.0, 4.6);
@@ -64,7 +73,7 @@ window("step 5 s", 5.0, 7.6);
 window("step 8 s", 8.0, 10.6);
 window("step 11 s", 11.0, 13.6);
 window("step 14 s", 14.0, 17.0);
-if probe_step_n != 0.0 { window("step 17 s", 17.0, 20.0); }
+if probing { window("probe", probe_at_s, probe_at_s + 3.0); }
 if ten_n_tail {
     window("step 17 s", 17.0, 20.0);
     window("step 20 s", 20.0, 23.0);

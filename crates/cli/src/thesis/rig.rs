@@ -121,19 +121,64 @@ pub fn rig_runs() -> Vec<RunDef> {
             &[("ten_n_tail", "1"), ("k_env", "6940")],
             26.0,
         ),
-        // A +10 N change at 17 s, from the 80 N step's settled state (the tail goes down).
-        r(
-            "fig6-40-probe",
-            "fig6-40.rhai",
-            &[("probe_step_n", "10")],
-            20.0,
-        ),
     ]
+    .into_iter()
+    .chain(
+        PROBES
+            .iter()
+            .map(|p| r(p.id, "fig6-40.rhai", &p.sets, 26.0)),
+    )
+    .collect()
 }
 
-/// The settled states of `fig6-40.rhai` (with `ten_n_tail`) the activation bands are
-/// computed at: the last sample before each set-point change, s.
-const SETTLED_BEFORE_S: [f64; 7] = [5.0, 8.0, 11.0, 14.0, 17.0, 20.0, 23.0];
+/// One probe of MVC's activation band: fig6-40.rhai's set-points (with the 10 N tail) up
+/// to a settled state, then a set-point change there.
+struct Probe {
+    /// Run id.
+    id: &'static str,
+    /// `probe_at_s` (s) and `probe_step_n` (N), as `--set` pairs.
+    sets: [(&'static str, &'static str); 2],
+}
+
+impl Probe {
+    /// The time of the change, s, and its size, N.
+    fn at_and_step(&self) -> (f64, f64) {
+        let v = |i: usize| self.sets[i].1.parse::<f64>().unwrap_or(f64::NAN);
+        (v(0), v(1))
+    }
+}
+
+/// Declares [`PROBES`], +10 N and −10 N from the settled state before each of the given
+/// times, and [`FIG6_40_RUNS`], the runs of the fig6-40 entry, probes included (one list,
+/// so the two cannot disagree).
+macro_rules! probes {
+    ($($t:literal),*) => {
+        /// +10 N and −10 N from each settled state of the tail sequence: every 10 N
+        /// change the sequence could have made, not only its own.
+        static PROBES: &[Probe] = &[$(
+            Probe {
+                id: concat!("fig6-40-probe-", $t, "s-up"),
+                sets: [("probe_at_s", $t), ("probe_step_n", "10")],
+            },
+            Probe {
+                id: concat!("fig6-40-probe-", $t, "s-down"),
+                sets: [("probe_at_s", $t), ("probe_step_n", "-10")],
+            },
+        )*];
+        /// The runs of the fig6-40 entry.
+        static FIG6_40_RUNS: &[&str] = &[
+            "fig6-40",
+            "fig6-40-nodb",
+            "fig6-27",
+            "fig6-40-tens",
+            "fig6-44-tens",
+            $(concat!("fig6-40-probe-", $t, "s-up"), concat!("fig6-40-probe-", $t, "s-down"),)*
+        ];
+    };
+}
+
+// The settled states: before 5 (the preload), 8, 11, 14, 17, 20 and 23 s.
+probes!("5", "8", "11", "14", "17", "20", "23");
 
 /// MVC's activation band at a settled state of force run `id`: the smallest set-point
 /// increase and decrease (N, both positive) that take the command out of the dead-band,
@@ -146,21 +191,18 @@ const SETTLED_BEFORE_S: [f64; 7] = [5.0, 8.0, 11.0, 14.0, 17.0, 20.0, 23.0];
 /// command's departure w from its settled value u0. With s_k the response to Δ = 1 over
 /// 3 s, a change Δ > 0 opens the valve iff u0 + Δ s_k ≥ db or ≤ −db for some k: the
 /// increase needed is min((db − u0) / max s_k, (db + u0) / max(−s_k)), the decrease the
-/// mirror. `None` if the run, its command or its estimates are missing, or the state is
-/// not settled (|u0| ≥ db, or the estimator was not gated).
+/// mirror. `None` if the run, its settings, its command or its estimates are missing, if
+/// its gate is narrower than the dead-band, or if the state is not settled (|u0| ≥ db, or
+/// the estimator was not gated).
 fn mvc_activation(c: &Ctx<'_>, id: &str, t_change_s: f64) -> Option<(f64, f64)> {
     let run = c.ok(id)?;
-    let p = |k: &str, d: f64| {
-        run.summary["params"][k]
-            .as_str()
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(d)
-    };
-    let (lambda_r, db, gate) = (
-        p("lambda_r", 0.03),
-        p("dead_band_v", 0.4),
-        p("gate_band_v", 0.4),
-    );
+    // The run's own settings (its summary lists every parameter the script read).
+    let p = |k: &str| -> Option<f64> { run.summary["params"][k].as_str()?.parse().ok() };
+    let (lambda_r, db, gate) = (p("lambda_r")?, p("dead_band_v")?, p("gate_band_v")?);
+    // The recursion holds only while the estimator is off whenever the valve is shut.
+    if gate < db {
+        return None;
+    }
     let out = &run.outcome;
     // The command at t_change − T already sees the new set-point (the law previews
     // y_d(t + 1)); the settled state is the sample before it.
@@ -407,17 +449,11 @@ pub fn rig_figures() -> Vec<Figure> {
             setting: "`fig6-40.rhai`: fig6-27's set-up and set-points under MVC (5-8); \
                       `fig6-40-nodb` without the dead-band; `fig6-40-tens` and \
                       `fig6-44-tens` (`--set ten_n_tail=1`, the second also `k_env=6940`) \
-                      add 10 N steps to 70, 80 and 70 N at 17, 20 and 23 s; \
-                      `fig6-40-probe` (`--set probe_step_n=10`) steps from 80 to 90 N at \
-                      17 s instead.",
-            runs: &[
-                "fig6-40",
-                "fig6-40-nodb",
-                "fig6-27",
-                "fig6-40-tens",
-                "fig6-44-tens",
-                "fig6-40-probe",
-            ],
+                      add 10 N steps to 70, 80 and 70 N at 17, 20 and 23 s; the 14 runs \
+                      `fig6-40-probe-Ts-up` / `-down` (`--set probe_at_s=T --set \
+                      probe_step_n=±10`) follow the tail's set-points to a settled state \
+                      and change the set-point by ±10 N there.",
+            runs: FIG6_40_RUNS,
             eval: eval_mvc_force,
             plot: compare_plot!(
                 "Fig. 6-40: rig, MVC vs GPC force steps, 3404 N/m",
@@ -963,7 +999,8 @@ fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
                 (the thesis: up to about 11.5 N) and at least 5 times that of the same run \
                 without the dead-band; and a 10 N step on the 3404 N/m springs is missed: \
                 the settled force changes by less than 5 N (the step at 11 s, or one of the \
-                three of fig6-40-tens, or fig6-40-probe's +10 N at 17 s). Better: the \
+                three of fig6-40-tens, or one of the 14 probes: +10 and −10 N from each settled \
+                state). Better: the \
                 worst offset reaches 10 N. The 6940 N/m runs are shown, not judged (the \
                 thesis' Fig. 6-40 is on 3404 N/m).";
     let rows = step_rows(c, "fig6-40", FORCE);
@@ -1044,14 +1081,58 @@ fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
             sig(worst_n)
         ));
     }
-    // The thesis' reasoning, computed: from each settled state, the smallest set-point
-    // change up and down that gets MVC's command out of the dead-band.
-    let mut bands = Vec::new();
-    for t in SETTLED_BEFORE_S {
-        let Some((up, down)) = mvc_activation(c, "fig6-40-tens", t) else {
+    // The thesis' reasoning, computed and tested: from each settled state, the smallest
+    // set-point change up and down that gets MVC's command out of the dead-band (from the
+    // probe run's own log), and the probes' +10 and −10 N changes from there.
+    let settled_force = |id: &str, t_s: f64| -> Option<f64> {
+        let v = c.loop_view(id, "f")?;
+        let k = v.t_s.partition_point(|&x| x < t_s - 1e-9);
+        v.y.get(k).copied()
+    };
+    let (mut agree, mut predicted_n, mut probes_missed) = (0usize, 0usize, 0usize);
+    let mut bands: Vec<f64> = Vec::new();
+    let mut missed_list: Vec<String> = Vec::new();
+    let mut still_list: Vec<String> = Vec::new();
+    for pair in PROBES.chunks(2) {
+        let (t, _) = pair[0].at_and_step();
+        let mut moved = [f64::NAN; 2];
+        let mut band = None;
+        for (slot, p) in moved.iter_mut().zip(pair) {
+            let (_, d) = p.at_and_step();
+            let (Some(before), Some(after)) = (
+                settled_force(p.id, t - 0.02),
+                c.wnum(p.id, "f", "probe", "steady_state_error")
+                    .and_then(|sse| c.loop_view(p.id, "f").map(|v| v.sp[v.sp.len() - 1] - sse)),
+            ) else {
+                continue;
+            };
+            *slot = after - before;
+            let missed = slot.abs() < 5.0;
+            probes_missed += usize::from(missed);
+            if missed {
+                missed_list.push(format!("{d:+} N at {t} s"));
+            }
+            if let Some((up, down)) = mvc_activation(c, p.id, t) {
+                band = Some((up, down));
+                predicted_n += 1;
+                // The band says whether the valve opens at all: shut ⇔ the force does not
+                // move (a change just past the band opens it briefly and moves the force
+                // part of the way, which can still count as missed).
+                let shut = (if d > 0.0 { up } else { down }) > d.abs();
+                let still = slot.abs() < 1e-3;
+                agree += usize::from(shut == still);
+                if still {
+                    still_list.push(format!("{d:+} N at {t} s"));
+                }
+            }
+        }
+        let Some((up, down)) = band else {
             continue;
         };
-        let Some(v) = c.loop_view("fig6-40-tens", "f") else {
+        let (Some(v), Some(f)) = (
+            c.loop_view(pair[0].id, "f"),
+            settled_force(pair[0].id, t - 0.02),
+        ) else {
             continue;
         };
         let k = v
@@ -1061,65 +1142,36 @@ fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
         e.row(
             &format!(
                 "3404 N/m, settled before {t} s (set-point {} N, force {} N): smallest \
-                 change that opens the valve, up / down",
+                 change that opens the valve, up / down; what +10 / −10 N moved",
                 sig(v.sp[k]),
-                sig(v.y[k])
+                sig(f)
             ),
-            format!("{} / {} N", sig(up), sig(down)),
+            format!(
+                "{} / {} N; {} / {} N",
+                sig(up),
+                sig(down),
+                sig(moved[0]),
+                sig(moved[1])
+            ),
         );
-        e.values.insert(format!("band_up_n_{}", t as u32), up);
-        e.values.insert(format!("band_down_n_{}", t as u32), down);
+        e.values.insert(format!("band_up_n_{t}"), up);
+        e.values.insert(format!("band_down_n_{t}"), down);
+        e.values.insert(format!("probe_up_moved_n_{t}"), moved[0]);
+        e.values.insert(format!("probe_down_moved_n_{t}"), moved[1]);
         bands.push(up.max(down));
     }
-    // The 10 N changes tested by the runs, each against the prediction from its own run's
-    // state: (run, time, change, settled force change observed).
-    let sse_of = |id: &str, w: &str| c.wnum(id, "f", w, "steady_state_error");
-    let probe_moved = match (
-        sse_of("fig6-40-probe", "step 14 s"),
-        sse_of("fig6-40-probe", "step 17 s"),
-    ) {
-        (Some(a), Some(b)) => Some((90.0 - b) - (80.0 - a)),
-        _ => None,
-    };
-    if let Some(p) = probe_moved {
-        e.num(
-            "probe_moved_n",
-            "3404 N/m, +10 N at 17 s (80 → 90 N, fig6-40-probe): settled force change",
-            p,
-            "N",
-        );
-    }
-    let mut tested: Vec<(&str, f64, f64, f64)> = vec![("fig6-40", 11.0, 10.0, moved)];
-    if let Some((m, _)) = ten_n_moves(c, "fig6-40-tens") {
-        tested.extend([
-            ("fig6-40-tens", 17.0, -10.0, m[1]),
-            ("fig6-40-tens", 20.0, 10.0, m[2]),
-            ("fig6-40-tens", 23.0, -10.0, m[3]),
-        ]);
-    }
-    if let Some(p) = probe_moved {
-        tested.push(("fig6-40-probe", 17.0, 10.0, p));
-    }
-    let (mut agree, mut predicted_n) = (0usize, 0usize);
-    for (id, t, d, obs) in &tested {
-        if let Some((up, down)) = mvc_activation(c, id, *t) {
-            predicted_n += 1;
-            let predicted_missed = if *d > 0.0 {
-                up > d.abs()
-            } else {
-                down > d.abs()
-            };
-            agree += usize::from(predicted_missed == (obs.abs() < 5.0));
-        }
-    }
     e.row(
-        "10 N changes tested on 3404 N/m whose outcome (missed or followed) the frozen law \
-         predicted",
+        "probes (±10 N from each settled state) for which the band said right whether \
+         the force moves at all (by 1 mN)",
         format!("{agree} of {predicted_n}"),
     );
     e.values.insert("band_agree".into(), agree as f64);
     e.values.insert("band_predicted".into(), predicted_n as f64);
-    let probe_missed = probe_moved.is_some_and(|p| p.abs() < 5.0);
+    e.values
+        .insert("probes_missed".into(), probes_missed as f64);
+    e.values
+        .insert("probes_still".into(), still_list.len() as f64);
+    let probe_missed = probes_missed > 0;
     let offset_ok = sse >= 5.0 && ratio >= 5.0;
     let missed = moved.abs() < 5.0 || tens_missed > 0 || probe_missed;
     let tens = if tens_text.is_empty() {
@@ -1132,42 +1184,44 @@ fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
         )
     };
     e.verdict = Verdict::from(offset_ok && missed, sse >= 10.0);
-    e.headline = match probe_moved {
-        Some(p) => format!(
-            "worst offset {} N ({} N without the dead-band); 10 N steps: +10 N from 30 N moves \
-             the force {} N, +10 N from 80 N (settled {} N above) moves it {} N",
-            sig(sse),
-            sig(sse0),
-            sig(moved),
-            sig(-sse_of("fig6-40-probe", "step 14 s").unwrap_or(f64::NAN)),
-            sig(p)
-        ),
-        None => format!(
-            "worst offset {} N ({} N without the dead-band); the 10 N step moves the force {} N",
-            sig(sse),
-            sig(sse0),
-            sig(moved)
-        ),
+    e.headline = format!(
+        "worst offset {} N ({} N without the dead-band); the 10 N step at 11 s moves the \
+         force {} N; {} of {} ±10 N probes from the settled states missed",
+        sig(sse),
+        sig(sse0),
+        sig(moved),
+        probes_missed,
+        PROBES.len()
+    );
+    let list = |v: &[String]| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.join(", ")
+        }
     };
     let band_text = match (
         bands.iter().copied().reduce(f64::min),
         bands.iter().copied().reduce(f64::max),
-        mvc_activation(c, "fig6-40-probe", 17.0),
     ) {
-        (Some(lo), Some(hi), Some((up, _))) => format!(
+        (Some(lo), Some(hi)) => format!(
             " Whether a change moves the force depends on its direction and on the state the \
              previous step left: (5-8) with the estimator gated is a linear recursion in the \
              set-point change, so the smallest change that opens the valve follows from the \
              logged command and estimates at each settled state (rows; the larger of up and \
              down ranges over {} to {} N, against the thesis' \"about 11.5 N\"). The run's \
-             own 10 N steps go the way the valve opens; from the 80 N step's settled state a rise \
-             needs {} N, so fig6-40-probe, whose direction was picked from this band, steps \
-             +10 N at 17 s and the force moves {} N. The band predicted {} of {} tested \
-             10 N changes.",
+             own 10 N steps, at 11 s and in the tail, all go the way the valve opens. Of the \
+             {} probes, +10 and −10 N from each settled state, {} are missed ({}); {} leave \
+             the force exactly where it was ({}), and the band, which says whether the valve \
+             opens at all, told which for {} of {} (a change just past the band opens the \
+             valve briefly and moves the force part of the way).",
             sig(lo),
             sig(hi),
-            sig(up),
-            sig(probe_moved.unwrap_or(f64::NAN)),
+            PROBES.len(),
+            probes_missed,
+            list(&missed_list),
+            still_list.len(),
+            list(&still_list),
             agree,
             predicted_n
         ),
