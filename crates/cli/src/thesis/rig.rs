@@ -123,10 +123,11 @@ pub fn rig_runs() -> Vec<RunDef> {
         ),
     ]
     .into_iter()
+    // A probe's run ends 3 s after its change, in --quick too.
     .chain(
         PROBES
             .iter()
-            .map(|p| r(p.id, "fig6-40.rhai", &p.sets, 26.0)),
+            .map(|p| r(p.id, "fig6-40.rhai", &p.sets, p.at_and_step().0 + 3.0)),
     )
     .collect()
 }
@@ -1212,7 +1213,7 @@ fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
              down ranges over {} to {} N, against the thesis' \"about 11.5 N\"). The run's \
              own 10 N steps, at 11 s and in the tail, all go the way the valve opens. Of the \
              {} probes, +10 and −10 N from each settled state, {} are missed ({}); {} leave \
-             the force exactly where it was ({}), and the band, which says whether the valve \
+             the force where it was, within 1 mN ({}), and the band, which says whether the valve \
              opens at all, told which for {} of {} (a change just past the band opens the \
              valve briefly and moves the force part of the way).",
             sig(lo),

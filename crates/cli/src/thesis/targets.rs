@@ -157,7 +157,7 @@ const TARGETS: &[Target] = &[
                 &["best-fig6-27"],
             ),
             c(
-                "rig force steps, 3404 N/m: MVC offsets near 10 N, a 10 N step missed",
+                "rig force steps, 3404 N/m: MVC dead-band offsets, a 10 N step missed",
                 &["fig6-40"],
                 &[],
             ),
