@@ -995,6 +995,162 @@ fn eval_best_force(c: &Ctx<'_>, id: &str, neighbours: &[(&str, &str, &str)]) -> 
     e
 }
 
+/// What the fig6-40 probes found (see [`probe_band`]).
+struct ProbeSummary {
+    /// Probes whose settled force moved by less than 5 N.
+    missed: usize,
+    /// Those, as "±10 N at T s".
+    missed_list: Vec<String>,
+    /// Probes whose force did not move at all (by 1 mN), as "±10 N at T s".
+    still_list: Vec<String>,
+    /// Probes for which the band told right whether the force moves at all.
+    agree: usize,
+    /// Probes with a band (a settled state with the estimator gated).
+    predicted: usize,
+    /// Smallest and largest over the settled states of the larger of the up and down band.
+    band_lo: Option<f64>,
+    band_hi: Option<f64>,
+}
+
+impl ProbeSummary {
+    /// The sentences of fig6-40's verdict on the band and the probes ("" without probes).
+    fn text(&self) -> String {
+        let list = |v: &[String]| {
+            if v.is_empty() {
+                "none".to_string()
+            } else {
+                v.join(", ")
+            }
+        };
+        let (Some(lo), Some(hi)) = (self.band_lo, self.band_hi) else {
+            return String::new();
+        };
+        format!(
+            " Whether a change moves the force depends on its direction and on the state the \
+             previous step left: (5-8) with the estimator gated is a linear recursion in the \
+             set-point change, so the smallest change that opens the valve follows from the \
+             logged command and estimates at each settled state (rows; the larger of up and \
+             down ranges over {} to {} N, against the thesis' \"about 11.5 N\"). The run's \
+             own 10 N steps, at 11 s and in the tail, all go the way the valve opens. Of the \
+             {} probes, +10 and −10 N from each settled state, {} are missed ({}); {} leave \
+             the force where it was, within 1 mN ({}), and the band, which says whether the \
+             valve opens at all, told which for {} of {} (a change just past the band opens \
+             the valve briefly and moves the force part of the way).",
+            sig(lo),
+            sig(hi),
+            PROBES.len(),
+            self.missed,
+            list(&self.missed_list),
+            self.still_list.len(),
+            list(&self.still_list),
+            self.agree,
+            self.predicted
+        )
+    }
+}
+
+/// The thesis' reasoning for Fig. 6-40, computed and tested: from each settled state, the
+/// smallest set-point change up and down that gets MVC's command out of the dead-band
+/// ([`mvc_activation`] on the probe run's own log), and what the probes' +10 and −10 N
+/// changes from there did. Adds a report row per settled state and the totals to `e`.
+fn probe_band(c: &Ctx<'_>, e: &mut Eval) -> ProbeSummary {
+    // The thesis' reasoning, computed and tested: from each settled state, the smallest
+    // set-point change up and down that gets MVC's command out of the dead-band (from the
+    // probe run's own log), and the probes' +10 and −10 N changes from there.
+    // The force at the settled sample, two samples before the change at t_s (see
+    // `mvc_activation`), and that sample's index.
+    let settled = |id: &str, t_s: f64| -> Option<(usize, f64)> {
+        let v = c.loop_view(id, "f")?;
+        let dt = c.ok(id)?.outcome.dt_s;
+        let k = v.t_s.partition_point(|&x| x < t_s - 2.0 * dt - 1e-9);
+        Some((k, *v.y.get(k)?))
+    };
+    let (mut agree, mut predicted_n, mut probes_missed) = (0usize, 0usize, 0usize);
+    let mut bands: Vec<f64> = Vec::new();
+    let mut missed_list: Vec<String> = Vec::new();
+    let mut still_list: Vec<String> = Vec::new();
+    for pair in PROBES.chunks(2) {
+        let (t, _) = pair[0].at_and_step();
+        let mut moved = [f64::NAN; 2];
+        let mut band = None;
+        for (slot, p) in moved.iter_mut().zip(pair) {
+            let (_, d) = p.at_and_step();
+            let (Some(before), Some(after)) = (
+                settled(p.id, t).map(|(_, f)| f),
+                c.wnum(p.id, "f", "probe", "steady_state_error")
+                    .and_then(|sse| c.loop_view(p.id, "f").map(|v| v.sp[v.sp.len() - 1] - sse)),
+            ) else {
+                continue;
+            };
+            *slot = after - before;
+            let missed = slot.abs() < 5.0;
+            probes_missed += usize::from(missed);
+            if missed {
+                missed_list.push(format!("{d:+} N at {t} s"));
+            }
+            if let Some((up, down)) = mvc_activation(c, p.id, t) {
+                band = Some((up, down));
+                predicted_n += 1;
+                // The band says whether the valve opens at all: shut ⇔ the force does not
+                // move (a change just past the band opens it briefly and moves the force
+                // part of the way, which can still count as missed).
+                let shut = (if d > 0.0 { up } else { down }) > d.abs();
+                let still = slot.abs() < 1e-3;
+                agree += usize::from(shut == still);
+                if still {
+                    still_list.push(format!("{d:+} N at {t} s"));
+                }
+            }
+        }
+        let Some((up, down)) = band else {
+            continue;
+        };
+        let (Some(v), Some((k, f))) = (c.loop_view(pair[0].id, "f"), settled(pair[0].id, t)) else {
+            continue;
+        };
+        e.row(
+            &format!(
+                "3404 N/m, settled before {t} s (set-point {} N, force {} N): smallest \
+                 change that opens the valve, up / down; what +10 / −10 N moved",
+                sig(v.sp[k]),
+                sig(f)
+            ),
+            format!(
+                "{} / {} N; {} / {} N",
+                sig(up),
+                sig(down),
+                sig(moved[0]),
+                sig(moved[1])
+            ),
+        );
+        e.values.insert(format!("band_up_n_{t}"), up);
+        e.values.insert(format!("band_down_n_{t}"), down);
+        e.values.insert(format!("probe_up_moved_n_{t}"), moved[0]);
+        e.values.insert(format!("probe_down_moved_n_{t}"), moved[1]);
+        bands.push(up.max(down));
+    }
+    e.row(
+        "probes (±10 N from each settled state) for which the band said right whether \
+         the force moves at all (by 1 mN)",
+        format!("{agree} of {predicted_n}"),
+    );
+    e.values.insert("band_agree".into(), agree as f64);
+    e.values.insert("band_predicted".into(), predicted_n as f64);
+    e.values
+        .insert("probes_missed".into(), probes_missed as f64);
+    e.values
+        .insert("probes_still".into(), still_list.len() as f64);
+    ProbeSummary {
+        missed: probes_missed,
+        missed_list,
+        still_list,
+        agree,
+        predicted: predicted_n,
+        band_lo: bands.iter().copied().reduce(f64::min),
+        band_hi: bands.iter().copied().reduce(f64::max),
+    }
+}
+
 fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
     let crit = "on the four steps from 5 s, MVC's worst |steady-state error| is at least 5 N \
                 (the thesis: up to about 11.5 N) and at least 5 times that of the same run \
@@ -1082,97 +1238,8 @@ fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
             sig(worst_n)
         ));
     }
-    // The thesis' reasoning, computed and tested: from each settled state, the smallest
-    // set-point change up and down that gets MVC's command out of the dead-band (from the
-    // probe run's own log), and the probes' +10 and −10 N changes from there.
-    let settled_force = |id: &str, t_s: f64| -> Option<f64> {
-        let v = c.loop_view(id, "f")?;
-        let k = v.t_s.partition_point(|&x| x < t_s - 1e-9);
-        v.y.get(k).copied()
-    };
-    let (mut agree, mut predicted_n, mut probes_missed) = (0usize, 0usize, 0usize);
-    let mut bands: Vec<f64> = Vec::new();
-    let mut missed_list: Vec<String> = Vec::new();
-    let mut still_list: Vec<String> = Vec::new();
-    for pair in PROBES.chunks(2) {
-        let (t, _) = pair[0].at_and_step();
-        let mut moved = [f64::NAN; 2];
-        let mut band = None;
-        for (slot, p) in moved.iter_mut().zip(pair) {
-            let (_, d) = p.at_and_step();
-            let (Some(before), Some(after)) = (
-                settled_force(p.id, t - 0.02),
-                c.wnum(p.id, "f", "probe", "steady_state_error")
-                    .and_then(|sse| c.loop_view(p.id, "f").map(|v| v.sp[v.sp.len() - 1] - sse)),
-            ) else {
-                continue;
-            };
-            *slot = after - before;
-            let missed = slot.abs() < 5.0;
-            probes_missed += usize::from(missed);
-            if missed {
-                missed_list.push(format!("{d:+} N at {t} s"));
-            }
-            if let Some((up, down)) = mvc_activation(c, p.id, t) {
-                band = Some((up, down));
-                predicted_n += 1;
-                // The band says whether the valve opens at all: shut ⇔ the force does not
-                // move (a change just past the band opens it briefly and moves the force
-                // part of the way, which can still count as missed).
-                let shut = (if d > 0.0 { up } else { down }) > d.abs();
-                let still = slot.abs() < 1e-3;
-                agree += usize::from(shut == still);
-                if still {
-                    still_list.push(format!("{d:+} N at {t} s"));
-                }
-            }
-        }
-        let Some((up, down)) = band else {
-            continue;
-        };
-        let (Some(v), Some(f)) = (
-            c.loop_view(pair[0].id, "f"),
-            settled_force(pair[0].id, t - 0.02),
-        ) else {
-            continue;
-        };
-        let k = v
-            .t_s
-            .partition_point(|&x| x < t - 0.02 - 1e-9)
-            .min(v.t_s.len() - 1);
-        e.row(
-            &format!(
-                "3404 N/m, settled before {t} s (set-point {} N, force {} N): smallest \
-                 change that opens the valve, up / down; what +10 / −10 N moved",
-                sig(v.sp[k]),
-                sig(f)
-            ),
-            format!(
-                "{} / {} N; {} / {} N",
-                sig(up),
-                sig(down),
-                sig(moved[0]),
-                sig(moved[1])
-            ),
-        );
-        e.values.insert(format!("band_up_n_{t}"), up);
-        e.values.insert(format!("band_down_n_{t}"), down);
-        e.values.insert(format!("probe_up_moved_n_{t}"), moved[0]);
-        e.values.insert(format!("probe_down_moved_n_{t}"), moved[1]);
-        bands.push(up.max(down));
-    }
-    e.row(
-        "probes (±10 N from each settled state) for which the band said right whether \
-         the force moves at all (by 1 mN)",
-        format!("{agree} of {predicted_n}"),
-    );
-    e.values.insert("band_agree".into(), agree as f64);
-    e.values.insert("band_predicted".into(), predicted_n as f64);
-    e.values
-        .insert("probes_missed".into(), probes_missed as f64);
-    e.values
-        .insert("probes_still".into(), still_list.len() as f64);
-    let probe_missed = probes_missed > 0;
+    let probes = probe_band(c, &mut e);
+    let probe_missed = probes.missed > 0;
     let offset_ok = sse >= 5.0 && ratio >= 5.0;
     let missed = moved.abs() < 5.0 || tens_missed > 0 || probe_missed;
     let tens = if tens_text.is_empty() {
@@ -1191,43 +1258,10 @@ fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
         sig(sse),
         sig(sse0),
         sig(moved),
-        probes_missed,
+        probes.missed,
         PROBES.len()
     );
-    let list = |v: &[String]| {
-        if v.is_empty() {
-            "none".to_string()
-        } else {
-            v.join(", ")
-        }
-    };
-    let band_text = match (
-        bands.iter().copied().reduce(f64::min),
-        bands.iter().copied().reduce(f64::max),
-    ) {
-        (Some(lo), Some(hi)) => format!(
-            " Whether a change moves the force depends on its direction and on the state the \
-             previous step left: (5-8) with the estimator gated is a linear recursion in the \
-             set-point change, so the smallest change that opens the valve follows from the \
-             logged command and estimates at each settled state (rows; the larger of up and \
-             down ranges over {} to {} N, against the thesis' \"about 11.5 N\"). The run's \
-             own 10 N steps, at 11 s and in the tail, all go the way the valve opens. Of the \
-             {} probes, +10 and −10 N from each settled state, {} are missed ({}); {} leave \
-             the force where it was, within 1 mN ({}), and the band, which says whether the valve \
-             opens at all, told which for {} of {} (a change just past the band opens the \
-             valve briefly and moves the force part of the way).",
-            sig(lo),
-            sig(hi),
-            PROBES.len(),
-            probes_missed,
-            list(&missed_list),
-            still_list.len(),
-            list(&still_list),
-            agree,
-            predicted_n
-        ),
-        _ => String::new(),
-    };
+    let band_text = probes.text();
     e.why = match (offset_ok, missed) {
         (true, true) => format!(
             "MVC's steady command sits in the dead-band: offsets up to {} N ({}× the offset \
