@@ -226,20 +226,21 @@ fn mvc_activation(c: &Ctx<'_>, id: &str, t_change_s: f64) -> Option<(f64, f64)> 
         s_min = s_min.min(w);
         (w2, w1) = (w1, w);
     }
-    let need = |pos: f64, neg: f64| -> f64 {
-        let a = if s_max > 0.0 {
-            (db - pos) / s_max
+    // The rise needed from a settled command u (a fall from u is a rise from −u).
+    let need = |u: f64| -> f64 {
+        let to_top = if s_max > 0.0 {
+            (db - u) / s_max
         } else {
             f64::INFINITY
         };
-        let b = if s_min < 0.0 {
-            (db + neg) / -s_min
+        let to_bottom = if s_min < 0.0 {
+            (db + u) / -s_min
         } else {
             f64::INFINITY
         };
-        a.min(b)
+        to_top.min(to_bottom)
     };
-    Some((need(u0, u0), need(-u0, -u0)))
+    Some((need(u0), need(-u0)))
 }
 
 /// The 10 N steps of `fig6-40.rhai --set ten_n_tail=1`: (window of the step, window of the
@@ -1054,9 +1055,6 @@ impl ProbeSummary {
 /// ([`mvc_activation`] on the probe run's own log), and what the probes' +10 and −10 N
 /// changes from there did. Adds a report row per settled state and the totals to `e`.
 fn probe_band(c: &Ctx<'_>, e: &mut Eval) -> ProbeSummary {
-    // The thesis' reasoning, computed and tested: from each settled state, the smallest
-    // set-point change up and down that gets MVC's command out of the dead-band (from the
-    // probe run's own log), and the probes' +10 and −10 N changes from there.
     // The force at the settled sample, two samples before the change at t_s (see
     // `mvc_activation`), and that sample's index.
     let settled = |id: &str, t_s: f64| -> Option<(usize, f64)> {
