@@ -270,8 +270,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .iter()
         .filter(|(_, e)| e.verdict == Verdict::Worse)
         .count();
-    let with =
-        |st: crate::thesis::targets::Status| target_rows.iter().filter(|r| r.2 == st).count();
+    let with = |st| crate::thesis::targets::count(&target_rows, st);
     println!(
         "thesis: {} figures, {} worse; target claims: {} met with the thesis' settings, {} with hydrac's only, {} not met; wrote {}/REPORT.md",
         evals.len(),

@@ -127,7 +127,7 @@ pub fn rig_runs() -> Vec<RunDef> {
     .chain(
         PROBES
             .iter()
-            .map(|p| r(p.id, "fig6-40.rhai", &p.sets, p.at_and_step().0 + 3.0)),
+            .map(|p| r(p.id, "fig6-40.rhai", &p.sets, p.at_s + 3.0)),
     )
     .collect()
 }
@@ -139,19 +139,15 @@ struct Probe {
     id: &'static str,
     /// `probe_at_s` (s) and `probe_step_n` (N), as `--set` pairs.
     sets: [(&'static str, &'static str); 2],
-}
-
-impl Probe {
-    /// The time of the change, s, and its size, N.
-    fn at_and_step(&self) -> (f64, f64) {
-        let v = |i: usize| self.sets[i].1.parse::<f64>().unwrap_or(f64::NAN);
-        (v(0), v(1))
-    }
+    /// The time of the change, s.
+    at_s: f64,
+    /// Its size, N.
+    step_n: f64,
 }
 
 /// Declares [`PROBES`], +10 N and −10 N from the settled state before each of the given
-/// times, and [`FIG6_40_RUNS`], the runs of the fig6-40 entry, probes included (one list,
-/// so the two cannot disagree).
+/// times (s), and [`FIG6_40_RUNS`], the runs of the fig6-40 entry, probes included (one
+/// list, so the two cannot disagree).
 macro_rules! probes {
     ($($t:literal),*) => {
         /// +10 N and −10 N from each settled state of the tail sequence: every 10 N
@@ -159,11 +155,15 @@ macro_rules! probes {
         static PROBES: &[Probe] = &[$(
             Probe {
                 id: concat!("fig6-40-probe-", $t, "s-up"),
-                sets: [("probe_at_s", $t), ("probe_step_n", "10")],
+                sets: [("probe_at_s", stringify!($t)), ("probe_step_n", "10")],
+                at_s: $t as f64,
+                step_n: 10.0,
             },
             Probe {
                 id: concat!("fig6-40-probe-", $t, "s-down"),
-                sets: [("probe_at_s", $t), ("probe_step_n", "-10")],
+                sets: [("probe_at_s", stringify!($t)), ("probe_step_n", "-10")],
+                at_s: $t as f64,
+                step_n: -10.0,
             },
         )*];
         /// The runs of the fig6-40 entry.
@@ -179,7 +179,7 @@ macro_rules! probes {
 }
 
 // The settled states: before 5 (the preload), 8, 11, 14, 17, 20 and 23 s.
-probes!("5", "8", "11", "14", "17", "20", "23");
+probes!(5, 8, 11, 14, 17, 20, 23);
 
 /// MVC's activation band at a settled state of force run `id`: the smallest set-point
 /// increase and decrease (N, both positive) that take the command out of the dead-band,
@@ -1068,11 +1068,11 @@ fn probe_band(c: &Ctx<'_>, e: &mut Eval) -> ProbeSummary {
     let mut missed_list: Vec<String> = Vec::new();
     let mut still_list: Vec<String> = Vec::new();
     for pair in PROBES.chunks(2) {
-        let (t, _) = pair[0].at_and_step();
+        let t = pair[0].at_s;
         let mut moved = [f64::NAN; 2];
         let mut band = None;
         for (slot, p) in moved.iter_mut().zip(pair) {
-            let (_, d) = p.at_and_step();
+            let d = p.step_n;
             let (Some(before), Some(after)) = (
                 settled(p.id, t).map(|(_, f)| f),
                 c.wnum(p.id, "f", "probe", "steady_state_error")
@@ -1154,10 +1154,9 @@ fn eval_mvc_force(c: &Ctx<'_>) -> Eval {
                 (the thesis: up to about 11.5 N) and at least 5 times that of the same run \
                 without the dead-band; and a 10 N step on the 3404 N/m springs is missed: \
                 the settled force changes by less than 5 N (the step at 11 s, or one of the \
-                three of fig6-40-tens, or one of the 14 probes: +10 and −10 N from each settled \
-                state). Better: the \
-                worst offset reaches 10 N. The 6940 N/m runs are shown, not judged (the \
-                thesis' Fig. 6-40 is on 3404 N/m).";
+                three of fig6-40-tens, or one of the 14 probes: +10 and −10 N from each \
+                settled state). Better: the worst offset reaches 10 N. The 6940 N/m runs are \
+                shown, not judged (the thesis' Fig. 6-40 is on 3404 N/m).";
     let rows = step_rows(c, "fig6-40", FORCE);
     let rows0 = step_rows(c, "fig6-40-nodb", FORCE);
     let (Some((os, sse, n)), Some((_, sse0, _))) = (worst(&rows), worst(&rows0)) else {

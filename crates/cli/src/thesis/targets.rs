@@ -220,8 +220,16 @@ pub fn status(claim: &TargetClaim, verdicts: &BTreeMap<&str, Verdict>) -> Status
     }
 }
 
-/// The section's markdown, and per claim `(figures, claim, status)` for results.json.
-pub fn section(verdicts: &BTreeMap<&str, Verdict>) -> (String, Vec<(String, String, Status)>) {
+/// One claim's line: the row's figures, the claim and its status.
+pub type TargetLine = (&'static str, &'static str, Status);
+
+/// How many of `lines` have status `s`.
+pub fn count(lines: &[TargetLine], s: Status) -> usize {
+    lines.iter().filter(|l| l.2 == s).count()
+}
+
+/// The section's markdown, and one [`TargetLine`] per claim (for results.json).
+pub fn section(verdicts: &BTreeMap<&str, Verdict>) -> (String, Vec<TargetLine>) {
     let link = |ids: &[&str]| -> String {
         if ids.is_empty() {
             return "–".into();
@@ -245,11 +253,9 @@ pub fn section(verdicts: &BTreeMap<&str, Verdict>) -> (String, Vec<(String, Stri
          |---|---|---|---|---|\n",
     );
     let mut rows = Vec::new();
-    let mut count: BTreeMap<&str, usize> = BTreeMap::new();
     for t in targets() {
         for c in t.claims {
             let s = status(c, verdicts);
-            *count.entry(s.words()).or_default() += 1;
             md.push_str(&format!(
                 "| {} | {} | {} | {} | {} |\n",
                 t.figures,
@@ -258,10 +264,10 @@ pub fn section(verdicts: &BTreeMap<&str, Verdict>) -> (String, Vec<(String, Stri
                 link(c.hydrac),
                 s.words()
             ));
-            rows.push((t.figures.to_string(), c.claim.to_string(), s));
+            rows.push((t.figures, c.claim, s));
         }
     }
-    let n = |s: Status| count.get(s.words()).copied().unwrap_or(0);
+    let n = |s: Status| count(&rows, s);
     md.push_str(&format!(
         "\n{} claims: {} met with the thesis' settings, {} met with hydrac's settings only, {} not met{}.\n\n",
         rows.len(),
